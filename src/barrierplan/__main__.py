@@ -1,0 +1,5 @@
+import sys
+
+from barrierplan.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""abstraction stage (see DESIGN.md)."""

@@ -1,0 +1,1 @@
+"""barriers stage (see DESIGN.md)."""

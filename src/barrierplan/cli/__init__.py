@@ -1,0 +1,56 @@
+"""The ``barrierplan`` command line: the only place that parses arguments.
+
+Each subcommand lives in its own module with ``register(subparsers)``; handlers return the
+exit code (0 success / realizable, 1 unrealizable, 2 bad input, as ``ltlsynt``). Heavy
+imports (JAX, matplotlib) happen inside handlers so that ``barrierplan ltl`` starts fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from barrierplan import __version__
+from barrierplan.errors import Error
+
+from . import campaign, fly, ltl, run, synth
+
+_COMMANDS = (ltl, synth, fly, run, campaign)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own errors: one line, exit 2
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="barrierplan",
+        description="Turn an LTL\\X mission into a barrier-certified controller and fly it.",
+    )
+    parser.add_argument("--version", action="version", version=f"barrierplan {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for module in _COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except Error as exc:
+        print(f"barrierplan: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("barrierplan: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

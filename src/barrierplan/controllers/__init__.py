@@ -1,0 +1,1 @@
+"""controllers stage (see DESIGN.md)."""

@@ -1,0 +1,1 @@
+"""discrete stage (see DESIGN.md)."""

@@ -1,0 +1,1 @@
+"""spec stage (see DESIGN.md)."""

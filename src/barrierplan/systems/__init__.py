@@ -1,0 +1,1 @@
+"""systems stage (see DESIGN.md)."""

@@ -1,0 +1,96 @@
+"""Imports flow down the pipeline (DESIGN.md): a subpackage never imports a later stage."""
+
+import ast
+import pathlib
+
+import pytest
+
+SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "barrierplan"
+
+# Lower rank = earlier in the pipeline. A module may import modules of a strictly lower rank,
+# or of its own subpackage. `spec` and `systems` import nothing internal but `errors`/`_jax`.
+RANK = {
+    "errors": 0,
+    "_jax": 0,
+    "spec": 1,
+    "systems": 1,
+    "discrete": 2,
+    "barriers": 2,
+    "abstraction": 3,
+    "controllers": 4,
+    "simulation": 5,
+    "scenario": 6,
+    "report": 7,
+    "pipeline": 8,
+    "cli": 9,
+    "__main__": 10,
+    "__init__": 0,
+}
+
+
+def _unit(path: pathlib.Path) -> str:
+    rel = path.relative_to(SRC)
+    return rel.parts[0].removesuffix(".py")
+
+
+def _imported_units(path: pathlib.Path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: inside the same subpackage unless it climbs out
+                if node.level >= 2 or (node.level == 1 and path.parent == SRC):
+                    base = (node.module or "").split(".")[0] if node.module else None
+                    names = [base] if base else [a.name for a in node.names]
+                    for n in names:
+                        yield n, node.lineno
+                continue
+            mod = node.module or ""
+            if mod == "barrierplan":
+                for a in node.names:
+                    yield a.name, node.lineno
+            elif mod.startswith("barrierplan."):
+                yield mod.split(".")[1], node.lineno
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("barrierplan."):
+                    yield a.name.split(".")[1], node.lineno
+
+
+def _edges():
+    for path in sorted(SRC.rglob("*.py")):
+        unit = _unit(path)
+        for target, line in _imported_units(path):
+            if target in ("__version__",):
+                continue
+            yield unit, target, f"{path.relative_to(SRC)}:{line}"
+
+
+def test_every_unit_has_a_rank():
+    units = {_unit(p) for p in SRC.rglob("*.py")}
+    assert units <= set(RANK), f"give these a rank in RANK: {sorted(units - set(RANK))}"
+
+
+@pytest.mark.parametrize("unit,target,where", list(_edges()))
+def test_imports_flow_down_the_pipeline(unit, target, where):
+    if unit == target:
+        return
+    assert target in RANK, f"{where}: imports unknown barrierplan unit {target!r}"
+    assert RANK[target] < RANK[unit], (
+        f"{where}: {unit} (rank {RANK[unit]}) imports {target} (rank {RANK[target]}), "
+        "a later stage of the pipeline"
+    )
+
+
+def test_spec_and_systems_import_nothing_internal():
+    for unit in ("spec", "systems"):
+        for path in (SRC / unit).rglob("*.py"):
+            for target, line in _imported_units(path):
+                assert target in (unit, "errors", "_jax"), f"{path.name}:{line} imports {target}"
+
+
+def test_the_checker_sees_a_backward_edge(tmp_path):
+    # The rule above must be able to fail: a module importing a later stage is seen.
+    fake = tmp_path / "fake.py"
+    fake.write_text("from barrierplan.report import figures\nimport barrierplan.cli\n")
+    assert sorted(t for t, _ in _imported_units(fake)) == ["cli", "report"]
+    assert RANK["report"] > RANK["spec"]
