@@ -279,9 +279,7 @@ def _polytope_bounds(A: np.ndarray, b: np.ndarray):
 
 def _is_nonempty_polytope(A: np.ndarray, b: np.ndarray) -> bool:
     d = A.shape[1]
-    res = optimize.linprog(
-        np.zeros(d), A_ub=A, b_ub=b, bounds=[(None, None)] * d, method="highs"
-    )
+    res = optimize.linprog(np.zeros(d), A_ub=A, b_ub=b, bounds=[(None, None)] * d, method="highs")
     return res.status == 0
 
 
@@ -550,8 +548,11 @@ def _polytope_disjoint(ya, yb, radius, A, b, bounds, sw) -> np.ndarray:
             method="SLSQP",
             bounds=[(0.0, 1.0)] + [(None, None)] * d,
             constraints=[
-                {"type": "ineq", "fun": lambda z: b - A @ z[1:], "jac": lambda z: np.hstack(
-                    [np.zeros((A.shape[0], 1)), -A])}
+                {
+                    "type": "ineq",
+                    "fun": lambda z: b - A @ z[1:],
+                    "jac": lambda z: np.hstack([np.zeros((A.shape[0], 1)), -A]),
+                }
             ],
             options={"ftol": 1e-14, "maxiter": 200},
         )

@@ -92,8 +92,10 @@ class Roadmap:
     # ----------------------------------------------------------------------------------
     def _admissible(self, points: np.ndarray) -> np.ndarray:
         """Return which candidate centres are admissible waypoints (ball + clearance free)."""
-        ok = self._free_centers.contains(points) if self._free_centers is not None else (
-            np.zeros(points.shape[0], bool)
+        ok = (
+            self._free_centers.contains(points)
+            if self._free_centers is not None
+            else (np.zeros(points.shape[0], bool))
         )
         rho = self.epsilon + self.clearance
         for shape in self._forbidden_shapes:
