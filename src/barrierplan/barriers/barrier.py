@@ -1,0 +1,182 @@
+r"""Time-varying barrier functions of control-affine systems, differentiated by autodiff.
+
+A *system* is any object with pure JAX functions ``drift(x, p)`` (n,), ``input_matrix(x, p)``
+(n, m) and ``disturbance_matrix(x, p)`` (n, q) for eq. (6),
+:math:`\dot x = f(x) + g_u(x) u + g_d(x) d`. A *barrier* is any pure JAX function
+``h(t, x, theta)`` returning a scalar, ``theta`` a pytree of parameters. Nothing here knows
+about quadrotors.
+
+Along the flow,
+
+.. math::
+    \mathcal{L}h(t, x, u, d) = \partial_t h + L_f h + L_{g_u} h\, u + L_{g_d} h\, d ,
+
+and for relative degree two (:math:`L_{g_u}h_0 = L_{g_d}h_0 = 0`) eq. (14) defines the
+relative-degree-one barrier :math:`h_1 = \gamma_1 h_0 + \mathcal{L}h_0`. The robust condition
+of (7b)/(9c) over the box :math:`D = \{|d_i| \le d_{max}\}` has the closed form
+:math:`\min_{d \in D} L_{g_d}h\, d = -d_{max}\|L_{g_d}h\|_1`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from barrierplan._jax import jax, jnp
+from barrierplan.systems._pytree import pytree_dataclass
+
+
+@pytree_dataclass
+class LieDerivatives:
+    r"""Value and Lie derivatives of a barrier at one (t, x).
+
+    Attributes
+    ----------
+    h : scalar
+        h(t, x).
+    dh_dt : scalar
+        :math:`\partial_t h`.
+    lf : scalar
+        :math:`L_f h = \nabla_x h \cdot f(x)`.
+    lgu : array, shape (m,)
+        :math:`L_{g_u} h`.
+    lgd : array, shape (q,)
+        :math:`L_{g_d} h`.
+    """
+
+    h: object
+    dh_dt: object
+    lf: object
+    lgu: object
+    lgd: object
+
+    def drift_term(self):
+        r"""Return :math:`\partial_t h + L_f h`, the input- and disturbance-free part of :math:`\mathcal{L}h`."""
+        return self.dh_dt + self.lf
+
+    def worst_disturbance_term(self, d_max):
+        r"""Return :math:`\min_{|d_i| \le d_{max}} L_{g_d}h\, d = -d_{max}\|L_{g_d}h\|_1`."""
+        return -d_max * jnp.sum(jnp.abs(self.lgd))
+
+    def derivative(self, u, d):
+        r"""Return :math:`\mathcal{L}h(t, x, u, d)` for an input u (m,) and disturbance d (q,)."""
+        return self.drift_term() + self.lgu @ u + self.lgd @ d
+
+
+def lie_derivatives(h: Callable, system, t, x, theta, p) -> LieDerivatives:
+    r"""Return h and :math:`\partial_t h, L_f h, L_{g_u} h, L_{g_d} h` at (t, x) by forward-mode autodiff.
+
+    One linearisation of h at (t, x), evaluated on the 2 + m + q tangents
+    (1, 0), (0, f), (0, g_u e_k), (0, g_d e_k).
+
+    Parameters
+    ----------
+    h : callable
+        ``h(t, x, theta) -> scalar``, pure JAX.
+    system : object
+        With ``drift``, ``input_matrix``, ``disturbance_matrix`` (see the module docstring).
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        State.
+    theta : pytree
+        Parameters of h.
+    p : pytree
+        Parameters of the system.
+
+    Returns
+    -------
+    LieDerivatives
+
+    Examples
+    --------
+    >>> from barrierplan.systems.double_integrator import DoubleIntegrator, DoubleIntegratorParams
+    >>> h = lambda t, x, c: 1.0 - (x[0] - c * t) ** 2
+    >>> x = jnp.array([0.5, 0, 0, 2.0, 0, 0])
+    >>> L = lie_derivatives(h, DoubleIntegrator, 0.0, x, 1.0, DoubleIntegratorParams(mass=1.0))
+    >>> [float(L.h), float(L.dh_dt), float(L.lf)]
+    [0.75, 1.0, -2.0]
+    """
+    t = jnp.asarray(t, dtype=jnp.float64)
+    f = system.drift(x, p)
+    gu = system.input_matrix(x, p)
+    gd = system.disturbance_matrix(x, p)
+    m, q = gu.shape[1], gd.shape[1]
+    val, lin = jax.linearize(lambda s, y: h(s, y, theta), t, x)
+    dts = jnp.zeros(2 + m + q).at[0].set(1.0)
+    dxs = jnp.concatenate([jnp.zeros((1, x.shape[0])), f[None, :], gu.T, gd.T], axis=0)
+    out = jax.vmap(lin)(dts, dxs)
+    return LieDerivatives(h=val, dh_dt=out[0], lf=out[1], lgu=out[2 : 2 + m], lgd=out[2 + m :])
+
+
+def drift_derivative(h: Callable, system) -> Callable:
+    r"""Return :math:`(t, x, \theta, p) \mapsto \partial_t h + L_f h` (the Lie derivative with u = 0, d = 0)."""
+
+    def lh(t, x, theta, p):
+        t = jnp.asarray(t, dtype=jnp.float64)
+        _, dh = jax.jvp(
+            lambda s, y: h(s, y, theta), (t, x), (jnp.ones_like(t), system.drift(x, p))
+        )
+        return dh
+
+    return lh
+
+
+def second_order_barrier(h0: Callable, system, gamma1: Callable | float) -> Callable:
+    r"""Return h1 of eq. (14), :math:`h_1 = \gamma_1 h_0 + \partial_t h_0 + L_f h_0`.
+
+    Valid when h0 has relative degree two (:func:`relative_degree`), so that
+    :math:`\mathcal{L}h_0` does not depend on u or d.
+
+    Parameters
+    ----------
+    h0 : callable
+        ``h0(t, x, theta)``.
+    system : object
+        The control-affine system.
+    gamma1 : float or callable
+        :math:`\gamma_1 > 0`, or ``theta -> gamma1``.
+
+    Returns
+    -------
+    callable
+        ``h1(t, x, (theta, p))``: the parameters of h1 are the pair (h0's, the system's).
+    """
+    lh0 = drift_derivative(h0, system)
+
+    def h1(t, x, params):
+        theta, p = params
+        g1 = gamma1(theta) if callable(gamma1) else gamma1
+        return g1 * h0(t, x, theta) + lh0(t, x, theta, p)
+
+    return h1
+
+
+def relative_degree(h: Callable, system, t, x, theta, p, *, max_degree: int = 4, tol: float = 1e-9) -> int:
+    r"""Return the relative degree of h at (t, x) with respect to both u and d, by autodiff.
+
+    Degree 1 if :math:`L_{g_u}h` or :math:`L_{g_d}h` is non-zero (relative to ``tol`` times
+    the scale of the gradient), else the degree of :math:`\mathcal{L}h` plus one, up to
+    ``max_degree``; returns ``max_degree + 1`` when every derivative vanishes (e.g. at a
+    degenerate point, footnote 3). For concrete inputs only (it returns a Python int).
+
+    Examples
+    --------
+    >>> from barrierplan.systems.double_integrator import DoubleIntegrator, DoubleIntegratorParams
+    >>> h = lambda t, x, c: c - x[0] ** 2
+    >>> relative_degree(h, DoubleIntegrator, 0.0, jnp.array([0.5, 0, 0, 0, 0, 0.0]), 1.0,
+    ...                 DoubleIntegratorParams(mass=1.0))
+    2
+    """
+    fn = h
+    for k in range(1, max_degree + 1):
+        L = lie_derivatives(fn, system, t, x, theta, p)
+        grad_scale = jnp.abs(jax.grad(lambda y, f=fn: f(t, y, theta))(x)).max()
+        scale = 1.0 + float(grad_scale)
+        if float(jnp.abs(L.lgu).max()) > tol * scale or float(jnp.abs(L.lgd).max()) > tol * scale:
+            return k
+        fn = _as_h(drift_derivative(fn, system), p)
+    return max_degree + 1
+
+
+def _as_h(lh, p):
+    return lambda t, x, theta: lh(t, x, theta, p)

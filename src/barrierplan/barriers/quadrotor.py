@@ -1,0 +1,164 @@
+r"""The quadrotor's reach / invariance barrier, eqs. (13)–(14) and Table I.
+
+.. math::
+    h_0(t, r, \xi) = \epsilon^2(1-\beta) - \|r - r_0(t)\|_W^2
+        - \frac{\epsilon^2\beta}{\pi/2} a_1 \arctan\big(a_2 (r - r_0(t))^T R(\xi) e_3 + a_3\big),
+    \qquad \|e\|_W^2 = \textstyle\sum_i w_i e_i^2 ,
+
+:math:`h_1 = \gamma_1 h_0 + \mathcal{L}h_0` (eq. 14), and the QP constraint of Section IV,
+:math:`\gamma_2 h_1 + \min_{d \in D} \mathcal{L}h_1 \ge 0`, written as
+:math:`a^T u \ge b` with :math:`a = L_{g_u}h_1` and
+:math:`b = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 - d_{max}\|L_{g_d}h_1\|_1)`.
+
+Since :math:`|a_1 \arctan(\cdot)| < \pi/2` when :math:`a_1 < 1`, the arctan term is greater than
+:math:`-\epsilon^2\beta`, so :math:`h_0 \ge 0 \Rightarrow \|r - r_0\|_W^2 < \epsilon^2` (7a, 9b).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from barrierplan._jax import jnp
+from barrierplan.barriers.barrier import LieDerivatives, lie_derivatives, second_order_barrier
+from barrierplan.barriers.reference import Leg, reference
+from barrierplan.errors import ScenarioError
+from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan.systems._validate import finite_array, finite_scalar, is_concrete, positive
+from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, thrust_axis
+
+
+@pytree_dataclass
+class BarrierParams:
+    r"""Parameters of eqs. (13)–(14) and the QP (Table I for :meth:`paper`).
+
+    Parameters
+    ----------
+    epsilon : float
+        Tube radius ε, m (> 0).
+    beta : float
+        β in (0, 1): the share of ε² given to the attitude (arctan) term.
+    a1 : float
+        a1 < 1 (so the arctan term cannot cancel ε²(1 − β) entirely).
+    a2, a3 : float
+        Slope (1/m) and offset of the arctan argument.
+    gamma1, gamma2 : float
+        Class-K gains of eq. (14) and of the QP (1/s, > 0).
+    norm_weights : array_like, shape (3,)
+        W of the weighted norm (> 0).
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A value violates the conditions above; the message names the ``barrier.*`` key.
+
+    Examples
+    --------
+    >>> b = BarrierParams.paper()
+    >>> float(b.epsilon), float(b.beta), b.norm_weights.tolist()
+    (2.0, 0.05, [1.0, 1.0, 1.0])
+    """
+
+    epsilon: float
+    beta: float
+    a1: float
+    a2: float
+    a3: float
+    gamma1: float
+    gamma2: float
+    norm_weights: object
+
+    def __post_init__(self):
+        vals = [getattr(self, k) for k in ("epsilon", "beta", "a1", "a2", "a3", "gamma1", "gamma2")]
+        if not is_concrete(*vals, self.norm_weights):
+            return
+        for key in ("a2", "a3"):
+            object.__setattr__(self, key, finite_scalar(f"barrier.{key}", getattr(self, key)))
+        object.__setattr__(self, "epsilon", positive("barrier.epsilon", self.epsilon))
+        object.__setattr__(self, "gamma1", positive("barrier.gamma1", self.gamma1))
+        object.__setattr__(self, "gamma2", positive("barrier.gamma2", self.gamma2))
+        beta = finite_scalar("barrier.beta", self.beta)
+        if not 0.0 < beta < 1.0:
+            raise ScenarioError(f"barrier.beta: must be in (0, 1), got {beta}; Table I uses 0.05")
+        object.__setattr__(self, "beta", beta)
+        a1 = finite_scalar("barrier.a1", self.a1)
+        if not a1 < 1.0:
+            raise ScenarioError(f"barrier.a1: must be < 1, got {a1}; Table I uses 0.25")
+        object.__setattr__(self, "a1", a1)
+        w = finite_array("barrier.norm_weights", self.norm_weights, (3,))
+        if not (w > 0).all():
+            raise ScenarioError(f"barrier.norm_weights: every weight must be > 0, got {w.tolist()}")
+        object.__setattr__(self, "norm_weights", w)
+
+    @classmethod
+    def paper(cls) -> BarrierParams:
+        """Table I: ε = 2, β = 0.05, a1 = 0.25, a2 = 2, a3 = −2, γ1 = 1.5, γ2 = 4.5, W = I."""
+        return cls(epsilon=2.0, beta=0.05, a1=0.25, a2=2.0, a3=-2.0, gamma1=1.5, gamma2=4.5,
+                   norm_weights=(1.0, 1.0, 1.0))
+
+
+def h0_value(r, euler, r0, b: BarrierParams):
+    r"""Return h0 of eq. (13) from position r, Euler angles ξ and centre r0 (each (3,)).
+
+    Examples
+    --------
+    >>> b = BarrierParams.paper()
+    >>> z = jnp.zeros(3)
+    >>> round(float(h0_value(z, z, z, b)), 12) == round(4 * 0.95 + 4 * 0.05 / (math.pi / 2) * 0.25 * math.atan(2.0), 12)
+    True
+    """
+    e = r - r0
+    n2 = jnp.sum(jnp.asarray(b.norm_weights) * e * e)
+    proj = e @ thrust_axis(euler)
+    eps2 = b.epsilon * b.epsilon
+    return eps2 * (1.0 - b.beta) - n2 - eps2 * b.beta / (math.pi / 2.0) * b.a1 * jnp.arctan(
+        b.a2 * proj + b.a3
+    )
+
+
+def h0(t, x, theta):
+    r"""Return :math:`h_0(t, x)` of eq. (13) for the quadrotor state x (12,), theta = (BarrierParams, Leg)."""
+    b, leg = theta
+    return h0_value(x[0:3], x[6:9], reference(leg, t), b)
+
+
+#: h1 of eq. (14): ``h1(t, x, ((BarrierParams, Leg), QuadrotorParams))``.
+h1 = second_order_barrier(h0, Quadrotor, lambda theta: theta[0].gamma1)
+
+
+def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams) -> LieDerivatives:
+    """Return h1 and its Lie derivatives at (t, x) along the quadrotor (for the QP)."""
+    return lie_derivatives(h1, Quadrotor, t, x, ((b, leg), quad), quad)
+
+
+def barrier_constraint(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams, d_max):
+    r"""Return ``(a, c, lie)``: the QP constraint :math:`a^T u \ge c` of Section IV and h1's derivatives.
+
+    :math:`a = L_{g_u}h_1` (4,), :math:`c = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 - d_{max}\|L_{g_d}h_1\|_1)`.
+    """
+    lie = h1_lie_derivatives(t, x, b, leg, quad)
+    c = -(b.gamma2 * lie.h + lie.drift_term() + lie.worst_disturbance_term(d_max))
+    return lie.lgu, c, lie
+
+
+def deviation(r, r0, b: BarrierParams):
+    r"""Return :math:`\|r - r_0\|_W`, m."""
+    e = r - r0
+    return jnp.sqrt(jnp.sum(jnp.asarray(b.norm_weights) * e * e))
+
+
+def h0_numpy(position, euler, reference_, b: BarrierParams) -> np.ndarray:
+    """Return eq. (13) for time-first arrays (N, 3) in NumPy (an independent recomputation)."""
+    position, euler, reference_ = (np.asarray(a, float) for a in (position, euler, reference_))
+    phi, theta, psi = euler[:, 0], euler[:, 1], euler[:, 2]
+    axis = np.stack([
+        np.cos(psi) * np.sin(theta) * np.cos(phi) + np.sin(psi) * np.sin(phi),
+        np.sin(psi) * np.sin(theta) * np.cos(phi) - np.cos(psi) * np.sin(phi),
+        np.cos(theta) * np.cos(phi),
+    ], axis=1)
+    e = position - reference_
+    n2 = (np.asarray(b.norm_weights) * e * e).sum(axis=1)
+    proj = (e * axis).sum(axis=1)
+    eps2 = float(b.epsilon) ** 2
+    return eps2 * (1 - b.beta) - n2 - eps2 * b.beta / (math.pi / 2) * b.a1 * np.arctan(b.a2 * proj + b.a3)

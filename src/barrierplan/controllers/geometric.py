@@ -1,0 +1,128 @@
+r"""The geometric SE(3) tracking controller of Lee, Leok & McClamroch (CDC 2010; the paper's [32]).
+
+Tracks the barrier centre r0(t) of a :class:`~barrierplan.barriers.reference.Leg` with its
+velocity and acceleration feed-forward (autodiff of ``reference`` in t) and a constant yaw.
+World frame z up (Lee et al. use z down; signs adapted):
+
+.. math::
+    F = -k_x e_x - k_v e_v + m g e_3 + m \ddot r_0, \quad f_z = F \cdot R e_3, \quad
+    b_{3d} = F/\|F\|, \; b_{2d} \propto b_{3d} \times b_{1d}, \; R_d = [b_{2d} \times b_{3d}, b_{2d}, b_{3d}],
+
+.. math::
+    e_R = \tfrac12 (R_d^T R - R^T R_d)^\vee, \quad e_\Omega = \Omega, \quad
+    \tau = -k_R e_R - k_\Omega e_\Omega + \Omega \times J\Omega .
+
+The desired angular velocity and acceleration (which need the jerk and snap of the
+reference, and of the feedback terms) are set to zero: the attitude loop is much faster than
+the position loop here (J = 0.01 kg m^2), and the safety filter, not the tracker, carries the
+guarantees.
+"""
+
+from __future__ import annotations
+
+from barrierplan._jax import jnp
+from barrierplan.barriers.reference import Leg, reference_derivatives
+from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan.systems._validate import is_concrete, positive
+from barrierplan.systems.quadrotor import QuadrotorParams, rotation
+
+
+@pytree_dataclass
+class TrackerGains:
+    r"""Gains of the SE(3) tracker.
+
+    Parameters
+    ----------
+    kx : float
+        Position gain, N/m (> 0).
+    kv : float
+        Velocity gain, N s/m (> 0).
+    kR : float
+        Attitude gain, N m / rad (> 0).
+    kOmega : float
+        Angular-rate gain, N m s / rad (> 0).
+    yaw : float
+        Constant desired yaw ψ_d, rad.
+
+    Examples
+    --------
+    >>> g = TrackerGains.default()
+    >>> float(g.kx), float(g.kv)
+    (10.0, 14.0)
+    """
+
+    kx: float
+    kv: float
+    kR: float
+    kOmega: float
+    yaw: float = 0.0
+
+    def __post_init__(self):
+        if not is_concrete(self.kx, self.kv, self.kR, self.kOmega, self.yaw):
+            return
+        for key in ("kx", "kv", "kR", "kOmega"):
+            object.__setattr__(self, key, positive(f"tracker.{key}", getattr(self, key)))
+        from barrierplan.systems._validate import finite_scalar
+
+        object.__setattr__(self, "yaw", finite_scalar("tracker.yaw", self.yaw))
+
+    @classmethod
+    def default(cls) -> TrackerGains:
+        r"""Gains for m = 5 kg, J = 0.01 I (Table I).
+
+        Position loop: :math:`\omega_n = \sqrt{k_x/m} \approx 1.41` rad/s,
+        :math:`\zeta = k_v / (2\sqrt{k_x m}) \approx 0.99`: adequate tracking of the smooth
+        reference without wind, but a 30 N push would settle 30/k_x = 3 m off (outside the
+        ε = 2 m tube) — the paper's observation that the nominal controller alone is not safe
+        in strong wind. Attitude loop: :math:`\sqrt{k_R/J} = 20` rad/s,
+        :math:`\zeta = k_\Omega / (2\sqrt{k_R J}) = 0.9`.
+        """
+        return cls(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36, yaw=0.0)
+
+
+def _vee(S):
+    return jnp.array([S[2, 1], S[0, 2], S[1, 0]])
+
+
+def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
+    r"""Return the nominal input :math:`u^* = (f_z^*, \tau^*)`, shape (4,), tracking r0(t) of ``leg``.
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (12,)
+        Quadrotor state (r, v, ξ, ω).
+    leg : Leg
+        The leg whose centre is tracked.
+    gains : TrackerGains
+    quad : QuadrotorParams
+
+    Returns
+    -------
+    array, shape (4,)
+        Thrust (N) and body torques (N m).
+
+    Examples
+    --------
+    >>> from barrierplan.systems.quadrotor import hover_input, make_state
+    >>> q = QuadrotorParams.paper()
+    >>> u = track(0.0, make_state([1.0, 2, 3]), Leg.hold((1.0, 2, 3)), TrackerGains.default(), q)
+    >>> bool(jnp.allclose(u, hover_input(q)))
+    True
+    """
+    r, v, xi, om = x[0:3], x[3:6], x[6:9], x[9:12]
+    r0, v0, a0 = reference_derivatives(leg, t)
+    m = quad.mass
+    J = jnp.asarray(quad.inertia)
+    F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + jnp.array([0.0, 0.0, m * quad.gravity])
+    R = rotation(xi)
+    fz = F @ R[:, 2]
+    b3 = F / jnp.linalg.norm(F)
+    b1d = jnp.array([jnp.cos(gains.yaw), jnp.sin(gains.yaw), 0.0])
+    b2 = jnp.cross(b3, b1d)
+    b2 = b2 / jnp.linalg.norm(b2)
+    Rd = jnp.stack([jnp.cross(b2, b3), b2, b3], axis=1)
+    eR = 0.5 * _vee(Rd.T @ R - R.T @ Rd)
+    tau = -gains.kR * eR - gains.kOmega * om + jnp.cross(om, J * om)
+    return jnp.concatenate([fz[None], tau])

@@ -1,0 +1,295 @@
+r"""Bounded wind-force profiles and the disturbance set D (Section IV).
+
+Every profile is a frozen dataclass registered as a pytree with ``force(t, lgd_h1=None)``
+returning a world-frame force in N, shape (3,). :class:`WindModel` sums its profiles and clips
+each component to the box :math:`D = \{d : |d_i| \le d_{max}\}` that the robust barrier
+condition guards against, so the applied force is always inside D.
+
+:class:`WorstCase` is the adversary the barrier is designed against: at each instant it picks
+the vertex of its box that minimises :math:`\mathcal{L}h_1`, i.e.
+:math:`d_i = -a\,\mathrm{sign}(L_{g_d} h_{1,i})`; it needs :math:`L_{g_d}h_1` from the loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from barrierplan._jax import jnp
+from barrierplan.errors import ScenarioError
+from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan.systems._validate import (
+    finite_array,
+    finite_scalar,
+    is_concrete,
+    nonnegative,
+    positive,
+)
+
+_KEY = "disturbance.wind"
+
+
+def _unit_direction(key, direction):
+    d = finite_array(f"{key}.direction", direction, (3,))
+    n = float(np.linalg.norm(d))
+    if n == 0.0:
+        raise ScenarioError(f"{key}.direction: must be non-zero, got {d.tolist()}")
+    out = d / n
+    out.setflags(write=False)
+    return out
+
+
+def _smootherstep(s):
+    """C^2 ramp 0 -> 1 on [0, 1] (6s^5 - 15s^4 + 10s^3), clipped outside."""
+    s = jnp.clip(s, 0.0, 1.0)
+    return s * s * s * (s * (6.0 * s - 15.0) + 10.0)
+
+
+@pytree_dataclass
+class ConstantWind:
+    """A constant force ``amplitude * direction / |direction|`` (N).
+
+    Examples
+    --------
+    >>> ConstantWind(direction=(0, 2.0, 0), amplitude=3.0).force(0.0).tolist()
+    [0.0, 3.0, 0.0]
+    """
+
+    direction: object
+    amplitude: float
+
+    def __post_init__(self):
+        if is_concrete(self.direction, self.amplitude):
+            object.__setattr__(self, "direction", _unit_direction(_KEY, self.direction))
+            object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
+
+    def force(self, t, lgd_h1=None):
+        """Return the force at time t (s), shape (3,)."""
+        return jnp.asarray(self.amplitude) * jnp.asarray(self.direction) + 0.0 * t
+
+
+@pytree_dataclass
+class Gust:
+    r"""A gust: zero, a C² rise over ``rise`` s from ``start``, full amplitude, a fall ending at ``end``.
+
+    Full amplitude on [start + rise, end - rise]; zero outside [start, end]. The ramp is the
+    quintic smootherstep, so the force is C² in t.
+
+    Parameters
+    ----------
+    start, end : float
+        s, start < end.
+    direction : array_like, shape (3,)
+        Direction the force pushes (normalised); "from the east" is (-1, 0, 0).
+    amplitude : float
+        N, >= 0.
+    rise : float
+        s, 0 <= 2 rise <= end - start (0 gives a step).
+
+    Examples
+    --------
+    >>> g = Gust.paper()
+    >>> [float(g.force(t)[0]) for t in (59.0, 70.0, 81.0)]
+    [0.0, -30.0, 0.0]
+    """
+
+    start: float
+    end: float
+    direction: object
+    amplitude: float
+    rise: float
+
+    def __post_init__(self):
+        if not is_concrete(self.start, self.end, self.direction, self.amplitude, self.rise):
+            return
+        start = finite_scalar(f"{_KEY}.start", self.start)
+        end = finite_scalar(f"{_KEY}.end", self.end)
+        rise = nonnegative(f"{_KEY}.rise", self.rise)
+        if not end > start:
+            raise ScenarioError(f"{_KEY}.end: must be after start {start}, got {end}")
+        if 2.0 * rise > end - start:
+            raise ScenarioError(
+                f"{_KEY}.rise: rise and fall ({2 * rise} s) must fit in [start, end] "
+                f"({end - start} s); shorten rise"
+            )
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "end", end)
+        object.__setattr__(self, "rise", rise)
+        object.__setattr__(self, "direction", _unit_direction(_KEY, self.direction))
+        object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
+
+    @classmethod
+    def paper(cls) -> Gust:
+        """The built-in scenario's gust: 30 N from the east between t = 60 and 80 s, 2 s ramps."""
+        return cls(start=60.0, end=80.0, direction=(-1.0, 0.0, 0.0), amplitude=30.0, rise=2.0)
+
+    def envelope(self, t):
+        """Return the gust's scale in [0, 1] at time t."""
+        rise = jnp.maximum(self.rise, 1e-12)
+        up = _smootherstep((t - self.start) / rise)
+        down = _smootherstep((self.end - t) / rise)
+        return jnp.minimum(up, down)
+
+    def force(self, t, lgd_h1=None):
+        """Return the force at time t (s), shape (3,)."""
+        return self.envelope(t) * self.amplitude * jnp.asarray(self.direction)
+
+
+@pytree_dataclass
+class SinusoidWind:
+    """``amplitude * direction * sin(2 pi t / period + phase)`` (N).
+
+    Examples
+    --------
+    >>> w = SinusoidWind(direction=(1, 0, 0), amplitude=2.0, period=4.0, phase=0.0)
+    >>> round(float(w.force(1.0)[0]), 12)
+    2.0
+    """
+
+    direction: object
+    amplitude: float
+    period: float
+    phase: float
+
+    def __post_init__(self):
+        if not is_concrete(self.direction, self.amplitude, self.period, self.phase):
+            return
+        object.__setattr__(self, "direction", _unit_direction(_KEY, self.direction))
+        object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
+        object.__setattr__(self, "period", positive(f"{_KEY}.period", self.period))
+        object.__setattr__(self, "phase", finite_scalar(f"{_KEY}.phase", self.phase))
+
+    def force(self, t, lgd_h1=None):
+        """Return the force at time t (s), shape (3,)."""
+        s = jnp.sin(2.0 * math.pi * t / self.period + self.phase)
+        return self.amplitude * s * jnp.asarray(self.direction)
+
+
+_TURBULENCE_MODES = 16
+
+
+@pytree_dataclass
+class Turbulence:
+    r"""Seeded, smooth, bounded turbulence: per axis a sum of random-phase sinusoids.
+
+    :math:`d_i(t) = a \sum_k w_k \sin(\Omega_{ik} t + \varphi_{ik})` with
+    :math:`\sum_k w_k = 1`, so :math:`|d_i| \le a` always; the angular frequencies are drawn
+    log-uniformly in :math:`[0.2, 5] / \tau_c` (a band around the correlation time
+    :math:`\tau_c`), the weights fall off as :math:`\Omega^{-5/6}` (a von Kármán-like slope).
+    The same seed gives the same wind.
+
+    Examples
+    --------
+    >>> w = Turbulence(amplitude=5.0, correlation_time=2.0, seed=3)
+    >>> bool(abs(w.force(1.0)).max() <= 5.0)
+    True
+    """
+
+    amplitude: float
+    correlation_time: float
+    seed: int
+    omegas: object = None
+    phases: object = None
+    weights: object = None
+
+    def __post_init__(self):
+        if not is_concrete(self.amplitude, self.correlation_time, self.seed):
+            return
+        amp = nonnegative(f"{_KEY}.amplitude", self.amplitude)
+        tau = positive(f"{_KEY}.correlation_time", self.correlation_time)
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or int(self.seed) < 0:
+            raise ScenarioError(f"{_KEY}.seed: expected a non-negative integer, got {self.seed!r}")
+        rng = np.random.default_rng(int(self.seed))
+        omegas = np.exp(rng.uniform(np.log(0.2), np.log(5.0), (3, _TURBULENCE_MODES))) / tau
+        phases = rng.uniform(0.0, 2.0 * np.pi, (3, _TURBULENCE_MODES))
+        weights = omegas ** (-5.0 / 6.0)
+        weights = weights / weights.sum(axis=1, keepdims=True)
+        object.__setattr__(self, "amplitude", amp)
+        object.__setattr__(self, "correlation_time", tau)
+        object.__setattr__(self, "seed", np.int64(int(self.seed)))
+        object.__setattr__(self, "omegas", omegas)
+        object.__setattr__(self, "phases", phases)
+        object.__setattr__(self, "weights", weights)
+
+    def force(self, t, lgd_h1=None):
+        """Return the force at time t (s), shape (3,)."""
+        s = jnp.sin(jnp.asarray(self.omegas) * t + jnp.asarray(self.phases))
+        return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
+
+
+@pytree_dataclass
+class WorstCase:
+    r"""The adversary: :math:`d_i = -a\,\mathrm{sign}(L_{g_d}h_{1,i})`, the d in the box of half-width a minimising :math:`\mathcal{L}h_1`.
+
+    Examples
+    --------
+    >>> WorstCase(amplitude=30.0).force(0.0, jnp.array([1.0, -2.0, 0.0])).tolist()
+    [-30.0, 30.0, -0.0]
+    """
+
+    amplitude: float
+
+    def __post_init__(self):
+        if is_concrete(self.amplitude):
+            object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
+
+    def force(self, t, lgd_h1=None):
+        """Return the worst force for the barrier gradient ``lgd_h1`` (shape (3,))."""
+        if lgd_h1 is None:
+            raise TypeError("WorstCase.force needs lgd_h1, the barrier's L_gd h1 from the loop")
+        return -self.amplitude * jnp.sign(jnp.asarray(lgd_h1))
+
+
+Profile = ConstantWind | Gust | SinusoidWind | Turbulence | WorstCase
+
+
+@pytree_dataclass
+class WindModel:
+    r"""The applied wind: the sum of ``profiles``, clipped componentwise to D = {|d_i| <= bound}.
+
+    Parameters
+    ----------
+    profiles : tuple
+        Profiles (any of this module's classes); may be empty (no wind).
+    bound : float
+        d_max in N (> 0): the box D the robust barrier condition assumes (``disturbance.bound``).
+
+    Examples
+    --------
+    >>> w = WindModel(profiles=(ConstantWind((1, 0, 0), 20.0), ConstantWind((1, 0, 0), 20.0)), bound=30.0)
+    >>> w.force(0.0, jnp.zeros(3)).tolist()
+    [30.0, 0.0, 0.0]
+    """
+
+    profiles: tuple
+    bound: float
+
+    def __post_init__(self):
+        profiles = tuple(self.profiles)
+        for i, prof in enumerate(profiles):
+            if not isinstance(prof, ConstantWind | Gust | SinusoidWind | Turbulence | WorstCase):
+                raise ScenarioError(
+                    f"{_KEY}[{i}]: expected a wind profile (constant, gust, sinusoid, "
+                    f"turbulence, worst_case), got {type(prof).__name__}"
+                )
+        object.__setattr__(self, "profiles", profiles)
+        if is_concrete(self.bound):
+            object.__setattr__(self, "bound", positive("disturbance.bound", self.bound))
+
+    @classmethod
+    def calm(cls, bound: float) -> WindModel:
+        """No wind, with the assumed bound ``bound`` (N)."""
+        return cls(profiles=(), bound=bound)
+
+    def force(self, t, lgd_h1):
+        """Return the applied force at time t (s) given the loop's L_gd h1, shape (3,), in D."""
+        total = jnp.zeros(3) + 0.0 * t
+        for prof in self.profiles:
+            total = total + prof.force(t, lgd_h1)
+        return jnp.clip(total, -self.bound, self.bound)
+
+    @property
+    def has_worst_case(self) -> bool:
+        """True when a profile needs the loop's L_gd h1 (a :class:`WorstCase`)."""
+        return any(isinstance(p, WorstCase) for p in self.profiles)

@@ -1,0 +1,201 @@
+r"""The 12-state quadrotor of eq. (12), written control- and disturbance-affine.
+
+State :math:`x = (r, v, \xi, \omega) \in \mathbb{R}^{12}`: position r (m, world frame, z up),
+velocity v (m/s, world), Euler angles :math:`\xi = (\phi, \theta, \psi)` (rad; roll, pitch,
+yaw with :math:`R(\xi) = R_z(\psi) R_y(\theta) R_x(\phi)`, body to world) and body angular
+rates :math:`\omega` (rad/s, body frame). Input :math:`u = (f_z, \tau)`: collective thrust
+(N, along the body z axis) and body torques (N m). Disturbance d: a force (N, world frame).
+
+.. math::
+    m \ddot r = -m g e_3 + f_z R(\xi) e_3 + d, \quad
+    \dot\xi = T(\xi)\omega, \quad J\dot\omega = \tau - \omega \times J\omega ,
+
+i.e. :math:`\dot x = f(x) + g_u(x) u + g_d(x) d` with :func:`drift`, :func:`input_matrix`
+and :func:`disturbance_matrix`. All functions are pure JAX functions of one state; batch
+them with ``jax.vmap``.
+"""
+
+from __future__ import annotations
+
+from barrierplan._jax import jnp
+from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan.systems._validate import finite_array, is_concrete, positive
+
+STATE_DIM = 12
+INPUT_DIM = 4
+DISTURBANCE_DIM = 3
+
+E3 = (0.0, 0.0, 1.0)
+
+
+@pytree_dataclass
+class QuadrotorParams:
+    """Physical parameters of eq. (12) (Table I for :meth:`paper`).
+
+    Parameters
+    ----------
+    mass : float
+        m, kg (> 0).
+    inertia : array_like, shape (3,)
+        Diagonal of J, kg m^2 (> 0), body frame.
+    gravity : float
+        g, m/s^2 (> 0).
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A value is not finite or not positive (the message names the ``vehicle.*`` key).
+
+    Examples
+    --------
+    >>> p = QuadrotorParams.paper()
+    >>> float(p.mass), p.inertia.tolist(), float(p.gravity)
+    (5.0, [0.01, 0.01, 0.01], 9.81)
+    """
+
+    mass: float
+    inertia: object
+    gravity: float
+
+    def __post_init__(self):
+        if not is_concrete(self.mass, self.inertia, self.gravity):
+            return
+        object.__setattr__(self, "mass", positive("vehicle.mass", self.mass))
+        inertia = finite_array("vehicle.inertia", self.inertia, (3,))
+        if not (inertia > 0).all():
+            from barrierplan.errors import ScenarioError
+
+            raise ScenarioError(
+                f"vehicle.inertia: every entry must be > 0, got {inertia.tolist()}"
+            )
+        object.__setattr__(self, "inertia", inertia)
+        object.__setattr__(self, "gravity", positive("vehicle.gravity", self.gravity))
+
+    @classmethod
+    def paper(cls) -> QuadrotorParams:
+        """Table I: m = 5 kg, J = 0.01 I kg m^2, g = 9.81 m/s^2."""
+        return cls(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81)
+
+
+def rotation(euler):
+    r"""Return :math:`R(\xi) = R_z(\psi) R_y(\theta) R_x(\phi)` (body to world), shape (3, 3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.allclose(rotation(jnp.array([0.0, 0.0, np.pi / 2])) @ jnp.array([1.0, 0, 0]), [0, 1, 0])
+    True
+    """
+    phi, theta, psi = euler[0], euler[1], euler[2]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct, st = jnp.cos(theta), jnp.sin(theta)
+    cp, sp = jnp.cos(psi), jnp.sin(psi)
+    return jnp.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
+
+
+def thrust_axis(euler):
+    r"""Return the body z axis in the world frame, :math:`R(\xi) e_3`, shape (3,)."""
+    phi, theta, psi = euler[0], euler[1], euler[2]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct, st = jnp.cos(theta), jnp.sin(theta)
+    cp, sp = jnp.cos(psi), jnp.sin(psi)
+    return jnp.array([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
+
+
+def euler_rate_matrix(euler):
+    r"""Return :math:`T(\xi)` with :math:`\dot\xi = T(\xi)\omega` (body rates), shape (3, 3).
+
+    Singular at :math:`\theta = \pm\pi/2` (gimbal lock), as every Euler-angle chart is.
+    """
+    phi, theta = euler[0], euler[1]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct, tt = jnp.cos(theta), jnp.tan(theta)
+    return jnp.array(
+        [
+            [1.0, sf * tt, cf * tt],
+            [0.0, cf, -sf],
+            [0.0, sf / ct, cf / ct],
+        ]
+    )
+
+
+def split_state(x):
+    """Return ``(r, v, xi, omega)``, each shape (3,), of a state of shape (12,)."""
+    return x[0:3], x[3:6], x[6:9], x[9:12]
+
+
+def drift(x, p: QuadrotorParams):
+    r"""Return f(x) of eq. (12), shape (12,): :math:`(v, -g e_3, T(\xi)\omega, -J^{-1}(\omega\times J\omega))`."""
+    _, v, xi, om = split_state(x)
+    J = jnp.asarray(p.inertia)
+    acc = jnp.array([0.0, 0.0, -1.0]) * p.gravity
+    xidot = euler_rate_matrix(xi) @ om
+    omdot = -jnp.cross(om, J * om) / J
+    return jnp.concatenate([v, acc, xidot, omdot])
+
+
+def input_matrix(x, p: QuadrotorParams):
+    r"""Return :math:`g_u(x)`, shape (12, 4), for u = (f_z, tau_1, tau_2, tau_3)."""
+    xi = x[6:9]
+    J = jnp.asarray(p.inertia)
+    g = jnp.zeros((STATE_DIM, INPUT_DIM), dtype=x.dtype)
+    g = g.at[3:6, 0].set(thrust_axis(xi) / p.mass)
+    g = g.at[9:12, 1:4].set(jnp.diag(1.0 / J))
+    return g
+
+
+def disturbance_matrix(x, p: QuadrotorParams):
+    r"""Return :math:`g_d(x)`, shape (12, 3): a world-frame force d enters :math:`\dot v` as d / m."""
+    g = jnp.zeros((STATE_DIM, DISTURBANCE_DIM), dtype=x.dtype)
+    return g.at[3:6, :].set(jnp.eye(3) / p.mass)
+
+
+def dynamics(x, u, d, p: QuadrotorParams):
+    r"""Return :math:`\dot x = f(x) + g_u(x) u + g_d(x) d`, shape (12,).
+
+    Written out directly (not through the matrices) because it is the simulator's hot path;
+    a test checks it against the affine form.
+
+    Examples
+    --------
+    >>> p = QuadrotorParams.paper()
+    >>> x = jnp.zeros(12)
+    >>> bool(jnp.abs(dynamics(x, hover_input(p), jnp.zeros(3), p)).max() < 1e-12)
+    True
+    """
+    _, v, xi, om = split_state(x)
+    J = jnp.asarray(p.inertia)
+    acc = (u[0] * thrust_axis(xi) + d) / p.mass - jnp.array([0.0, 0.0, 1.0]) * p.gravity
+    xidot = euler_rate_matrix(xi) @ om
+    omdot = (u[1:4] - jnp.cross(om, J * om)) / J
+    return jnp.concatenate([v, acc, xidot, omdot])
+
+
+def hover_input(p: QuadrotorParams):
+    """Return the input that holds a level hover, (m g, 0, 0, 0), shape (4,)."""
+    return jnp.array([p.mass * p.gravity, 0.0, 0.0, 0.0])
+
+
+def make_state(position, velocity=(0.0, 0.0, 0.0), euler=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0)):
+    """Assemble a state of shape (12,) from its four parts."""
+    return jnp.concatenate(
+        [jnp.asarray(position, float), jnp.asarray(velocity, float),
+         jnp.asarray(euler, float), jnp.asarray(omega, float)]
+    )
+
+
+class Quadrotor:
+    """The quadrotor as a control-affine system (drift, g_u, g_d) for :mod:`barrierplan.barriers`."""
+
+    state_dim = STATE_DIM
+    input_dim = INPUT_DIM
+    disturbance_dim = DISTURBANCE_DIM
+    drift = staticmethod(drift)
+    input_matrix = staticmethod(input_matrix)
+    disturbance_matrix = staticmethod(disturbance_matrix)
