@@ -61,3 +61,364 @@ class AbstractAutomaton(ABC):
     @abstractmethod
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
         """Return the edges leaving ``state`` on ``letter`` (restricted to ``aps``)."""
+
+
+# ----------------------------------------------------------------------------------------
+# Concrete automata and the algorithms every consumer needs (exploration, emptiness, lassos).
+
+
+def all_letters(aps) -> tuple[frozenset[str], ...]:
+    """Return the 2^|aps| letters over ``aps``, in bit-mask order (bit i = ``aps[i]``)."""
+    aps = tuple(aps)
+    if len(aps) > 16:
+        from barrierplan.errors import SpecError
+
+        raise SpecError(
+            f"{len(aps)} propositions give 2^{len(aps)} letters, too many to enumerate; "
+            "pass the letters the system can actually show"
+        )
+    return tuple(
+        frozenset(a for i, a in enumerate(aps) if m >> i & 1) for m in range(1 << len(aps))
+    )
+
+
+class ExplicitAutomaton(AbstractAutomaton):
+    """A finite automaton whose edges are stored for a fixed set of letters.
+
+    Parameters
+    ----------
+    aps : tuple of str
+    initial : tuple of int
+    acceptance : Acceptance
+    edges : list of dict
+        ``edges[q][letter]`` is the tuple of edges leaving ``q`` on ``letter`` (a frozenset
+        over ``aps``); every state has an entry for every letter of ``letters``.
+    letters : tuple of frozenset
+        The alphabet the automaton was built over (projected to ``aps``).
+    names : list of str, optional
+        A human-readable description of each state (for DOT/HOA output).
+    """
+
+    def __init__(self, aps, initial, acceptance, edges, letters, names=None):
+        self.aps = tuple(aps)
+        self.initial = tuple(initial)
+        self.acceptance = acceptance
+        self.edges = edges
+        self.letters = tuple(letters)
+        self.names = names
+        self._apset = frozenset(self.aps)
+        self.is_deterministic = len(self.initial) == 1 and all(
+            len(es) == 1 for row in edges for es in row.values()
+        ) and all(len(row) == len(self.letters) for row in edges)
+
+    @property
+    def num_states(self) -> int:
+        return len(self.edges)
+
+    @property
+    def num_edges(self) -> int:
+        """Edges counted as (source, target, marks) triples, letters merged."""
+        return sum(len({e for es in row.values() for e in es}) for row in self.edges)
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        key = letter & self._apset if not letter <= self._apset else frozenset(letter)
+        row = self.edges[state]
+        got = row.get(key)
+        if got is None:
+            if key not in set(self.letters):
+                from barrierplan.errors import SpecError
+
+                raise SpecError(
+                    f"letter {sorted(key)} is outside the alphabet this automaton was built "
+                    f"over ({len(self.letters)} letters); pass it in `letters`"
+                )
+            return ()
+        return got
+
+
+def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> ExplicitAutomaton:
+    """Explore the states of ``aut`` reachable over ``letters`` (default: all of 2^aps).
+
+    Returns
+    -------
+    ExplicitAutomaton
+        States renumbered in breadth-first order from the initial states.
+    """
+    from barrierplan.errors import SpecError
+
+    apset = frozenset(aut.aps)
+    if letters is None:
+        alphabet = all_letters(aut.aps)
+    else:
+        alphabet = tuple(dict.fromkeys(frozenset(x) & apset for x in letters))
+    ids: dict[int, int] = {}
+    order: list[int] = []
+    for q in aut.initial:
+        if q not in ids:
+            ids[q] = len(order)
+            order.append(q)
+    edges: list[dict] = []
+    k = 0
+    while k < len(order):
+        q = order[k]
+        k += 1
+        row = {}
+        for letter in alphabet:
+            out = []
+            for e in aut.successors(q, letter):
+                t = ids.get(e.target)
+                if t is None:
+                    t = ids[e.target] = len(order)
+                    order.append(e.target)
+                    if len(order) > max_states:
+                        raise SpecError(
+                            f"the automaton has more than {max_states} states; simplify the "
+                            "formula or restrict the letters"
+                        )
+                out.append(Edge(t, e.marks))
+            row[letter] = tuple(sorted(set(out)))
+        edges.append(row)
+    names = None
+    label = getattr(aut, "state_label", None)
+    if label is not None:
+        names = [label(q) for q in order]
+    return ExplicitAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, alphabet, names)
+
+
+def _sccs(nodes, succ):
+    """Tarjan's algorithm, iterative; ``succ(v)`` yields successor nodes. Returns a list of lists."""
+    index: dict = {}
+    low: dict = {}
+    on: set = set()
+    stack: list = []
+    out: list = []
+    counter = 0
+    for root in nodes:
+        if root in index:
+            continue
+        work = [(root, iter(succ(root)))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            advanced = False
+            for w in it:
+                if w not in index:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(succ(w))))
+                    advanced = True
+                    break
+                if w in on:
+                    low[v] = min(low[v], index[w])
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                out.append(comp)
+    return out
+
+
+def has_accepting_cycle(nodes, edges_of, acceptance: Acceptance) -> bool:
+    """Decide whether the graph has a cycle satisfying ``acceptance``.
+
+    Parameters
+    ----------
+    nodes : iterable
+        The nodes to consider (edges leaving this set are ignored).
+    edges_of : callable
+        ``edges_of(v)`` returns ``(target, marks)`` pairs.
+    """
+    nodes = list(nodes)
+    allowed = set(nodes)
+    k = acceptance.count
+
+    def succ(v):
+        return [t for t, _ in edges_of(v) if t in allowed]
+
+    for comp in _sccs(nodes, succ):
+        cs = set(comp)
+        inner = [(v, t, m) for v in comp for t, m in edges_of(v) if t in cs]
+        if not inner:
+            continue
+        if acceptance.kind is AcceptanceKind.GENERALIZED_BUCHI:
+            seen = set()
+            for _, _, m in inner:
+                seen |= m
+            if len(seen & set(range(k))) == k:
+                return True
+        elif acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
+            if _parity_cycle(comp, inner):
+                return True
+        else:
+            raise ValueError(f"unknown acceptance {acceptance}")
+    return False
+
+
+def _parity_cycle(comp, inner) -> bool:
+    """A cycle inside an SCC whose least priority is even (Emerson–Lei style recursion)."""
+    least = min(min(m) for _, _, m in inner)
+    if least % 2 == 0:
+        return True
+    rest = [(v, t, m) for v, t, m in inner if min(m) != least]
+    if not rest:
+        return False
+    adj: dict = {}
+    for v, t, m in rest:
+        adj.setdefault(v, []).append((t, m))
+    sub_nodes = list({v for v, _, _ in rest} | {t for _, t, _ in rest})
+    for sub in _sccs(sub_nodes, lambda v: [t for t, _ in adj.get(v, ())]):
+        ss = set(sub)
+        sub_inner = [(v, t, m) for v in sub for t, m in adj.get(v, ()) if t in ss]
+        if sub_inner and _parity_cycle(sub, sub_inner):
+            return True
+    return False
+
+
+def accepts_lasso(aut: AbstractAutomaton, prefix, loop) -> bool:
+    """Decide whether ``aut`` accepts the lasso word ``prefix · loop^ω``.
+
+    The product of the automaton with the lasso (positions of ``prefix + loop``, the last
+    looping back to the first of ``loop``) is explored from the initial states; the word is
+    accepted iff some reachable cycle satisfies the acceptance condition.
+    """
+    letters = [frozenset(x) for x in prefix] + [frozenset(x) for x in loop]
+    n, total = len(prefix), len(letters)
+    if len(loop) == 0:
+        raise ValueError("loop must be non-empty")
+
+    def nxt(i):
+        return i + 1 if i + 1 < total else n
+
+    cache: dict = {}
+
+    def edges_of(v):
+        got = cache.get(v)
+        if got is None:
+            q, i = v
+            j = nxt(i)
+            got = [((e.target, j), e.marks) for e in aut.successors(q, letters[i])]
+            cache[v] = got
+        return got
+
+    seen = set()
+    todo = [(q, 0) for q in aut.initial]
+    while todo:
+        v = todo.pop()
+        if v in seen:
+            continue
+        seen.add(v)
+        for t, _ in edges_of(v):
+            if t not in seen:
+                todo.append(t)
+    return has_accepting_cycle([v for v in seen if v[1] >= n], edges_of, aut.acceptance)
+
+
+def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -> bool:
+    """Decide whether two generalized Büchi automata accept no common word.
+
+    ``letters`` defaults to all letters over the union of both alphabets.
+    """
+    for x in (a, b):
+        if x.acceptance.kind is not AcceptanceKind.GENERALIZED_BUCHI:
+            raise ValueError("product_is_empty needs generalized Büchi automata")
+    aps = tuple(sorted(set(a.aps) | set(b.aps)))
+    alphabet = all_letters(aps) if letters is None else tuple(frozenset(x) for x in letters)
+    ka = a.acceptance.count
+    acc = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, ka + b.acceptance.count)
+    cache: dict = {}
+
+    def edges_of(v):
+        got = cache.get(v)
+        if got is None:
+            p, q = v
+            got = []
+            for letter in alphabet:
+                for e in a.successors(p, letter):
+                    for f in b.successors(q, letter):
+                        got.append(((e.target, f.target), e.marks | frozenset(ka + i for i in f.marks)))
+            cache[v] = got
+        return got
+
+    seen = set()
+    todo = [(p, q) for p in a.initial for q in b.initial]
+    while todo:
+        v = todo.pop()
+        if v in seen:
+            continue
+        seen.add(v)
+        for t, _ in edges_of(v):
+            if t not in seen:
+                todo.append(t)
+    return not has_accepting_cycle(list(seen), edges_of, acc)
+
+
+def live_states(aut: ExplicitAutomaton) -> frozenset[int]:
+    """States of an explicit automaton from which some word is accepted (non-empty language)."""
+
+    def edges_of(v):
+        return [(e.target, e.marks) for es in aut.edges[v].values() for e in es]
+
+    nodes = range(aut.num_states)
+    good: set = set()
+    succ_map = {v: {t for t, _ in edges_of(v)} for v in nodes}
+    for comp in _sccs(list(nodes), lambda v: succ_map[v]):
+        if has_accepting_cycle(comp, edges_of, aut.acceptance):
+            good.update(comp)
+    # backward closure: states that reach an accepting SCC
+    pred: dict = {v: set() for v in nodes}
+    for v in nodes:
+        for t in succ_map[v]:
+            pred[t].add(v)
+    todo = list(good)
+    while todo:
+        v = todo.pop()
+        for u in pred[v]:
+            if u not in good:
+                good.add(u)
+                todo.append(u)
+    return frozenset(good)
+
+
+def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """Remove the states with empty language (and edges into them); keep the initial states."""
+    live = live_states(aut)
+    keep = sorted(live | set(aut.initial))
+    # renumber in BFS order from the initial states over live states
+    order: list[int] = []
+    ids: dict[int, int] = {}
+    for q in aut.initial:
+        if q not in ids:
+            ids[q] = len(order)
+            order.append(q)
+    k = 0
+    while k < len(order):
+        q = order[k]
+        k += 1
+        for es in aut.edges[q].values():
+            for e in es:
+                if e.target in live and e.target not in ids:
+                    ids[e.target] = len(order)
+                    order.append(e.target)
+    del keep
+    edges = []
+    for q in order:
+        row = {}
+        for letter, es in aut.edges[q].items():
+            row[letter] = tuple(Edge(ids[e.target], e.marks) for e in es if e.target in live)
+        edges.append(row)
+    names = [aut.names[q] for q in order] if aut.names else None
+    return ExplicitAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, aut.letters, names)

@@ -1,0 +1,305 @@
+r"""LTL\X → transition-based generalized Büchi automaton (TGBA), built lazily per letter.
+
+The construction is the on-the-fly tableau of Gerth–Peled–Vardi–Wolper with transition-based
+acceptance as in Couvreur's and LTL2BA's translators:
+
+- a state is a set of formulas in negation normal form (read as their conjunction);
+- on a letter, every formula unfolds one step (``φ U ψ ≡ ψ ∨ (φ ∧ X(φ U ψ))``,
+  ``φ R ψ ≡ ψ ∧ (φ ∨ X(φ R ψ))``, ``F``, ``G``, ``W``, ``M`` likewise), giving alternatives
+  ``(next obligations, postponed eventualities)``;
+- there is one acceptance set per eventuality (``U``, ``F``, ``M`` subformula); an edge is in
+  set *i* unless it postponed eventuality *i* (Couvreur's "promises").
+
+Reductions, all language-preserving: the formula is simplified first
+(:func:`~barrierplan.spec.simplify.simplify`); alternatives dominated by another one (fewer
+obligations and fewer postponements) are dropped; a next state drops every formula implied by
+another member (``G F t`` implies ``F t``, which is what makes ``G !o & GF t1 & ... & GF tk``
+a one-state deterministic automaton) and is discarded if two members contradict each other;
+parallel edges to the same state merge their marks; an edge to a state ``T2`` is dropped when
+another edge on the same letter reaches ``T1 ⊆ T2`` with at least the same marks.
+
+Letters are examined only when ``successors`` is asked for them, so a product with a
+transition system touches only the label sets that system can show.
+"""
+
+from __future__ import annotations
+
+from barrierplan.errors import SpecError
+
+from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from .simplify import implies, simplify
+from .syntax import (
+    FALSE,
+    And,
+    FalseConst,
+    Finally,
+    Formula,
+    Globally,
+    Not,
+    Or,
+    Prop,
+    Release,
+    StrongRelease,
+    TrueConst,
+    Until,
+    WeakUntil,
+    nnf,
+    subformulas,
+)
+
+__all__ = ["translate", "TableauAutomaton"]
+
+_EMPTY = frozenset()
+
+
+def _antichain(alts):
+    """Keep the alternatives not dominated by another (subset obligations and promises)."""
+    if len(alts) <= 1:
+        return alts
+    alts = sorted(set(alts), key=lambda a: (len(a[0]), a[1].bit_count()))
+    kept: list = []
+    for n, p in alts:
+        if any(p2 & ~p == 0 and n2 <= n for n2, p2 in kept):
+            continue
+        kept.append((n, p))
+    return kept
+
+
+def _product(xs, ys):
+    if not xs or not ys:
+        return []
+    if len(xs) == 1 and not xs[0][0] and not xs[0][1]:
+        return ys
+    if len(ys) == 1 and not ys[0][0] and not ys[0][1]:
+        return xs
+    return _antichain([(n1 | n2, p1 | p2) for n1, p1 in xs for n2, p2 in ys])
+
+
+class TableauAutomaton(AbstractAutomaton):
+    """The TGBA of an LTL\\X formula (see the module docstring); states are explored lazily.
+
+    Attributes
+    ----------
+    formula : Formula
+        The formula as given.
+    simplified : Formula
+        The simplified negation normal form actually translated.
+    eventualities : tuple of Formula
+        Acceptance set *i* belongs to ``eventualities[i]``.
+    """
+
+    def __init__(self, formula: Formula, aps=None):
+        if not isinstance(formula, Formula):
+            raise TypeError(f"translate() expects a Formula, got {type(formula).__name__}")
+        self.formula = formula
+        self.simplified = simplify(formula)
+        names = set(formula.props) if aps is None else set(aps)
+        if not self.simplified.props <= names:
+            missing = sorted(self.simplified.props - names)
+            raise SpecError(f"propositions {missing} are used by the formula but not in aps")
+        self.aps = tuple(sorted(names))
+        self._bit = {a: 1 << i for i, a in enumerate(self.aps)}
+        ev = [g for g in subformulas(self.simplified) if isinstance(g, (Until, Finally, StrongRelease))]
+        self.eventualities = tuple(ev)
+        self._ev_bit = {g: 1 << i for i, g in enumerate(ev)}
+        self._all_marks = (1 << len(ev)) - 1
+        self.acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, len(ev))
+        self._mask_of: dict[Formula, int] = {}
+        self._neg: dict[Formula, Formula] = {}
+        self._expand_cache: dict = {}
+        self._succ_cache: dict = {}
+        self._reduce_cache: dict = {}
+        self._states: list[frozenset] = []
+        self._index: dict[frozenset, int] = {}
+        f = self.simplified
+        init = frozenset(f.operands) if isinstance(f, And) else frozenset((f,))
+        start = self._reduce(init)
+        self.initial = (self._state_id(frozenset((FALSE,)) if start is None else start),)
+        self.is_deterministic = False  # not known without exploring; see `explore`
+
+    # -- states ----------------------------------------------------------------
+    @property
+    def num_states_discovered(self) -> int:
+        return len(self._states)
+
+    def state_formulas(self, state: int) -> frozenset:
+        """The obligations (a set of NNF formulas, read as a conjunction) of ``state``."""
+        return self._states[state]
+
+    def _state_id(self, s: frozenset) -> int:
+        i = self._index.get(s)
+        if i is None:
+            i = len(self._states)
+            self._index[s] = i
+            self._states.append(s)
+        return i
+
+    def _negation(self, f: Formula) -> Formula:
+        g = self._neg.get(f)
+        if g is None:
+            g = simplify(nnf(f, negated=True))
+            self._neg[f] = g
+        return g
+
+    def _reduce(self, n: frozenset):
+        """Drop members implied by others; None if two members contradict each other."""
+        got = self._reduce_cache.get(n, 0)
+        if got != 0:
+            return got
+        items = sorted((g for g in n if not isinstance(g, TrueConst)), key=lambda g: (-len(str(g)), str(g)))
+        kept = list(items)
+        for f in items:
+            if any(g is not f and implies(g, f) for g in kept):
+                kept.remove(f)
+        result: frozenset | None = frozenset(kept)
+        for i, f in enumerate(kept):
+            if isinstance(f, FalseConst):
+                result = None
+                break
+            for g in kept[i + 1 :]:
+                if implies(f, self._negation(g)):
+                    result = None
+                    break
+            if result is None:
+                break
+        self._reduce_cache[n] = result
+        return result
+
+    # -- one-step unfolding ----------------------------------------------------
+    def _mask(self, f: Formula) -> int:
+        m = self._mask_of.get(f)
+        if m is None:
+            m = 0
+            for a in f.props:
+                m |= self._bit[a]
+            self._mask_of[f] = m
+        return m
+
+    def _expand(self, f: Formula, m: int):
+        key = (f, m & self._mask(f))
+        got = self._expand_cache.get(key)
+        if got is not None:
+            return got
+        match f:
+            case TrueConst():
+                r = [(_EMPTY, 0)]
+            case FalseConst():
+                r = []
+            case Prop(name):
+                r = [(_EMPTY, 0)] if m & self._bit[name] else []
+            case Not(Prop(name)):
+                r = [] if m & self._bit[name] else [(_EMPTY, 0)]
+            case And(ops):
+                r = [(_EMPTY, 0)]
+                for o in ops:
+                    r = _product(r, self._expand(o, m))
+                    if not r:
+                        break
+            case Or(ops):
+                r = _antichain([alt for o in ops for alt in self._expand(o, m)])
+            case Until(a, b):
+                bit = self._ev_bit[f]
+                me = frozenset((f,))
+                r = _antichain(
+                    list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)]
+                )
+            case Finally(b):
+                r = _antichain(list(self._expand(b, m)) + [(frozenset((f,)), self._ev_bit[f])])
+            case StrongRelease(a, b):
+                # a M b ≡ b ∧ (a ∨ X(a M b)), least fixpoint: postponing is a promise
+                stay = list(self._expand(a, m)) + [(frozenset((f,)), self._ev_bit[f])]
+                r = _product(self._expand(b, m), _antichain(stay))
+            case Release(a, b):
+                stay = list(self._expand(a, m)) + [(frozenset((f,)), 0)]
+                r = _product(self._expand(b, m), _antichain(stay))
+            case Globally(b):
+                r = _product(self._expand(b, m), [(frozenset((f,)), 0)])
+            case WeakUntil(a, b):
+                me = frozenset((f,))
+                r = _antichain(list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)])
+            case _:
+                raise TypeError(f"not a formula in negation normal form: {f!r}")
+        r = tuple(r)
+        self._expand_cache[key] = r
+        return r
+
+    def letter_mask(self, letter) -> int:
+        """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored)."""
+        m = 0
+        bit = self._bit
+        for a in letter:
+            b = bit.get(a)
+            if b is not None:
+                m |= b
+        return m
+
+    def successors_mask(self, state: int, m: int) -> tuple[Edge, ...]:
+        """``successors`` for a letter given as a bit mask over ``aps``."""
+        key = (state, m)
+        got = self._succ_cache.get(key)
+        if got is not None:
+            return got
+        alts = [(_EMPTY, 0)]
+        for f in self._states[state]:
+            alts = _product(alts, self._expand(f, m))
+            if not alts:
+                break
+        promised: dict[frozenset, int] = {}
+        for n, p in alts:
+            t = self._reduce(n)
+            if t is None:
+                continue
+            # parallel edges to one state merge: their marks unite (promises intersect)
+            promised[t] = promised[t] & p if t in promised else p
+        targets = sorted(promised.items(), key=lambda kv: (len(kv[0]), kv[1].bit_count()))
+        kept: list = []
+        for t, p in targets:
+            if any(t2 <= t and p2 & ~p == 0 for t2, p2 in kept):
+                continue
+            kept.append((t, p))
+        full = self._all_marks
+        edges = []
+        for t, p in kept:
+            marks = full & ~p
+            edges.append(
+                Edge(self._state_id(t), frozenset(i for i in range(marks.bit_length()) if marks >> i & 1))
+            )
+        edges.sort()
+        out = tuple(edges)
+        self._succ_cache[key] = out
+        return out
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        if not 0 <= state < len(self._states):
+            raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
+        return self.successors_mask(state, self.letter_mask(letter))
+
+    def state_label(self, state: int) -> str:
+        from .syntax import to_string
+
+        s = self._states[state]
+        return " & ".join(sorted(to_string(g) for g in s)) if s else "true"
+
+
+def translate(f: Formula, aps=None) -> TableauAutomaton:
+    r"""Translate an LTL\\X formula into a transition-based generalized Büchi automaton.
+
+    Parameters
+    ----------
+    f : Formula
+    aps : iterable of str, optional
+        The alphabet's propositions (default: those of ``f``); a superset is allowed.
+
+    Returns
+    -------
+    TableauAutomaton
+        Accepts exactly the words satisfying ``f`` (paper, Section II-B); explored lazily.
+
+    Examples
+    --------
+    >>> from barrierplan.spec import parse
+    >>> a = translate(parse("G !o & GF t1 & GF t2"))
+    >>> a.acceptance.count, a.successors(a.initial[0], frozenset({"t1"}))
+    (2, (Edge(target=0, marks=frozenset({0})),))
+    """
+    return TableauAutomaton(f, aps)
