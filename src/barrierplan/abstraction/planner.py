@@ -18,6 +18,8 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from barrierplan.errors import SolverError
 
@@ -25,7 +27,15 @@ from .planning_relation import Abstraction, LegTable, build_abstraction, certify
 from .regions import Box, Region, center_box
 from .roadmap import Roadmap, build_roadmap
 
-__all__ = ["PlanResult", "PlanStats", "PlannerBudget", "plan", "is_realizable", "diagnose"]
+__all__ = [
+    "PlanResult",
+    "PlanStats",
+    "PlannerBudget",
+    "plan",
+    "is_realizable",
+    "diagnose",
+    "skeleton_edges",
+]
 
 SynthesizeFn = Callable[[dict, Any], Any]
 
@@ -89,7 +99,11 @@ class PlannerBudget:
 
 @dataclass(frozen=True)
 class PlanStats:
-    """Sizes and timings of a planning run (times in s, per stage, summed over rounds)."""
+    """Sizes and timings of a planning run (times in s, per stage, summed over rounds).
+
+    ``states``, ``inputs`` and ``transitions`` are those of the returned abstraction;
+    ``skeleton`` says whether it is the sparse route abstraction (see :func:`plan`).
+    """
 
     rounds: int
     waypoints: int
@@ -99,6 +113,7 @@ class PlanStats:
     transitions: int
     rejected_legs: int
     synthesis_calls: int
+    skeleton: bool
     times: Mapping[str, float]
 
 
@@ -229,6 +244,57 @@ def _reachability(ab: Abstraction) -> np.ndarray:
     return out
 
 
+def skeleton_edges(
+    roadmap: Roadmap, legs: LegTable, required
+) -> tuple[list[tuple[int, int]], frozenset[str]]:
+    """Return the roadmap edges on shortest certified routes between the start and the visits.
+
+    For every required proposition the certain visit (ball inside a region carrying it)
+    closest to the start in leg time is chosen; the result is the union of the shortest
+    certified routes (Dijkstra on T_ij) between every ordered pair of the start and these
+    visits (pairs without a route are skipped).
+
+    Returns
+    -------
+    edges : list of (int, int)
+    missing : frozenset of str
+        Required propositions without any certain visit reachable from the start.
+    """
+    n = roadmap.n_waypoints
+    certified = [e for e in legs.certified() if e[0] < n and e[1] < n]
+    if not certified:
+        return [], frozenset(required)
+    rows, cols = np.array(certified).T
+    cost = np.array([legs.legs[e][0] for e in certified])
+    graph = csr_matrix((cost, (rows, cols)), shape=(n, n))
+    dist0, _ = dijkstra(graph, indices=0, return_predecessors=True)
+    hubs = [0]
+    missing = set()
+    for p in sorted(required):
+        visits = roadmap.visits(p)
+        visits = visits[np.isfinite(dist0[visits])]
+        if visits.size == 0:
+            missing.add(p)
+            continue
+        best = int(visits[np.argmin(dist0[visits])])
+        if best not in hubs:
+            hubs.append(best)
+    dist, pred = dijkstra(graph, indices=hubs, return_predecessors=True)
+    edges: set[tuple[int, int]] = set()
+    for a, src in enumerate(hubs):
+        for dst in hubs:
+            if dst == src:
+                continue
+            if not np.isfinite(dist[a, dst]):
+                continue
+            v = dst
+            while v != src:
+                u = int(pred[a, v])
+                edges.add((min(u, v), max(u, v)))
+                v = u
+    return sorted(edges), frozenset(missing)
+
+
 def plan(
     start,
     workspace: Box,
@@ -250,6 +316,7 @@ def plan(
     max_neighbors: int = 6,
     goal_bias: float = 0.3,
     budget: PlannerBudget = PlannerBudget(),
+    skeleton: bool = True,
 ) -> PlanResult:
     r"""Add waypoints until the abstraction admits a policy for ``formula`` (or out of budget).
 
@@ -284,6 +351,10 @@ def plan(
     clearance, connection_radius, max_neighbors, goal_bias
         Roadmap parameters (see :func:`build_roadmap`).
     budget : PlannerBudget
+    skeleton : bool
+        Each round, first try the abstraction of :func:`skeleton_edges` (shortest certified
+        routes between the start and one visit per required proposition); only if it admits no
+        policy, the abstraction of the whole roadmap.
 
     Returns
     -------
@@ -319,24 +390,39 @@ def plan(
         t = time.perf_counter()
         legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
         times["legs"] += time.perf_counter() - t
-        t = time.perf_counter()
-        ab = build_abstraction(roadmap, dwell=dwell, legs=legs)
-        times["abstraction"] += time.perf_counter() - t
-        hopeless = any(not _visit_states(ab, p).any() for p in required)
-        realizable = False
-        if not hopeless:
+        last_round = (
+            rounds >= budget.max_rounds
+            or roadmap.n_waypoints >= budget.max_waypoints
+            or time.perf_counter() - t_start >= budget.max_seconds
+        )
+        realizable = used_skeleton = False
+        route, missing = skeleton_edges(roadmap, legs, required)
+        hopeless = bool(missing)
+        if skeleton and not hopeless:
+            # A sparse sub-abstraction first: shortest certified routes between the start and
+            # one certain visit per required proposition. Sound (any sub-roadmap gives a valid
+            # abstraction) and much smaller, so synthesis and the policy stay small.
+            t = time.perf_counter()
+            ab = build_abstraction(roadmap.with_edges(route), dwell=dwell, legs=legs)
+            times["abstraction"] += time.perf_counter() - t
             t = time.perf_counter()
             result = synthesize(ab.system_dict, formula)
             times["synthesis"] += time.perf_counter() - t
             calls += 1
-            realizable = is_realizable(result)
-        out_of_budget = (
-            realizable
-            or rounds >= budget.max_rounds
-            or roadmap.n_waypoints >= budget.max_waypoints
-            or time.perf_counter() - t_start >= budget.max_seconds
-        )
-        if out_of_budget:
+            realizable = used_skeleton = is_realizable(result)
+        if not realizable and (not hopeless or last_round):
+            # Without a reachable visit for every required proposition the full abstraction
+            # cannot do better; it is built anyway in the last round, for the result.
+            t = time.perf_counter()
+            ab = build_abstraction(roadmap, dwell=dwell, legs=legs)
+            times["abstraction"] += time.perf_counter() - t
+            if not hopeless:
+                t = time.perf_counter()
+                result = synthesize(ab.system_dict, formula)
+                times["synthesis"] += time.perf_counter() - t
+                calls += 1
+                realizable = is_realizable(result)
+        if realizable or last_round:
             break
         t = time.perf_counter()
         roadmap = roadmap.extend(
@@ -358,6 +444,7 @@ def plan(
         transitions=ab.n_transitions,
         rejected_legs=len(ab.rejected_legs),
         synthesis_calls=calls,
+        skeleton=used_skeleton,
         times=MappingProxyType(times),
     )
     return PlanResult(

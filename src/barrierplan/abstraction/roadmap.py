@@ -194,6 +194,15 @@ class Roadmap:
         free = self._tubes_free(points[order], a)
         return [(int(i), new) for i in order[free]]
 
+    def with_edges(self, edges) -> Roadmap:
+        """Return the same waypoints with only ``edges`` (a subset, as (i, j) pairs, i < j)."""
+        e = np.array(sorted({(min(a, b), max(a, b)) for a, b in edges}), dtype=np.int64)
+        known = {tuple(x) for x in self.edges.tolist()}
+        extra = [tuple(x) for x in e.reshape(-1, 2).tolist() if tuple(x) not in known]
+        if extra:
+            raise ValueError(f"edges {extra[:3]} are not in the roadmap")
+        return replace(self, edges=_frozen(e.reshape(-1, 2), dtype=np.int64))
+
     # ----------------------------------------------------------------------------------
     def visits(self, proposition: str) -> np.ndarray:
         """Return the indices of waypoints whose ball lies inside a region labelled so.
