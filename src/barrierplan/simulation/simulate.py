@@ -1,0 +1,298 @@
+r"""The closed loop on the 12-state model, in one jitted ``lax.scan`` (Section IV).
+
+Per control update (every ``control_every`` integration steps): the supervisor picks the leg
+(and logs its mode), the SE(3) tracker gives :math:`u^*`, autodiff gives h1 and its Lie
+derivatives, the safety filter gives u (held until the next update), and the wind model
+gives d. Per integration step: classical RK4 of eq. (12) with u held and the wind's time
+profile evaluated at the stage times (a :class:`~barrierplan.systems.disturbances.WorstCase`
+adversary reacts to :math:`L_{g_d}h_1` of the last control update). Every ``log_every`` steps
+the state, reference, h0, h1, inputs, wind, mode, filter status and slack are logged.
+
+Compiled functions are cached by JAX per (configuration, pytree structure, shapes); nothing
+runs in Python per step. The persistent compilation cache (``barrierplan._jax``) keeps them
+between processes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from barrierplan._jax import jax, jnp
+from barrierplan.barriers.quadrotor import BarrierParams, barrier_constraint, h0_value
+from barrierplan.barriers.reference import Leg, leg_duration, reference
+from barrierplan.controllers.geometric import TrackerGains, track
+from barrierplan.controllers.safety_filter import (
+    DEFAULT_LAMBDA_F,
+    FilterResult,
+    FilterStatus,
+    InputBounds,
+    filter_input,
+)
+from barrierplan.errors import ScenarioError
+from barrierplan.simulation.trace import Trace
+from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan.systems.disturbances import WindModel
+from barrierplan.systems.quadrotor import QuadrotorParams, dynamics
+
+
+class AbstractSupervisor:
+    """Chooses the leg the tracker and the barrier follow (the interface the hybrid controller implements).
+
+    Concrete supervisors are frozen dataclasses registered as pytrees.
+    """
+
+    def init(self):
+        """Return the initial carry (a pytree of arrays)."""
+        raise NotImplementedError
+
+    def step(self, carry, t, x):
+        """Return ``(carry, leg, mode)`` at time t (s) in state x (12,); pure JAX, once per control update.
+
+        ``mode`` is an int32 scalar, logged as ``abstract_state``.
+        """
+        raise NotImplementedError
+
+
+@pytree_dataclass
+class ScheduleSupervisor(AbstractSupervisor):
+    """Follow ``legs`` in order by time, then hold the last waypoint forever (``barrierplan fly``).
+
+    Parameters
+    ----------
+    legs : Leg
+        Batched legs, arrays of shape (K, 3) / (K,), in time order (each starting where and
+        when the previous ends).
+    hold : Leg
+        The invariance leg entered after the last leg ends (mode K); legs are modes 0..K-1.
+
+    Examples
+    --------
+    >>> sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (10, 0, 5)], max_speed=2.0,
+    ...                                         max_acceleration=1.0)
+    >>> _, leg, mode = sup.step(sup.init(), 1e6, jnp.zeros(12))
+    >>> reference(leg, 1e6).tolist(), int(mode)
+    ([10.0, 0.0, 5.0], 1)
+    """
+
+    legs: Leg
+    hold: Leg
+
+    def init(self):
+        return jnp.int32(0)
+
+    def step(self, carry, t, x):
+        starts = jnp.asarray(self.legs.t_start)
+        K = starts.shape[0]
+        k = jnp.clip(jnp.sum(t >= starts) - 1, 0, K - 1)
+        leg = jax.tree_util.tree_map(lambda a: jnp.asarray(a)[k], self.legs)
+        done = t >= jnp.asarray(self.hold.t_start)
+        leg = jax.tree_util.tree_map(lambda a, b: jnp.where(done, jnp.asarray(a), b), self.hold, leg)
+        mode = jnp.where(done, K, k).astype(jnp.int32)
+        return carry, leg, mode
+
+    @classmethod
+    def from_waypoints(cls, waypoints, *, max_speed: float, max_acceleration: float,
+                       t_start: float = 0.0) -> ScheduleSupervisor:
+        """Legs between consecutive waypoints, each of the shortest duration within the limits (:func:`leg_duration`).
+
+        One waypoint gives a single invariance leg.
+        """
+        w = np.asarray(waypoints, dtype=float)
+        if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] < 1 or not np.isfinite(w).all():
+            raise ScenarioError(f"waypoints: expected finite (x, y, z) triples, got {waypoints!r}")
+        if w.shape[0] == 1:
+            w = np.vstack([w, w])
+        t = float(t_start)
+        starts, durations = [], []
+        for a, b in zip(w[:-1], w[1:]):
+            T = leg_duration(float(np.linalg.norm(b - a)), max_speed, max_acceleration)
+            starts.append(t)
+            durations.append(T)
+            t += T
+        legs = Leg(r_from=w[:-1], r_to=w[1:], t_start=np.array(starts), duration=np.array(durations))
+        return cls(legs=legs, hold=Leg.hold(w[-1], t_start=t))
+
+    @property
+    def end_time(self) -> float:
+        """Time the last leg ends (the route's time), s."""
+        return float(np.asarray(self.hold.t_start))
+
+
+def _rk4(x, u, d_of_t, t, dt, quad):
+    k1 = dynamics(x, u, d_of_t(t), quad)
+    k2 = dynamics(x + 0.5 * dt * k1, u, d_of_t(t + 0.5 * dt), quad)
+    k3 = dynamics(x + 0.5 * dt * k2, u, d_of_t(t + 0.5 * dt), quad)
+    k4 = dynamics(x + dt * k3, u, d_of_t(t + dt), quad)
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
+    """Return the state after one classical RK4 step of eq. (12) with u and the force d(t) held (d a callable or (3,))."""
+    d_of_t = d if callable(d) else (lambda s: d)
+    return _rk4(x, u, d_of_t, t, dt, quad)
+
+
+def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier):
+    carry, leg, mode = supervisor.step(carry, t, x)
+    u_nom = track(t, x, leg, gains, quad)
+    a, c, lie = barrier_constraint(t, x, barrier, leg, quad, wind.bound)
+    if use_barrier:
+        res = filter_input(u_nom, a, c, lambda_f=lambda_f, bounds=bounds)
+    else:
+        u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
+        res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
+                           slack=jnp.maximum(c - a @ u, 0.0), multiplier=jnp.asarray(0.0))
+    r0 = reference(leg, t)
+    h0 = h0_value(x[0:3], x[6:9], r0, barrier)
+    record = dict(
+        t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
+        h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lie.lgd),
+        abstract_state=mode, filter_status=res.status, slack=res.slack,
+    )
+    return carry, res.u, lie.lgd, record
+
+
+def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds):
+    dt, control_every, updates_per_log, n_log, use_barrier, t0 = cfg
+
+    def integrate(x, u, lgd, i):
+        def one(j, x):
+            t = t0 + (i + j) * dt
+            return _rk4(x, u, lambda s: wind.force(s, lgd), t, dt, quad)
+
+        return jax.lax.fori_loop(0, control_every, one, x)
+
+    def update(state, _):
+        x, carry, i = state
+        t = t0 + i * dt
+        carry, u, lgd, record = _control(t, x, carry, supervisor, wind, quad, barrier, gains,
+                                         lambda_f, bounds, use_barrier)
+        x = integrate(x, u, lgd, i)
+        return (x, carry, i + control_every), record
+
+    def log_interval(state, _):
+        state, record = update(state, None)
+        if updates_per_log > 1:
+            state, _ = jax.lax.scan(lambda s, _: (update(s, None)[0], None), state, None,
+                                    length=updates_per_log - 1)
+        return state, record
+
+    state = (x0, supervisor.init(), jnp.int32(0))
+    _, records = jax.lax.scan(log_interval, state, None, length=n_log)
+    return records
+
+
+_run_jit = jax.jit(_run, static_argnums=0)
+_run_batch_jit = {}
+
+
+def _config(duration, dt, control_every, log_every, use_barrier, t0):
+    for key, val in (("duration", duration), ("dt", dt), ("t0", t0)):
+        if not (isinstance(val, int | float) and math.isfinite(val)):
+            raise ScenarioError(f"simulate: {key} must be a finite number, got {val!r}")
+    if not dt > 0:
+        raise ScenarioError(f"simulate: dt must be > 0 s, got {dt!r}")
+    if not duration >= 0:
+        raise ScenarioError(f"simulate: duration must be >= 0 s, got {duration!r}")
+    for key, val in (("control_every", control_every), ("log_every", log_every)):
+        if not (isinstance(val, int) and val >= 1):
+            raise ScenarioError(f"simulate: {key} must be a positive integer, got {val!r}")
+    if log_every % control_every:
+        raise ScenarioError(
+            f"simulate: log_every ({log_every}) must be a multiple of control_every ({control_every})"
+        )
+    n_log = int(math.floor(duration / (dt * log_every) + 1e-9)) + 1
+    return (float(dt), int(control_every), log_every // control_every, n_log, bool(use_barrier),
+            float(t0))
+
+
+def _check_inputs(x0, quad, barrier, gains, wind, bounds):
+    for name, val, cls in (("quad", quad, QuadrotorParams), ("barrier", barrier, BarrierParams),
+                           ("gains", gains, TrackerGains), ("wind", wind, WindModel)):
+        if not isinstance(val, cls):
+            raise ScenarioError(f"simulate: {name} must be a {cls.__name__}, got {type(val).__name__}")
+    if bounds is not None and not isinstance(bounds, InputBounds):
+        raise ScenarioError(f"simulate: input_bounds must be an InputBounds, got {type(bounds).__name__}")
+    if not np.isfinite(np.asarray(x0)).all():
+        raise ScenarioError("simulate: x0 must be finite")
+
+
+def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier: BarrierParams,
+             gains: TrackerGains, duration: float, dt: float = 1e-3, control_every: int = 1,
+             log_every: int = 10, use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
+             input_bounds: InputBounds | None = None, t0: float = 0.0) -> Trace:
+    r"""Fly the closed loop for ``duration`` s and return the logged :class:`Trace`.
+
+    Parameters
+    ----------
+    x0 : array, shape (12,)
+        Initial state (r, v, ξ, ω).
+    supervisor : AbstractSupervisor
+        Gives the leg per control update (:class:`ScheduleSupervisor`, the hybrid controller).
+    wind : WindModel
+        The applied wind; its ``bound`` is the d_max of the robust barrier condition.
+    quad, barrier, gains : parameters
+    duration : float
+        s; the trace holds samples t0, t0 + Δ, ..., up to t0 + duration (Δ = dt log_every).
+    dt : float
+        Integration step, s.
+    control_every : int
+        Integration steps per control update (the control is held in between).
+    log_every : int
+        Integration steps per logged sample; a multiple of ``control_every``.
+    use_barrier : bool
+        False: the nominal tracker alone (h0, h1 still logged, ``slack`` = the violation).
+    lambda_f : float
+        Thrust weight of the QP.
+    input_bounds : InputBounds, optional
+        Box on (f_z, tau); the filter solves the bounded QP exactly.
+    t0 : float
+        Start time, s.
+
+    Returns
+    -------
+    Trace
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        An argument is of the wrong kind or out of range.
+    """
+    _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
+    cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
+    records = _run_jit(cfg, jnp.asarray(x0, jnp.float64), supervisor, wind, quad, barrier, gains,
+                       jnp.asarray(lambda_f, jnp.float64), input_bounds)
+    return Trace(**jax.device_get(records))
+
+
+def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = False,
+                   quad: QuadrotorParams, barrier: BarrierParams, gains: TrackerGains,
+                   duration: float, dt: float = 1e-3, control_every: int = 1, log_every: int = 10,
+                   use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
+                   input_bounds: InputBounds | None = None, t0: float = 0.0) -> Trace:
+    """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
+
+    ``x0`` is (B, 12); ``wind`` is a WindModel whose leaves all have a leading batch axis B
+    (build it with :func:`stack`); ``supervisor`` is shared, or batched the same way when
+    ``batch_supervisor``.
+    """
+    x0 = jnp.asarray(x0, jnp.float64)
+    if x0.ndim != 2 or x0.shape[1] != 12:
+        raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
+    cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
+    key = (cfg, batch_supervisor)
+    fn = _run_batch_jit.get(key)
+    if fn is None:
+        axes = (0, 0 if batch_supervisor else None, 0, None, None, None, None, None)
+        fn = jax.jit(jax.vmap(lambda *a: _run(cfg, *a), in_axes=axes))
+        _run_batch_jit[key] = fn
+    records = fn(x0, supervisor, wind, quad, barrier, gains, jnp.asarray(lambda_f, jnp.float64),
+                 input_bounds)
+    return Trace(**jax.device_get(records))
+
+
+def stack(trees):
+    """Stack a list of pytrees with the same structure along a new leading axis (for batches)."""
+    return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *trees)
