@@ -63,6 +63,9 @@ class Roadmap:
         Probability of sampling inside a goal region.
     min_separation : float
         New waypoints closer than this (weighted m) to an existing one are rejected.
+    bridge_bias : float
+        Probability of a bridge-test sample (midpoint of two nearby colliding centres), which
+        finds narrow passages between forbidden regions.
     rejected_samples : int
         Candidates drawn but not admissible (a diagnostic).
     """
@@ -80,6 +83,7 @@ class Roadmap:
     max_neighbors: int
     goal_bias: float
     min_separation: float
+    bridge_bias: float = 0.0
     rejected_samples: int = 0
     _forbidden_shapes: tuple[Shape, ...] = field(default=(), repr=False, compare=False)
     _goal_centers: tuple[Shape, ...] = field(default=(), repr=False, compare=False)
@@ -114,12 +118,23 @@ class Roadmap:
             ok[idx] = relations(a[idx], b[idx], rho, self.weights, shape) == Relation.DISJOINT
         return ok
 
+    def _collides(self, points: np.ndarray) -> np.ndarray:
+        """Return which centres' balls (grown by clearance) meet a forbidden region."""
+        hit = np.zeros(points.shape[0], bool)
+        rho = self.epsilon + self.clearance
+        for shape in self._forbidden_shapes:
+            hit |= relations(points, points, rho, self.weights, shape) != Relation.DISJOINT
+        return hit
+
     def _draw(self, rng: np.random.Generator, count: int) -> np.ndarray:
         d = self.workspace.dim
         out = np.empty((count, d))
-        goal = rng.random(count) < self.goal_bias if self._goal_centers else np.zeros(count, bool)
+        kind = rng.random(count)
+        goal = kind < self.goal_bias if self._goal_centers else np.zeros(count, bool)
+        bridge = ~goal & (kind >= 1.0 - self.bridge_bias)
         which = rng.integers(0, max(len(self._goal_centers), 1), size=count)
         unit = rng.random((count, d))
+        offset = rng.normal(0.0, 1.0, (count, d)) * (self.epsilon + self.clearance)
         free = self._free_centers
         for k in range(count):
             if goal[k]:
@@ -129,6 +144,13 @@ class Roadmap:
             else:
                 lo, hi = self.workspace.lower, self.workspace.upper
             out[k] = lo + unit[k] * (hi - lo)
+        # Bridge test (Hsu et al. 2003): the midpoint of two nearby colliding centres is
+        # likely to lie in a narrow passage; otherwise keep the uniform sample.
+        idx = np.flatnonzero(bridge)
+        if idx.size:
+            x1, x2 = out[idx], out[idx] + offset[idx] / np.sqrt(self.weights)
+            both = self._collides(x1) & self._collides(x2)
+            out[idx[both]] = 0.5 * (x1[both] + x2[both])
         return out
 
     def extend(self, n_new: int, rng: np.random.Generator, *, max_tries: int = 50) -> Roadmap:
@@ -264,6 +286,7 @@ def build_roadmap(
     max_neighbors: int = 6,
     goal_bias: float = 0.3,
     min_separation: float | None = None,
+    bridge_bias: float = 0.3,
 ) -> Roadmap:
     r"""Return a roadmap with the start as waypoint 0 plus ``n_samples`` sampled waypoints.
 
@@ -293,6 +316,8 @@ def build_roadmap(
     goal_bias : float in [0, 1]
     min_separation : float, optional
         Default ε / 4.
+    bridge_bias : float in [0, 1 − goal_bias]
+        Share of bridge-test samples (narrow passages).
 
     Raises
     ------
@@ -323,8 +348,10 @@ def build_roadmap(
         raise ScenarioError(f"epsilon must be positive, got {epsilon}")
     if not (np.isfinite(clearance) and clearance >= 0):
         raise ScenarioError(f"clearance must be >= 0, got {clearance}")
-    if not 0.0 <= goal_bias <= 1.0:
-        raise ScenarioError(f"goal_bias must lie in [0, 1], got {goal_bias}")
+    if not (0.0 <= goal_bias <= 1.0 and 0.0 <= bridge_bias <= 1.0 - goal_bias):
+        raise ScenarioError(
+            f"goal_bias {goal_bias} and bridge_bias {bridge_bias} must be >= 0 with sum <= 1"
+        )
     if connection_radius is None:
         diag = float(weighted_norm(workspace.upper - workspace.lower, w))
         connection_radius = max(8.0 * epsilon, 0.3 * diag)
@@ -373,6 +400,7 @@ def build_roadmap(
         max_neighbors=int(max_neighbors),
         goal_bias=float(goal_bias),
         min_separation=float(min_separation),
+        bridge_bias=float(bridge_bias),
         _forbidden_shapes=tuple(r.shape for r in forbidden_regions),
         _goal_centers=tuple(goal_centers),
         _free_centers=center_box(workspace, epsilon + clearance, w),
