@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import enum
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -49,13 +50,22 @@ def is_realizable(result) -> bool:
 
 def _default_synthesize() -> SynthesizeFn:
     try:
-        from barrierplan.discrete.synthesize import synthesize
+        from barrierplan.discrete.synthesize import UnusedPropositionWarning, synthesize
+        from barrierplan.discrete.transition_system import TransitionSystem
     except ImportError as exc:  # the discrete layer is built concurrently
         raise SolverError(
             "no synthesizer: barrierplan.discrete.synthesize is not available; pass "
             "`synthesize=` explicitly"
         ) from exc
-    return synthesize
+
+    def run(system: dict, formula):
+        # Forbidden propositions never label the abstraction (the roadmap avoids them), so the
+        # synthesizer's warning about unused propositions is expected here.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnusedPropositionWarning)
+            return synthesize(TransitionSystem.from_dict(system), formula)
+
+    return run
 
 
 @dataclass(frozen=True)
@@ -344,7 +354,9 @@ def plan(
         has no certain visit reachable from ξ_00, synthesis is skipped and sampling goes on.
         Also the subjects of the diagnosis (default: ``goals``).
     synthesize : callable (system_dict, formula) -> result, optional
-        Default: ``barrierplan.discrete.synthesize.synthesize``. The result needs ``.status``
+        Default: ``barrierplan.discrete.synthesize.synthesize`` on
+        ``TransitionSystem.from_dict(system_dict)`` (its UnusedPropositionWarning silenced:
+        forbidden propositions never label the abstraction). The result needs ``.status``
         (REALIZABLE / UNREALIZABLE), ``.policy`` and ``.diagnosis``.
     seed : int
         Seeds the sampler: same inputs, same seed → same waypoints, abstraction and result.
