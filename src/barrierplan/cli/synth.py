@@ -1,14 +1,115 @@
-"""`barrierplan synth` (CONTRACTS.md). Under construction: registered so the CLI assembles."""
+"""`barrierplan synth` (CONTRACTS.md): discrete synthesis on a transition system.
+
+- ``barrierplan synth SYSTEM.json --formula F [--policy-out P.json] [--verify]``: the first
+  line is ``REALIZABLE`` or ``UNREALIZABLE`` (exit 0 / 1); an unrealizable answer is followed
+  by its diagnosis (losing initial states, failing part of the mission).
+- ``barrierplan synth --batch FILE|-``: input lines ``{"system": {...}, "formula": F}``,
+  output lines ``{"realizable": bool, "winning_initial": [...], "policy": {...} | null}`` or
+  ``{"error": "..."}``; a bad line does not stop the batch (exit 0 once all lines are read).
+
+Bad input (unreadable or malformed JSON, inconsistent systems, formula syntax errors) exits 2
+with a one-line message. Never imports JAX.
+"""
 
 from __future__ import annotations
 
-from barrierplan.errors import Error
+import json
+import sys
+import warnings
+
+from barrierplan.errors import Error, TransitionSystemError
 
 
 def register(sub) -> None:
-    p = sub.add_parser("synth", help="(not implemented yet)")
+    p = sub.add_parser(
+        "synth",
+        help="synthesize a policy for an LTL\\X mission on a transition system (JSON)",
+        description="Synthesize a finite-memory policy enforcing an LTL\\X mission on a transition "
+        "system with non-deterministic labels, stuttering and progress groups.",
+    )
+    p.add_argument("system", nargs="?", metavar="SYSTEM.json", help="transition system (JSON, CONTRACTS.md)")
+    p.add_argument("--formula", "-f", metavar="F", help="LTL\\X mission in Spot's syntax")
+    p.add_argument("--policy-out", metavar="P.json", help="write the policy as JSON here")
+    p.add_argument("--verify", action="store_true", help="model-check the closed loop independently before answering")
+    p.add_argument("--batch", metavar="FILE", help="JSON lines {\"system\": ..., \"formula\": ...}; '-' reads stdin")
     p.set_defaults(handler=_handle)
 
 
+def _read(path: str) -> str:
+    try:
+        if path == "-":
+            return sys.stdin.read()
+        with open(path, encoding="utf-8") as fh:
+            return fh.read()
+    except OSError as exc:
+        raise TransitionSystemError(f"cannot read {path!r}: {exc.strerror}") from None
+
+
 def _handle(args) -> int:
-    raise Error("'barrierplan synth' is not implemented yet")
+    if args.batch is not None:
+        if args.system is not None or args.formula is not None or args.policy_out or args.verify:
+            raise Error("--batch takes its systems and formulas from the file; drop SYSTEM.json/--formula/--policy-out/--verify")
+        return _batch(args.batch)
+    if args.system is None or args.formula is None:
+        raise Error("usage: barrierplan synth SYSTEM.json --formula F (or --batch FILE)")
+    from barrierplan.discrete import TransitionSystem, synthesize, verify
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        system = TransitionSystem.from_json(_read(args.system))
+        result = synthesize(system, args.formula)
+    for w in caught:
+        print(f"barrierplan: warning: {w.message}", file=sys.stderr)
+    print(result.status.name)
+    if result.diagnosis:
+        print(result.diagnosis)
+    if args.verify and result.policy is not None:
+        win = tuple(system.state_index[s] for s in result.winning_initial)
+        check = verify(system, args.formula, result.policy, initial=win)
+        if not check.ok:
+            raise Error(f"internal error: the policy failed the independent check: {check.reason}")
+        print(f"verified: every fair run of the closed loop satisfies the mission ({check.closed_loop_nodes} product nodes)")
+    if args.policy_out:
+        if result.policy is None:
+            print("no policy written: no initial state is winning", file=sys.stderr)
+        else:
+            try:
+                with open(args.policy_out, "w", encoding="utf-8") as fh:
+                    json.dump(result.policy.to_dict(), fh)
+                    fh.write("\n")
+            except OSError as exc:
+                raise Error(f"cannot write {args.policy_out!r}: {exc.strerror}") from None
+    return 0 if result.realizable else 1
+
+
+def _batch_line(line: str) -> dict:
+    from barrierplan.discrete import TransitionSystem, synthesize
+
+    try:
+        item = json.loads(line)
+    except json.JSONDecodeError as exc:
+        return {"error": f"malformed JSON: {exc.msg} at column {exc.colno}"}
+    if not isinstance(item, dict) or set(item) != {"system", "formula"}:
+        return {"error": "each line must be an object with exactly the keys 'system' and 'formula'"}
+    if not isinstance(item["formula"], str):
+        return {"error": "'formula' must be a string"}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            system = TransitionSystem.from_dict(item["system"])
+            res = synthesize(system, item["formula"], diagnose=False)
+    except Error as exc:
+        return {"error": str(exc)}
+    return {
+        "realizable": res.realizable,
+        "winning_initial": list(res.winning_initial),
+        "policy": res.policy.to_dict() if res.policy is not None else None,
+    }
+
+
+def _batch(path: str) -> int:
+    for line in _read(path).splitlines():
+        if not line.strip():
+            continue
+        print(json.dumps(_batch_line(line)), flush=True)
+    return 0

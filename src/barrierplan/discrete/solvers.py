@@ -1,0 +1,467 @@
+r"""Game solvers on the product game: attractors, safety, reachability, (generalized) Büchi, parity.
+
+All solvers account for progress groups as *environment fairness* (augmented finite
+transition systems, paper Section II-E): a run that eventually stays in :math:`G` while the
+system uses only inputs from :math:`U` is not a run of the system, so it counts as winning
+for the system. For an objective :math:`\Phi` the system wins
+:math:`\Phi \lor \bigvee_g \Diamond\Box(G_g \land U_g)`.
+
+The fair attractor (least fixpoint)
+
+.. math::  Y = \mu Y.\; \mathrm{CPre}(Y) \cup \bigcup_g \nu X.\, (G_g \cap \mathrm{CPre}_{U_g}(X \cup Y))
+
+adds, besides the usual controllable predecessors, every set :math:`X \subseteq G_g` from which
+the system can stay in :math:`X` using inputs of :math:`U_g` until it reaches :math:`Y`
+(staying forever would violate the progress group). Attractors run breadth-first over
+frontiers with per-choice counters, vectorized with NumPy: every edge is touched once, so
+time is linear in the number of edges (plus a constant per layer).
+
+Generalized Büchi with transition-based marks is the direct nested fixpoint
+:math:`\nu Z.\, \bigcap_i \mu Y.\, \mathrm{CPre}(\{e: i \in \mathrm{marks}(e), e \to Z\} \cup Y)`
+(with the fairness term inside the attractor): no determinization of the surveillance
+mission is needed. Parity uses Zielonka's recursive algorithm on the game with priorities on
+landing vertices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from barrierplan.errors import SolverError
+
+from .game import ProductGame, ragged_gather
+
+__all__ = [
+    "AttractorResult",
+    "GameSolution",
+    "attractor",
+    "solve",
+    "solve_buchi",
+    "solve_generalized_buchi",
+    "solve_parity",
+    "solve_reachability",
+    "solve_safety",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class AttractorResult:
+    """A (fair) attractor with its layered strategy.
+
+    Attributes
+    ----------
+    inside : (P,) bool
+        Vertices from which the system forces a good edge (or the target) or a
+        fairness-violating run.
+    rank : (P,) int64
+        Layer of each vertex (``-1`` outside): a vertex of rank ``r`` has a choice whose
+        every outcome is good or lands at rank ``< r`` — or, for a vertex added by a progress
+        group (``group >= 0``), lands in its own fairness block of the same rank.
+    choice : (P,) int64
+        That choice (``-1`` outside and on target vertices).
+    group : (P,) int64
+        Progress group whose fairness added the vertex, ``-1`` otherwise.
+    """
+
+    inside: np.ndarray
+    rank: np.ndarray
+    choice: np.ndarray
+    group: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class GameSolution:
+    """Winning region and strategy data of a solved product game.
+
+    Attributes
+    ----------
+    game : ProductGame
+    winning : (P,) bool
+        Vertices from which the system wins.
+    kind : str
+        ``"generalized_buchi"`` or ``"parity"``.
+    attractors : tuple of AttractorResult
+        Generalized Büchi: one per mark (mark ``i``'s attractor restricted to ``winning``).
+    good : tuple of (E,) bool
+        Generalized Büchi: per mark, the edges that make progress on it (marked and into
+        ``winning``).
+    parity_choice : (P,) int64 or None
+        Parity: the positional winning choice of each winning vertex.
+    """
+
+    game: ProductGame
+    winning: np.ndarray
+    kind: str
+    attractors: tuple = ()
+    good: tuple = ()
+    parity_choice: np.ndarray | None = None
+
+    @property
+    def winning_initial(self) -> np.ndarray:
+        """Bool per initial state of the system (in ``system.initial`` order)."""
+        return self.winning[self.game.initial_vertex]
+
+
+# ---------------------------------------------------------------------- attractors
+
+
+def _fair_block(game: ProductGame, g: int, cand: np.ndarray, inY: np.ndarray, good: np.ndarray):
+    r"""Greatest :math:`X \subseteq` ``cand`` with :math:`X \subseteq \mathrm{CPre}_{U_g}(X \cup Y)`.
+
+    Returns ``(X vertices, their choice)``.
+    """
+    P = game.n_vertices
+    ch = np.flatnonzero(game.choice_fair[g] & cand[game.choice_owner])
+    if ch.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    pos, own = ragged_gather(game.edge_ptr, ch)
+    tgt = game.edge_target[pos]
+    ok = good[pos] | inY[tgt]
+    bad = ~ok & ~cand[tgt]
+    cnt = np.bincount(own[bad], minlength=ch.size)
+    local = np.full(game.n_choices, -1, dtype=np.int64)
+    local[ch] = np.arange(ch.size)
+    owners = game.choice_owner[ch]
+    alive_cnt = np.bincount(owners[cnt == 0], minlength=P)
+    inX = cand & (alive_cnt > 0)
+    frontier = np.flatnonzero(cand & ~inX)
+    while frontier.size:
+        p2, _ = ragged_gather(game.in_ptr, frontier)
+        e = game.in_edge[p2]
+        e = e[~good[e]]
+        li = local[game.edge_choice[e]]
+        li = li[li >= 0]
+        if li.size == 0:
+            break
+        li, k = np.unique(li, return_counts=True)
+        died = li[cnt[li] == 0]
+        cnt[li] += k
+        if died.size == 0:
+            break
+        o, k2 = np.unique(owners[died], return_counts=True)
+        alive_cnt[o] -= k2
+        gone = o[(alive_cnt[o] == 0) & inX[o]]
+        inX[gone] = False
+        frontier = gone
+    X = np.flatnonzero(inX)
+    alive = ch[cnt == 0]
+    ao = game.choice_owner[alive]
+    keep = inX[ao]
+    ao, alive = ao[keep], alive[keep]
+    uo, first = np.unique(ao, return_index=True)
+    xchoice = np.full(P, -1, dtype=np.int64)
+    xchoice[uo] = alive[first]
+    return X, xchoice[X]
+
+
+def attractor(
+    game: ProductGame,
+    allowed: np.ndarray,
+    good: np.ndarray,
+    target: np.ndarray | None = None,
+    *,
+    fair: bool = True,
+) -> AttractorResult:
+    r"""The system's (fair) attractor inside ``allowed``.
+
+    .. math:: \mu Y.\; T \cup \{p \in A : \exists c \in \mathrm{ch}(p)\;\forall e \in c:\;
+              \mathrm{good}(e) \lor \mathrm{tgt}(e) \in Y\} \cup \text{fairness blocks}
+
+    Parameters
+    ----------
+    game : ProductGame
+    allowed : (P,) bool
+        Vertices that may join (the current subgame).
+    good : (E,) bool
+        Outcome edges that count as reaching the goal.
+    target : (P,) bool, optional
+        Vertices that are goals themselves (rank 0, no choice needed).
+    fair : bool
+        Apply the progress-group fairness of the system (default ``True``).
+
+    Returns
+    -------
+    AttractorResult
+    """
+    P, C = game.n_vertices, game.n_choices
+    inY = np.zeros(P, dtype=bool)
+    rank = np.full(P, -1, dtype=np.int64)
+    choice = np.full(P, -1, dtype=np.int64)
+    group = np.full(P, -1, dtype=np.int64)
+    bad_cnt = np.bincount(game.edge_choice[~good], minlength=C).astype(np.int64)
+
+    def add(zero_choices: np.ndarray, r: int) -> np.ndarray:
+        owners = game.choice_owner[zero_choices]
+        keep = allowed[owners] & ~inY[owners]
+        owners, zc = owners[keep], zero_choices[keep]
+        owners, first = np.unique(owners, return_index=True)
+        inY[owners] = True
+        rank[owners] = r
+        choice[owners] = zc[first]
+        return owners
+
+    frontier = add(np.flatnonzero(bad_cnt == 0), 0)
+    if target is not None:
+        t = np.flatnonzero(target & allowed & ~inY)
+        inY[t] = True
+        rank[t] = 0
+        frontier = np.union1d(frontier, t)
+    r = 0
+    groups = range(game.choice_fair.shape[0]) if fair else range(0)
+    while True:
+        while frontier.size:
+            r += 1
+            pos, _ = ragged_gather(game.in_ptr, frontier)
+            e = game.in_edge[pos]
+            e = e[~good[e]]
+            if e.size == 0:
+                break
+            ch, k = np.unique(game.edge_choice[e], return_counts=True)
+            bad_cnt[ch] -= k
+            frontier = add(ch[bad_cnt[ch] == 0], r)
+        added = False
+        for g in groups:
+            cand = allowed & ~inY
+            cand &= np.bincount(
+                game.choice_owner[game.choice_fair[g]], minlength=P
+            ).astype(bool)
+            if not cand.any():
+                continue
+            X, xc = _fair_block(game, g, cand, inY, good)
+            if X.size:
+                r += 1
+                inY[X] = True
+                rank[X] = r
+                choice[X] = xc
+                group[X] = g
+                frontier = X
+                added = True
+                break
+        if not added:
+            break
+    for arr in (inY, rank, choice, group):
+        arr.flags.writeable = False
+    return AttractorResult(inside=inY, rank=rank, choice=choice, group=group)
+
+
+def _has_choice(game: ProductGame) -> np.ndarray:
+    return np.diff(game.choice_ptr) > 0
+
+
+def _mark_bits(game: ProductGame) -> tuple[np.ndarray, int]:
+    """Per-edge mark bitmask; with zero marks every edge off the sink carries mark 0."""
+    if game.n_marks == 0:
+        bits = (game.vertex_aut[game.edge_target] != game.sink).astype(np.int64)
+        return bits, 1
+    return game.edge_acc, game.n_marks
+
+
+# ---------------------------------------------------------------------- objectives
+
+
+def solve_generalized_buchi(game: ProductGame, *, fair: bool = True) -> GameSolution:
+    r"""Solve a generalized Büchi game (transition-based marks) by the nested fixpoint.
+
+    .. math:: Z = \nu Z.\, \bigcap_{i} \mu Y.\, \mathrm{CPre}(\{e : i \in M(e),\ \mathrm{tgt}(e)\in Z\} \cup Y)
+
+    with the fairness blocks of the progress groups inside each attractor. Edges into the
+    automaton's rejecting sink carry no marks.
+    """
+    if game.parity:
+        raise SolverError("solve_generalized_buchi needs a generalized Büchi game, got parity")
+    bits, k = _mark_bits(game)
+    has = [((bits >> i) & 1).astype(bool) for i in range(k)]
+    Z = _has_choice(game)
+    while True:
+        atts, goods = [], []
+        Znew = Z.copy()
+        for i in range(k):
+            good = has[i] & Z[game.edge_target]
+            a = attractor(game, Z, good, fair=fair)
+            atts.append(a)
+            goods.append(good)
+            Znew &= a.inside
+            if not Znew.any():
+                break
+        if np.array_equal(Znew, Z):
+            break
+        Z = Znew
+    Z.flags.writeable = False
+    return GameSolution(game=game, winning=Z, kind="generalized_buchi", attractors=tuple(atts), good=tuple(goods))
+
+
+def solve_buchi(game: ProductGame, *, fair: bool = True) -> GameSolution:
+    """Solve a Büchi game (one mark): the generalized Büchi fixpoint with one set."""
+    if game.parity or game.n_marks > 1:
+        raise SolverError(f"solve_buchi needs at most one Büchi mark, got {game.n_marks}")
+    return solve_generalized_buchi(game, fair=fair)
+
+
+def solve_safety(game: ProductGame, safe: np.ndarray | None = None, *, fair: bool = True) -> np.ndarray:
+    r"""Vertices from which the system keeps the run in ``safe`` forever (or violates fairness).
+
+    ``safe`` defaults to the vertices off the automaton's rejecting sink.
+    :math:`\nu Z.\, \mu Y.\, \mathrm{CPre}(Z \text{ via any edge}) \cup \ldots` reduces to
+    the Büchi fixpoint where every edge into ``safe`` is accepting.
+    """
+    if safe is None:
+        safe = game.vertex_aut != game.sink
+    Z = _has_choice(game) & safe
+    while True:
+        good = Z[game.edge_target]
+        a = attractor(game, Z, good, fair=fair)
+        Znew = Z & a.inside
+        if np.array_equal(Znew, Z):
+            return Z
+        Z = Znew
+
+
+def solve_reachability(game: ProductGame, target: np.ndarray, *, fair: bool = True) -> AttractorResult:
+    """Vertices from which the system forces a visit to ``target`` vertices (fair attractor)."""
+    no_edges = np.zeros(game.n_edges, dtype=bool)
+    return attractor(game, np.ones(game.n_vertices, dtype=bool), no_edges, target=target, fair=fair)
+
+
+# ---------------------------------------------------------------------- parity (Zielonka)
+
+
+@dataclass(frozen=True, eq=False)
+class _Graph:
+    n: int
+    succ_ptr: np.ndarray
+    succ: np.ndarray
+    pred_ptr: np.ndarray
+    pred: np.ndarray
+    owner: np.ndarray  # 0 system, 1 environment
+    prio: np.ndarray
+
+
+def _parity_graph(game: ProductGame) -> tuple[_Graph, int]:
+    """Vertices: P (system), C (environment), landing (target, priority) pairs (environment)."""
+    P, C = game.n_vertices, game.n_choices
+    K = game.n_marks + 1
+    lcode = game.edge_target * K + game.edge_acc
+    ucode, linv = np.unique(lcode, return_inverse=True)
+    L = ucode.size
+    n = P + C + L
+    # P -> C
+    src = [game.choice_owner, P + game.edge_choice, P + C + np.arange(L)]
+    dst = [P + np.arange(C), P + C + linv, ucode // K]
+    src = np.concatenate(src)
+    dst = np.concatenate(dst)
+    pair = np.unique(src * n + dst)
+    src, dst = pair // n, pair % n
+    succ_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=n), out=succ_ptr[1:])
+    order = np.argsort(dst, kind="stable")
+    pred = src[order]
+    pred_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(dst, minlength=n), out=pred_ptr[1:])
+    owner = np.ones(n, dtype=np.int8)
+    owner[:P] = 0
+    neutral = K + 1
+    prio = np.full(n, neutral, dtype=np.int64)
+    prio[P + C :] = ucode % K
+    return _Graph(n, succ_ptr, dst, pred_ptr, pred, owner, prio), P
+
+
+def _attr2(G: _Graph, sub: np.ndarray, target: np.ndarray, player: int):
+    """Attractor of ``player`` to ``target`` inside ``sub``; returns (mask, strategy)."""
+    A = target & sub
+    strat = np.full(G.n, -1, dtype=np.int64)
+    # out-degree inside sub
+    src_all = np.repeat(np.arange(G.n), np.diff(G.succ_ptr))
+    inside = sub[src_all] & sub[G.succ]
+    deg = np.bincount(src_all[inside], minlength=G.n)
+    frontier = np.flatnonzero(A)
+    while frontier.size:
+        pos, own = ragged_gather(G.pred_ptr, frontier)
+        pv = G.pred[pos]
+        tv = frontier[own]
+        keep = sub[pv] & ~A[pv]
+        pv, tv = pv[keep], tv[keep]
+        mine = G.owner[pv] == player
+        mv, mt = pv[mine], tv[mine]
+        mv, first = np.unique(mv, return_index=True)
+        strat[mv] = mt[first]
+        ov, k = np.unique(pv[~mine], return_counts=True)
+        deg[ov] -= k
+        ov = ov[deg[ov] == 0]
+        new = np.union1d(mv, ov)
+        A[new] = True
+        frontier = new
+    return A, strat
+
+
+def _zielonka(G: _Graph, sub: np.ndarray):
+    """Return (W0, W1, s0): winning regions in ``sub`` and player 0's strategy on W0."""
+    s0 = np.full(G.n, -1, dtype=np.int64)
+    if not sub.any():
+        return np.zeros(G.n, bool), np.zeros(G.n, bool), s0
+    d = int(G.prio[sub].min())
+    i = d % 2
+    T = sub & (G.prio == d)
+    A, sA = _attr2(G, sub, T, i)
+    W0p, W1p, s0p = _zielonka(G, sub & ~A)
+    opp = W1p if i == 0 else W0p
+    if not opp.any():
+        if i == 0:
+            W0 = sub.copy()
+            s0 = s0p.copy()
+            a_only = A & ~T & (G.owner == 0)
+            s0[a_only] = sA[a_only]
+            for v in np.flatnonzero(T & (G.owner == 0)):
+                nb = G.succ[G.succ_ptr[v] : G.succ_ptr[v + 1]]
+                nb = nb[sub[nb]]
+                s0[v] = nb[0]
+            return W0, np.zeros(G.n, bool), s0
+        return np.zeros(G.n, bool), sub.copy(), s0
+    B, sB = _attr2(G, sub, opp, 1 - i)
+    W0pp, W1pp, s0pp = _zielonka(G, sub & ~B)
+    if i == 0:  # the environment wins B
+        return W0pp, W1pp | B, s0pp
+    s0 = s0pp.copy()
+    s0[W0p] = s0p[W0p]
+    b_only = B & ~W0p & (G.owner == 0)
+    s0[b_only] = sB[b_only]
+    return W0pp | B, W1pp, s0
+
+
+def solve_parity(game: ProductGame, *, fair: bool = True) -> GameSolution:
+    """Solve a min-even parity game by Zielonka's algorithm (priorities on landing vertices).
+
+    Raises
+    ------
+    SolverError
+        If the system has progress groups (parity with fairness is not implemented; the
+        missions whose automaton is deterministic generalized Büchi support them).
+    """
+    if not game.parity:
+        raise SolverError("solve_parity needs a parity game")
+    if fair and game.choice_fair.shape[0]:
+        raise SolverError(
+            "progress groups with a mission that needs a parity automaton are not supported yet; "
+            "use a mission whose automaton is deterministic (generalized Büchi), or drop the progress groups"
+        )
+    G, P = _parity_graph(game)
+    # Dead system vertices (no choice) lose; so does everything the environment forces there.
+    dead = np.zeros(G.n, dtype=bool)
+    dead[:P] = ~_has_choice(game)
+    lose, _ = _attr2(G, np.ones(G.n, bool), dead, 1)
+    W0, _, s0 = _zielonka(G, ~lose)
+    winning = W0[:P].copy()
+    choice = np.where(winning, s0[:P] - P, -1)
+    if (choice[winning] < 0).any():
+        raise SolverError("internal error: Zielonka left a winning vertex without a move")
+    winning.flags.writeable = False
+    choice.flags.writeable = False
+    return GameSolution(game=game, winning=winning, kind="parity", parity_choice=choice)
+
+
+def solve(game: ProductGame, *, fair: bool = True) -> GameSolution:
+    """Solve by the game's acceptance: generalized Büchi fixpoint or Zielonka's parity."""
+    if game.parity:
+        return solve_parity(game, fair=fair)
+    return solve_generalized_buchi(game, fair=fair)
