@@ -1,14 +1,175 @@
-"""`barrierplan ltl` (CONTRACTS.md). Under construction: registered so the CLI assembles."""
+r"""`barrierplan ltl`: check lasso words, translate and describe LTL\X formulas (CONTRACTS.md).
+
+- ``barrierplan ltl check FORMULA --word WORD.json`` prints ``true`` or ``false`` (exit 0 / 1);
+- ``barrierplan ltl check --batch FILE|-``: one ``{"formula", "prefix", "loop"}`` object per
+  input line, one ``{"holds": bool}`` or ``{"error": "..."}`` per output line (exit 0 when
+  every line was answered, 2 if some line had an error);
+- ``barrierplan ltl translate FORMULA [--deterministic] [--format hoa|dot|json]``;
+- ``barrierplan ltl info FORMULA``: class, propositions, automaton sizes (JSON).
+
+Only the spec layer is imported (no JAX), so the command starts fast.
+"""
 
 from __future__ import annotations
 
-from barrierplan.errors import Error
+import json
+import sys
+
+from barrierplan.errors import Error, WordError
 
 
 def register(sub) -> None:
-    p = sub.add_parser("ltl", help="(not implemented yet)")
-    p.set_defaults(handler=_handle)
+    p = sub.add_parser("ltl", help="LTL\\X formulas: check words, translate, describe")
+    lsub = p.add_subparsers(dest="ltl_command", metavar="ACTION", parser_class=type(p))
+    lsub.required = True
+
+    c = lsub.add_parser("check", help="does a lasso word satisfy a formula? (true/false)")
+    c.add_argument("formula", nargs="?", help="the formula, in Spot's syntax")
+    c.add_argument("--word", metavar="WORD.json", help='{"prefix": [[...], ...], "loop": [[...], ...]}')
+    c.add_argument("--batch", metavar="FILE", help="JSON lines {formula, prefix, loop}; '-' for stdin")
+    c.set_defaults(handler=_check)
+
+    t = lsub.add_parser("translate", help="print the automaton of a formula")
+    t.add_argument("formula")
+    t.add_argument("--deterministic", action="store_true", help="deterministic and complete")
+    t.add_argument("--format", choices=("hoa", "dot", "json"), default="hoa")
+    t.set_defaults(handler=_translate)
+
+    i = lsub.add_parser("info", help="class, propositions and automaton sizes (JSON)")
+    i.add_argument("formula")
+    i.set_defaults(handler=_info)
 
 
-def _handle(args) -> int:
-    raise Error("'barrierplan ltl' is not implemented yet")
+def _load_word(path: str):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except OSError as exc:
+        raise WordError(f"cannot read word file {path!r}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise WordError(f"word file {path!r} is not valid JSON: {exc.msg} (line {exc.lineno})") from None
+    return _word_of(data, f"word file {path!r}")
+
+
+def _word_of(data, where: str):
+    if not isinstance(data, dict):
+        raise WordError(f'{where}: expected an object {{"prefix": [...], "loop": [...]}}')
+    unknown = sorted(set(data) - {"prefix", "loop", "formula"})
+    if unknown:
+        raise WordError(f"{where}: unknown keys {unknown}; expected 'prefix' and 'loop'")
+    if "loop" not in data:
+        raise WordError(f"{where}: missing 'loop' (the word is prefix · loop^ω, loop non-empty)")
+    return data.get("prefix", []), data["loop"]
+
+
+def _check(args) -> int:
+    from barrierplan.spec import evaluate, parse
+
+    if args.batch is not None:
+        if args.formula is not None or args.word is not None:
+            raise Error("--batch reads formulas and words from FILE; drop FORMULA and --word")
+        return _check_batch(args.batch)
+    if args.formula is None or args.word is None:
+        raise Error("ltl check needs FORMULA and --word WORD.json (or --batch FILE)")
+    f = parse(args.formula)
+    prefix, loop = _load_word(args.word)
+    holds = evaluate(f, prefix, loop)
+    print("true" if holds else "false")
+    return 0 if holds else 1
+
+
+def _check_batch(path: str) -> int:
+    from barrierplan.spec import evaluate, parse
+
+    if path == "-":
+        stream = sys.stdin
+        close = False
+    else:
+        try:
+            stream = open(path, encoding="utf-8")
+        except OSError as exc:
+            raise Error(f"cannot read batch file {path!r}: {exc.strerror}") from None
+        close = True
+    failures = 0
+    cache: dict = {}
+    try:
+        for lineno, line in enumerate(stream, 1):
+            if not line.strip():
+                continue
+            try:
+                try:
+                    data = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    raise WordError(f"line {lineno}: not valid JSON ({exc.msg})") from None
+                if not isinstance(data, dict) or not isinstance(data.get("formula"), str):
+                    raise WordError(f'line {lineno}: expected {{"formula": "...", "prefix": [...], "loop": [...]}}')
+                text = data["formula"]
+                f = cache.get(text)
+                if f is None:
+                    f = cache[text] = parse(text)
+                prefix, loop = _word_of(data, f"line {lineno}")
+                result = {"holds": evaluate(f, prefix, loop)}
+            except Error as exc:
+                failures += 1
+                result = {"error": str(exc)}
+            sys.stdout.write(json.dumps(result) + "\n")
+            sys.stdout.flush()
+    finally:
+        if close:
+            stream.close()
+    return 2 if failures else 0
+
+
+def _translate(args) -> int:
+    from barrierplan.spec import determinize, parse, to_dot, to_hoa, to_json, translate
+    from barrierplan.spec.automata import explore, prune
+
+    f = parse(args.formula)
+    aut = determinize(f) if args.deterministic else prune(explore(translate(f)))
+    match args.format:
+        case "hoa":
+            sys.stdout.write(to_hoa(aut, name=args.formula))
+        case "dot":
+            sys.stdout.write(to_dot(aut, name=args.formula))
+        case "json":
+            sys.stdout.write(json.dumps(to_json(aut, name=args.formula)) + "\n")
+        case _:
+            raise Error(f"unknown format {args.format!r}; use hoa, dot or json")
+    return 0
+
+
+def _info(args) -> int:
+    from barrierplan.spec import determinize, parse, propositions, simplify, to_string, translate
+    from barrierplan.spec.automata import explore, prune
+
+    f = parse(args.formula)
+    tgba = prune(explore(translate(f)))
+    det = determinize(f)
+    info = {
+        "formula": to_string(f),
+        "simplified": to_string(simplify(f)),
+        "class": f.manna_pnueli_class,
+        "syntactic": {
+            "safety": f.is_safety,
+            "guarantee": f.is_guarantee,
+            "obligation": f.is_obligation,
+            "recurrence": f.is_recurrence,
+            "persistence": f.is_persistence,
+        },
+        "x_free": True,
+        "propositions": sorted(propositions(f)),
+        "tgba": {
+            "states": tgba.num_states,
+            "edges": tgba.num_edges,
+            "acceptance_sets": tgba.acceptance.count,
+            "deterministic": all(len(es) <= 1 for row in tgba.edges for es in row.values()),
+        },
+        "deterministic": {
+            "states": det.num_states,
+            "edges": det.num_edges,
+            "acceptance": det.acceptance.kind.value,
+            "acceptance_sets": det.acceptance.count,
+        },
+    }
+    print(json.dumps(info))
+    return 0

@@ -19,8 +19,8 @@ Examples
 >>> from barrierplan.spec import parse, to_string
 >>> to_string(parse("[]<>t1 && []!obstacle"))
 'GFt1 & G!obstacle'
->>> to_string(parse("a -> b -> c")), to_string(parse("a U b R c"))
-('a -> (b -> c)', 'a U (b R c)')
+>>> to_string(parse("a -> b -> c")), to_string(parse("a U b R c"))  # right-associative
+('a -> b -> c', 'a U (b R c)')
 """
 
 from __future__ import annotations

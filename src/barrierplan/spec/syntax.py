@@ -46,6 +46,11 @@ __all__ = [
     "conjunction",
     "disjunction",
     "subformulas",
+    "is_safety",
+    "is_guarantee",
+    "is_obligation",
+    "is_recurrence",
+    "is_persistence",
 ]
 
 # Bit flags cached on every node (Spot's names in comments).
@@ -693,3 +698,33 @@ def _emit(f: Formula, out: list[str]) -> None:
             _emit_child(f.right, out, right_min)
         case _:
             raise TypeError(f"not a formula node: {f!r}")
+
+
+def is_safety(f: Formula) -> bool:
+    """Syntactic safety (Spot's ``is_syntactic_safety``); cached on the node."""
+    _check(f, "is_safety(f): f")
+    return f.is_safety
+
+
+def is_guarantee(f: Formula) -> bool:
+    """Syntactic guarantee (Spot's ``is_syntactic_guarantee``); cached on the node."""
+    _check(f, "is_guarantee(f): f")
+    return f.is_guarantee
+
+
+def is_obligation(f: Formula) -> bool:
+    """Syntactic obligation (Spot's ``is_syntactic_obligation``); cached on the node."""
+    _check(f, "is_obligation(f): f")
+    return f.is_obligation
+
+
+def is_recurrence(f: Formula) -> bool:
+    """Syntactic recurrence (Spot's ``is_syntactic_recurrence``); cached on the node."""
+    _check(f, "is_recurrence(f): f")
+    return f.is_recurrence
+
+
+def is_persistence(f: Formula) -> bool:
+    """Syntactic persistence (Spot's ``is_syntactic_persistence``); cached on the node."""
+    _check(f, "is_persistence(f): f")
+    return f.is_persistence

@@ -1,0 +1,313 @@
+r"""Deterministic, complete automata for synthesis.
+
+``determinize`` first translates the formula to a TGBA (:mod:`~barrierplan.spec.translate`)
+and explores it over the letters that matter, removing states with empty language. If that
+automaton is already deterministic (the surveillance mission ``G !o & GF t1 & ... & GF tk``
+is: one state, one acceptance set per target), it is completed with a rejecting sink and
+returned with its generalized Büchi acceptance. Otherwise it is degeneralized to a
+transition-based Büchi automaton and determinized with Safra's construction, using
+Piterman's naming of tree nodes by age so that the result has a min-even parity condition
+directly (N. Piterman, "From nondeterministic Büchi and Streett automata to deterministic
+parity automata", LMCS 2007; transition-based variant as in Spot and Redziejowski).
+
+Safra–Piterman step on letter σ, for a tree whose nodes are listed oldest first:
+
+1. every node's label S becomes δ(S, σ); each node whose states have accepting σ-edges gets a
+   new youngest child labelled with the targets of those edges;
+2. a state kept by an older sibling (or its subtree) is removed from younger ones;
+3. nodes with empty labels are removed (*red* event at their rank);
+4. a node whose children's labels cover its own label loses all its descendants and
+   *flashes* (*green* event at its rank);
+5. nodes are renumbered by age.
+
+The edge's priority is ``2r + 1`` for the least rank r with a red event, ``2r + 2`` if the
+least event is green, ``2n + 1`` when nothing happened (n bounds the tree size); a run is
+accepted iff the least priority seen infinitely often is even. Priorities are compacted at
+the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from barrierplan.errors import SpecError
+
+from .automata import (
+    Acceptance,
+    AcceptanceKind,
+    Edge,
+    ExplicitAutomaton,
+    all_letters,
+    explore,
+    prune,
+)
+from .syntax import Formula
+from .translate import translate
+
+__all__ = ["determinize", "is_deterministic_tgba"]
+
+
+def is_deterministic_tgba(aut: ExplicitAutomaton) -> bool:
+    """At most one edge per (state, letter) and one initial state (completeness not needed)."""
+    return len(aut.initial) == 1 and all(len(es) <= 1 for row in aut.edges for es in row.values())
+
+
+def _complete(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """Add a rejecting sink for the missing edges of a deterministic TGBA."""
+    missing = any(len(es) == 0 for row in aut.edges for es in row.values())
+    k = aut.acceptance.count
+    if not missing:
+        return ExplicitAutomaton(aut.aps, aut.initial, aut.acceptance, aut.edges, aut.letters, aut.names)
+    edges = [dict(row) for row in aut.edges]
+    acceptance = aut.acceptance
+    if k == 0:
+        # with no acceptance set every run accepts; mark all old edges so the sink rejects
+        acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1)
+        edges = [
+            {x: tuple(Edge(e.target, frozenset({0})) for e in es) for x, es in row.items()}
+            for row in edges
+        ]
+    sink = len(edges)
+    for row in edges:
+        for x, es in row.items():
+            if not es:
+                row[x] = (Edge(sink, frozenset()),)
+    edges.append({x: (Edge(sink, frozenset()),) for x in aut.letters})
+    names = (list(aut.names) + ["false (sink)"]) if aut.names else None
+    return ExplicitAutomaton(aut.aps, aut.initial, acceptance, edges, aut.letters, names)
+
+
+def _degeneralize(aut: ExplicitAutomaton):
+    """Transition-based Büchi automaton: ``succ[q][letter] = [(q', accepting)]``, initial list."""
+    k = aut.acceptance.count
+    ids: dict[tuple[int, int], int] = {}
+    order: list[tuple[int, int]] = []
+
+    def sid(x):
+        i = ids.get(x)
+        if i is None:
+            i = ids[x] = len(order)
+            order.append(x)
+        return i
+
+    init = [sid((q, 0)) for q in aut.initial]
+    succ: list[dict] = []
+    j = 0
+    while j < len(order):
+        q, level = order[j]
+        j += 1
+        row = {}
+        for letter, es in aut.edges[q].items():
+            out = []
+            for e in es:
+                if k == 0:
+                    out.append((sid((e.target, 0)), True))
+                    continue
+                lv = level
+                while lv < k and lv in e.marks:
+                    lv += 1
+                if lv == k:
+                    out.append((sid((e.target, 0)), True))
+                else:
+                    out.append((sid((e.target, lv)), False))
+            row[letter] = out
+        succ.append(row)
+    return succ, init, order
+
+
+def _safra_step(tree, letter, succ):
+    """One Safra–Piterman step. ``tree`` is a tuple of (parent_rank, label) oldest first.
+
+    Returns (new_tree, priority_event) where the event is (rank, 'red'|'green') or None.
+    """
+    # 1. labels follow δ; accepting edges spawn new youngest children
+    nodes = []  # [parent_index, label(set), old_rank or None]
+    spawn = []
+    for r, (parent, label) in enumerate(tree):
+        nxt: set = set()
+        acc: set = set()
+        for q in label:
+            for t, is_acc in succ[q][letter]:
+                nxt.add(t)
+                if is_acc:
+                    acc.add(t)
+        nodes.append([parent, nxt, r])
+        if acc:
+            spawn.append([r, acc, None])
+    nodes.extend(spawn)
+    count = len(nodes)
+    children: list[list[int]] = [[] for _ in range(count)]
+    roots = []
+    for i, (parent, _, _) in enumerate(nodes):
+        if parent < 0:
+            roots.append(i)
+        else:
+            children[parent].append(i)
+    # children are already in age order (old nodes by rank, then spawned ones)
+    # 2. horizontal merge: a state stays with the oldest sibling subtree that has it
+    alive = [True] * count
+
+    def restrict(i, allowed):
+        nodes[i][1] &= allowed
+        claimed: set = set()
+        for c in children[i]:
+            restrict(c, nodes[i][1] - claimed)
+            claimed |= nodes[c][1]
+
+    claimed_root: set = set()
+    for rt in roots:
+        restrict(rt, set(nodes[rt][1]) - claimed_root)
+        claimed_root |= nodes[rt][1]
+    events = []
+    # 3. remove empty nodes (their subtrees are empty too)
+    for i in range(count):
+        if not nodes[i][1]:
+            alive[i] = False
+            if nodes[i][2] is not None:
+                events.append((nodes[i][2], 1))
+
+    # 4. vertical merge: a node covered by its children flashes and loses its descendants
+    def kill_subtree(i):
+        for c in children[i]:
+            if alive[c]:
+                alive[c] = False
+                if nodes[c][2] is not None:
+                    events.append((nodes[c][2], 1))
+            kill_subtree(c)
+
+    def vertical(i):
+        live_children = [c for c in children[i] if alive[c]]
+        if live_children:
+            union: set = set()
+            for c in live_children:
+                union |= nodes[c][1]
+            if union == nodes[i][1]:
+                kill_subtree(i)
+                if nodes[i][2] is not None:
+                    events.append((nodes[i][2], 2))
+                return
+            for c in live_children:
+                vertical(c)
+
+    for rt in roots:
+        if alive[rt]:
+            vertical(rt)
+    # 5. renumber by age
+    keep = [i for i in range(count) if alive[i]]
+    new_rank = {i: r for r, i in enumerate(keep)}
+    new_tree = tuple(
+        (new_rank[nodes[i][0]] if nodes[i][0] >= 0 else -1, frozenset(nodes[i][1])) for i in keep
+    )
+    event = min(events) if events else None
+    return new_tree, event
+
+
+def _safra(succ, init, letters, num_tba_states: int, max_states: int) -> ExplicitAutomaton:
+    n = max(1, num_tba_states)
+    none_priority = 2 * n + 1
+    start = ((-1, frozenset(init)),) if init else ()
+    ids = {start: 0}
+    order = [start]
+    raw_edges: list[dict] = []
+    j = 0
+    while j < len(order):
+        tree = order[j]
+        j += 1
+        row = {}
+        for letter in letters:
+            if not tree:
+                new_tree, event = (), None
+            else:
+                new_tree, event = _safra_step(tree, letter, succ)
+            if event is None:
+                pr = none_priority
+            else:
+                rank, kind = event
+                pr = 2 * rank + 1 if kind == 1 else 2 * rank + 2
+            t = ids.get(new_tree)
+            if t is None:
+                t = ids[new_tree] = len(order)
+                order.append(new_tree)
+                if len(order) > max_states:
+                    raise SpecError(
+                        f"the deterministic parity automaton exceeds {max_states} states; "
+                        "restrict the letters or simplify the formula"
+                    )
+            row[letter] = (t, pr)
+        raw_edges.append(row)
+    # compact priorities, keeping order and parity (min-even semantics is preserved)
+    used = sorted({pr for row in raw_edges for _, pr in row.values()})
+    remap = {}
+    cur = None
+    for p in used:
+        if cur is None:
+            cur = p % 2
+        elif (p % 2) != (cur % 2):
+            cur += 1
+        remap[p] = cur
+    edges = [
+        {x: (Edge(t, frozenset({remap[pr]})),) for x, (t, pr) in row.items()} for row in raw_edges
+    ]
+    count = (max(remap.values()) + 1) if remap else 1
+    names = [_tree_name(tr) for tr in order]
+    return ExplicitAutomaton(
+        (), [0], Acceptance(AcceptanceKind.PARITY_MIN_EVEN, count), edges, letters, names
+    )
+
+
+def _tree_name(tree) -> str:
+    if not tree:
+        return "∅"
+    return " ".join(
+        f"{r}:{{{','.join(map(str, sorted(label)))}}}" + (f"<{p}" if p >= 0 else "")
+        for r, (p, label) in enumerate(tree)
+    )
+
+
+def determinize(
+    f: Formula,
+    letters: Iterable[frozenset[str]] | None = None,
+    max_states: int = 100_000,
+) -> ExplicitAutomaton:
+    r"""Build a deterministic, complete automaton for ``f`` over the given letters.
+
+    Parameters
+    ----------
+    f : Formula
+    letters : iterable of frozenset of str, optional
+        The letters the automaton must read (e.g. the label sets a transition system shows);
+        names outside the formula's propositions are ignored. Default: all of 2^AP.
+    max_states : int
+        Give up (``SpecError``) beyond this many states.
+
+    Returns
+    -------
+    ExplicitAutomaton
+        ``is_deterministic`` is true: exactly one edge per (state, letter). Acceptance is
+        generalized Büchi when the TGBA of ``f`` is already deterministic, min-even parity
+        otherwise. ``successors`` on a letter outside ``letters`` raises ``SpecError``.
+
+    Examples
+    --------
+    >>> from barrierplan.spec import parse
+    >>> d = determinize(parse("G !o & GF t1 & GF t2 & GF t3"))
+    >>> d.acceptance.kind.name, d.acceptance.count, d.num_states
+    ('GENERALIZED_BUCHI', 3, 2)
+    >>> determinize(parse("FG a")).acceptance.kind.name
+    'PARITY_MIN_EVEN'
+    """
+    tgba = translate(f)
+    aps = tgba.aps
+    apset = frozenset(aps)
+    if letters is None:
+        alphabet = all_letters(aps)
+    else:
+        alphabet = tuple(dict.fromkeys(frozenset(x) & apset for x in letters))
+        if not alphabet:
+            raise SpecError("determinize() needs at least one letter")
+    explicit = prune(explore(tgba, alphabet, max_states=max_states))
+    if is_deterministic_tgba(explicit):
+        return _complete(explicit)
+    succ, init, order = _degeneralize(explicit)
+    dpa = _safra(succ, init, alphabet, len(order), max_states)
+    return ExplicitAutomaton(aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names)

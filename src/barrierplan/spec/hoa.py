@@ -1,0 +1,241 @@
+"""Automata out: HOA v1 (Hanoi Omega-Automata format), Graphviz DOT and JSON.
+
+Edges are listed per (source, target, marks) with an explicit label: a disjunction of cubes
+over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge (a prime
+implicant cover, Quine–McCluskey). Acceptance marks are transition-based.
+"""
+
+from __future__ import annotations
+
+import json
+
+from .automata import AbstractAutomaton, AcceptanceKind, ExplicitAutomaton, explore
+
+__all__ = ["to_hoa", "to_dot", "to_json", "acceptance_formula", "acceptance_name"]
+
+
+def _ensure_explicit(aut: AbstractAutomaton, letters=None) -> ExplicitAutomaton:
+    if isinstance(aut, ExplicitAutomaton) and letters is None:
+        return aut
+    return explore(aut, letters)
+
+
+def _cover(minterms: set[int], nbits: int) -> list[tuple[int, int]]:
+    """A small set of cubes ``(care, value)`` whose union is exactly ``minterms``."""
+    full = (1 << nbits) - 1
+    if len(minterms) == 1 << nbits:
+        return [(0, 0)]
+    current = {(full, m) for m in minterms}
+    primes: set = set()
+    while current:
+        merged = set()
+        used = set()
+        for care, val in current:
+            c = care
+            while c:
+                b = c & -c
+                c ^= b
+                other = (care, val ^ b)
+                if other in current:
+                    merged.add((care & ~b, val & ~b))
+                    used.add((care, val))
+                    used.add(other)
+        primes |= current - used
+        current = merged
+    remaining = set(minterms)
+    chosen = []
+    plist = sorted(primes, key=lambda cv: (cv[0].bit_count(), cv))
+    while remaining:
+        best = max(plist, key=lambda cv: sum(1 for m in remaining if m & cv[0] == cv[1]))
+        chosen.append(best)
+        remaining = {m for m in remaining if m & best[0] != best[1]}
+    return chosen
+
+
+def _cube_text(care: int, val: int, names) -> str:
+    if care == 0:
+        return "t"
+    lits = []
+    i = 0
+    while care >> i:
+        if care >> i & 1:
+            lits.append(("" if val >> i & 1 else "!") + names[i])
+        i += 1
+    return "&".join(lits)
+
+
+def _label(cubes, names, and_sep="&", or_sep=" | ") -> str:
+    texts = [_cube_text(c, v, names) for c, v in cubes]
+    if and_sep != "&":
+        texts = [t.replace("&", and_sep) for t in texts]
+    if len(texts) == 1:
+        return texts[0]
+    return or_sep.join(f"({t})" if (and_sep in t) else t for t in texts)
+
+
+def _grouped_edges(aut: ExplicitAutomaton, q: int):
+    """[(target, marks, set of letter masks)] for state q, in a stable order."""
+    index = {a: i for i, a in enumerate(aut.aps)}
+    groups: dict = {}
+    for letter, es in aut.edges[q].items():
+        m = 0
+        for a in letter:
+            m |= 1 << index[a]
+        for e in es:
+            groups.setdefault((e.target, tuple(sorted(e.marks))), set()).add(m)
+    return [(t, marks, groups[(t, marks)]) for t, marks in sorted(groups)]
+
+
+def acceptance_name(aut: AbstractAutomaton) -> str:
+    """The HOA ``acc-name`` of the automaton's acceptance condition."""
+    acc = aut.acceptance
+    if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
+        if acc.count == 0:
+            return "all"
+        if acc.count == 1:
+            return "Buchi"
+        return f"generalized-Buchi {acc.count}"
+    if acc.kind is AcceptanceKind.PARITY_MIN_EVEN:
+        return f"parity min even {acc.count}"
+    raise ValueError(f"unknown acceptance {acc}")
+
+
+def acceptance_formula(aut: AbstractAutomaton) -> str:
+    """The HOA ``Acceptance:`` value (number of sets and the condition)."""
+    acc = aut.acceptance
+    k = acc.count
+    if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
+        if k == 0:
+            return "0 t"
+        return f"{k} " + "&".join(f"Inf({i})" for i in range(k))
+    if acc.kind is AcceptanceKind.PARITY_MIN_EVEN:
+        # Inf(0) | (Fin(1) & (Inf(2) | (Fin(3) & ...)))
+        cond = ""
+        for i in reversed(range(k)):
+            atom = f"Inf({i})" if i % 2 == 0 else f"Fin({i})"
+            if not cond:
+                cond = atom
+            else:
+                op = " | " if i % 2 == 0 else " & "
+                cond = f"{atom}{op}({cond})" if " " in cond else f"{atom}{op}{cond}"
+        return f"{k} {cond or 't'}"
+    raise ValueError(f"unknown acceptance {acc}")
+
+
+def _hoa_quote(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str:
+    """Return the automaton in HOA v1, with explicit labels over AP indices.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+        Explored first (over ``letters``, default all of 2^AP) if it is lazy.
+    letters : iterable of frozenset, optional
+    name : str, optional
+        The ``name:`` header (e.g. the formula).
+
+    Examples
+    --------
+    >>> from barrierplan.spec import parse, translate
+    >>> print(to_hoa(translate(parse("GF a")), name="GFa"))  # doctest: +NORMALIZE_WHITESPACE
+    HOA: v1
+    name: "GFa"
+    States: 1
+    Start: 0
+    AP: 1 "a"
+    acc-name: Buchi
+    Acceptance: 1 Inf(0)
+    properties: trans-labels explicit-labels trans-acc complete deterministic
+    --BODY--
+    State: 0 "GFa"
+    [!0] 0
+    [0] 0 {0}
+    --END--
+    """
+    ex = _ensure_explicit(aut, letters)
+    n = len(ex.aps)
+    idx_names = [str(i) for i in range(n)]
+    deterministic = len(ex.initial) <= 1 and all(
+        len(es) <= 1 for row in ex.edges for es in row.values()
+    )
+    complete = len(ex.letters) == 1 << n and all(
+        len(es) >= 1 for row in ex.edges for es in row.values()
+    )
+    props = ["trans-labels", "explicit-labels", "trans-acc"]
+    if complete:
+        props.append("complete")
+    if deterministic:
+        props.append("deterministic")
+    if ex.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
+        props.append("colored")
+    lines = ["HOA: v1"]
+    if name is not None:
+        lines.append(f"name: {_hoa_quote(name)}")
+    lines.append(f"States: {ex.num_states}")
+    for q in ex.initial:
+        lines.append(f"Start: {q}")
+    lines.append(f"AP: {n}" + "".join(" " + _hoa_quote(a) for a in ex.aps))
+    lines.append(f"acc-name: {acceptance_name(ex)}")
+    lines.append(f"Acceptance: {acceptance_formula(ex)}")
+    lines.append("properties: " + " ".join(props))
+    lines.append("--BODY--")
+    for q in range(ex.num_states):
+        head = f"State: {q}"
+        if ex.names:
+            head += " " + _hoa_quote(ex.names[q])
+        lines.append(head)
+        for t, marks, minterms in _grouped_edges(ex, q):
+            label = _label(_cover(minterms, n), idx_names)
+            acc = (" {" + " ".join(map(str, marks)) + "}") if marks else ""
+            lines.append(f"[{label}] {t}{acc}")
+    lines.append("--END--")
+    return "\n".join(lines) + "\n"
+
+
+def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str:
+    """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces)."""
+    ex = _ensure_explicit(aut, letters)
+    names = [a for a in ex.aps]
+    out = ["digraph automaton {", "  rankdir=LR;", '  node [shape=circle, fontname="Helvetica"];']
+    if name is not None:
+        out.append(f"  label={json.dumps(name)};")
+    out.append('  init [shape=point, label=""];')
+    for q in range(ex.num_states):
+        lab = str(q) if not ex.names else f"{q}\\n{ex.names[q]}"
+        out.append(f"  {q} [label={json.dumps(lab).replace(chr(92) * 2 + 'n', chr(92) + 'n')}];")
+    for q in ex.initial:
+        out.append(f"  init -> {q};")
+    for q in range(ex.num_states):
+        for t, marks, minterms in _grouped_edges(ex, q):
+            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+            if label == "t":
+                label = "true"
+            if marks:
+                label += " {" + ",".join(map(str, marks)) + "}"
+            out.append(f"  {q} -> {t} [label={json.dumps(label)}];")
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> dict:
+    """Return the automaton as a JSON-ready dict (labels as proposition-name formulas)."""
+    ex = _ensure_explicit(aut, letters)
+    names = list(ex.aps)
+    states = []
+    for q in range(ex.num_states):
+        edges = []
+        for t, marks, minterms in _grouped_edges(ex, q):
+            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+            edges.append({"label": "true" if label == "t" else label, "target": t, "marks": list(marks)})
+        states.append({"id": q, "name": ex.names[q] if ex.names else str(q), "edges": edges})
+    return {
+        "name": name,
+        "aps": names,
+        "initial": list(ex.initial),
+        "acceptance": {"kind": ex.acceptance.kind.value, "count": ex.acceptance.count},
+        "deterministic": ex.is_deterministic,
+        "states": states,
+    }
