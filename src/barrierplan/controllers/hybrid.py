@@ -1,0 +1,242 @@
+r"""The hybrid controller of Theorem 1: an abstract policy refined into barrier scheduling.
+
+The controller holds the abstract state :math:`\zeta(k) = \xi_{ij}` and the policy's memory
+:math:`m`. While in :math:`\xi_{ij}` the safety filter enforces the reach barrier
+:math:`h^{rch}_{ij}` (eq. 13 with :math:`r_0` moving from :math:`r_i` to :math:`r_j` in
+:math:`T_{ij}`; for :math:`\xi_{jj}` the invariance barrier at :math:`r_j`). At the decision
+point on entering a state the policy's ``decide`` picks the input :math:`\mu_k`, which fixes the
+successor :math:`\xi_{jk}`; every label set :math:`h_{\mathcal X}(x(t))` observed while the state
+lasts is fed to ``observe``. When :math:`t - t_0 = T_{ij}` the reach set
+:math:`\{h^{rch}_{ij}(T_{ij}) \ge 0\} \subset R^{-1}(\xi_{jk})` has been reached (eqs. 9b, 9a),
+so the controller moves to :math:`\xi_{jk}` and decides again (proof of Theorem 1).
+
+Everything runs inside the jitted simulation loop: the policy and the abstraction are integer
+tables, the label of :math:`x(t)` is computed from the region boxes as a bit mask, and mode
+switching is table look-up with ``jnp.where`` (no Python per step).
+
+The logged mode is the abstract state's index; a fault (the policy does not cover the
+reached (memory, state) or (memory, label set) pair, or a label set outside the abstraction's
+h(ξ) is observed, which would mean the abstraction is unsound) is logged as ``-(index + 1)``
+and the controller then holds the reference where it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from barrierplan._jax import jax, jnp
+from barrierplan.barriers.reference import Leg
+from barrierplan.errors import TransitionSystemError
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class HybridSupervisor:
+    """Tables of the abstraction and the policy, as the jitted loop needs them.
+
+    Attributes (S states, U inputs, M memory values, L label sets, R regions)
+    ----------
+    r_from, r_to : (S, 3) arrays
+        The leg of each abstract state, m.
+    duration : (S,) array
+        T_ij of each state (the dwell time for an invariance state ξ_jj), s.
+    successor : (S, U) int array
+        The successor of (state, input), -1 where the input is not enabled.
+    decide_input, decide_memory : (M, S) int arrays
+        The policy's ``decide`` table, -1 where undefined.
+    observe_memory : (M, L) int array
+        The policy's ``observe`` table, -1 where undefined.
+    allowed : (S, L) bool array
+        Which label sets h(ξ) allows in each state (eq. 11); anything else is a fault.
+    label_bits : (L,) int array
+        Each label set as a bit mask over the propositions.
+    region_lower, region_upper : (R, 3) arrays; region_props : (R, P) bool array
+        Boxes and the propositions true inside them; prop_bits : (P,) the bit of each.
+    initial_state, initial_memory : int scalars
+    """
+
+    r_from: jax.Array
+    r_to: jax.Array
+    duration: jax.Array
+    successor: jax.Array
+    decide_input: jax.Array
+    decide_memory: jax.Array
+    observe_memory: jax.Array
+    allowed: jax.Array
+    label_bits: jax.Array
+    region_lower: jax.Array
+    region_upper: jax.Array
+    region_props: jax.Array
+    prop_bits: jax.Array
+    initial_state: jax.Array
+    initial_memory: jax.Array
+
+    # -- the supervisor interface of simulation.simulate -----------------------------------
+
+    def init(self):
+        zero = jnp.asarray(0.0)
+        # The first label set is observed at the first step (last = -1 differs from any label).
+        return self._enter(self.initial_state, self.initial_memory, zero, jnp.asarray(-1), jnp.asarray(False))
+
+    def step(self, carry, t, x):
+        state, nxt, memory, t0, last, fault = carry
+        label = self._label_index(x[:3])
+        done = (t - t0 >= self.duration[state]) & (nxt >= 0) & ~fault
+        # Transition complete: enter the successor and decide there (Theorem 1's induction).
+        entered = self._enter(jnp.maximum(nxt, 0), memory, t, label, fault)
+        # Otherwise: observe a change of label set.
+        changed = (label != last) & ~fault
+        m_new = jnp.where(changed, self._observe(memory, label), memory)
+        bad = (label < 0) | (m_new < 0)
+        stay = (state, nxt, jnp.where(bad, memory, m_new), t0, label, fault | bad)
+        carry = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), entered, stay)
+        state, nxt, memory, t0, last, fault = carry
+        fault = fault | ~self.allowed[state, jnp.maximum(last, 0)] | (last < 0)
+        carry = (state, nxt, memory, t0, last, fault)
+        leg = Leg(
+            r_from=self.r_from[state],
+            r_to=self.r_to[state],
+            t_start=t0,
+            duration=self.duration[state],
+        )
+        # On a fault, hold the reference where it is now: the invariance barrier there.
+        frozen = _hold(leg, t)
+        leg = jax.tree_util.tree_map(lambda a, b: jnp.where(fault, a, b), frozen, leg)
+        mode = jnp.where(fault, -(state + 1), state).astype(jnp.int32)
+        return carry, leg, mode
+
+    # -- pieces --------------------------------------------------------------------------
+
+    def _enter(self, state, memory, t, label, fault):
+        """Decide at a decision point, then read the label set seen on entry (if known)."""
+        state = jnp.asarray(state)
+        u = self.decide_input[memory, state]
+        m_dec = self.decide_memory[memory, state]
+        ok = (u >= 0) & (m_dec >= 0)
+        nxt = jnp.where(ok, self.successor[state, jnp.maximum(u, 0)], -1)
+        m_obs = jnp.where(label >= 0, self._observe(jnp.maximum(m_dec, 0), label), m_dec)
+        fault = fault | ~ok | (nxt < 0) | (m_obs < 0)
+        return (state, nxt, jnp.where(m_obs < 0, memory, m_obs), jnp.asarray(t, float), label, fault)
+
+    def _observe(self, memory, label):
+        return self.observe_memory[jnp.maximum(memory, 0), jnp.maximum(label, 0)]
+
+    def _label_index(self, r):
+        inside = jnp.all((r >= self.region_lower) & (r <= self.region_upper), axis=1)
+        true = jnp.any(inside[:, None] & self.region_props, axis=0)
+        bits = jnp.sum(jnp.where(true, self.prop_bits, 0))
+        match = self.label_bits == bits
+        return jnp.where(jnp.any(match), jnp.argmax(match), -1)
+
+
+def _hold(leg: Leg, t) -> Leg:
+    from barrierplan.barriers.reference import reference
+
+    here = reference(leg, t)
+    return Leg(r_from=here, r_to=here, t_start=jnp.asarray(t, float), duration=jnp.asarray(1.0))
+
+
+def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
+    """Build the jitted tables from the abstraction, its legs and the policy (CONTRACTS.md JSON).
+
+    Parameters
+    ----------
+    abstraction_dict : dict
+        The transition system in CONTRACTS.md's JSON form.
+    legs : dict
+        ``{"r_from": (S, 3), "r_to": (S, 3), "duration": (S,)}`` aligned with
+        ``abstraction_dict["states"]``.
+    policy : dict
+        The policy in CONTRACTS.md's JSON form.
+    regions : sequence of RegionSpec-like objects with ``lower``, ``upper``, ``labels``
+        (boxes; the labels of x(t) are computed from them).
+
+    Returns
+    -------
+    supervisor : HybridSupervisor
+    index : dict
+        ``states``, ``memory``, ``label_sets``, ``propositions``: the names behind the indices.
+    """
+    states = list(abstraction_dict["states"])
+    sidx = {s: i for i, s in enumerate(states)}
+    inputs = list(abstraction_dict["inputs"])
+    uidx = {u: i for i, u in enumerate(inputs)}
+    memory = list(policy["memory"])
+    midx = {m: i for i, m in enumerate(memory)}
+
+    props = sorted({lab for r in regions for lab in r.labels})
+    if len(props) > 62:
+        raise TransitionSystemError(f"{len(props)} propositions: the controller supports at most 62")
+    pbit = {p: 1 << k for k, p in enumerate(props)}
+
+    def bits(labels) -> int:
+        b = 0
+        for p in labels:
+            if p not in pbit:
+                return -1
+            b |= pbit[p]
+        return b
+
+    label_sets: list[frozenset[str]] = []
+    lidx: dict[frozenset[str], int] = {}
+
+    def label_index(ls) -> int:
+        key = frozenset(ls)
+        if key not in lidx:
+            lidx[key] = len(label_sets)
+            label_sets.append(key)
+        return lidx[key]
+
+    S, U, M = len(states), len(inputs), len(memory)
+    labels = abstraction_dict.get("labels", {})
+    allowed_sets = []
+    for s in states:
+        sets = labels.get(s, [[]])
+        allowed_sets.append([label_index(ls) for ls in sets])
+    for _, ls, _ in policy.get("observe", []):
+        label_index(ls)
+    L = len(label_sets)
+
+    successor = -np.ones((S, U), np.int32)
+    for s, u, t in abstraction_dict["transitions"]:
+        if successor[sidx[s], uidx[u]] >= 0 and successor[sidx[s], uidx[u]] != sidx[t]:
+            raise TransitionSystemError(
+                f"state {s!r} input {u!r} has several successors; the hybrid controller needs the "
+                f"deterministic transitions of the barrier abstraction (Section III-C)"
+            )
+        successor[sidx[s], uidx[u]] = sidx[t]
+    decide_input = -np.ones((M, S), np.int32)
+    decide_memory = -np.ones((M, S), np.int32)
+    for m, s, u, m2 in policy.get("decide", []):
+        decide_input[midx[m], sidx[s]] = uidx[u]
+        decide_memory[midx[m], sidx[s]] = midx[m2]
+    observe_memory = -np.ones((M, L), np.int32)
+    for m, ls, m2 in policy.get("observe", []):
+        observe_memory[midx[m], lidx[frozenset(ls)]] = midx[m2]
+    allowed = np.zeros((S, L), bool)
+    for i, sets in enumerate(allowed_sets):
+        allowed[i, sets] = True
+
+    boxes = [r for r in regions if getattr(r, "kind", "box") == "box"]
+    if len(boxes) != len(regions):
+        raise TransitionSystemError("the hybrid controller observes labels of box regions only")
+    sup = HybridSupervisor(
+        r_from=jnp.asarray(legs["r_from"], float).reshape(S, 3),
+        r_to=jnp.asarray(legs["r_to"], float).reshape(S, 3),
+        duration=jnp.asarray(legs["duration"], float).reshape(S),
+        successor=jnp.asarray(successor),
+        decide_input=jnp.asarray(decide_input),
+        decide_memory=jnp.asarray(decide_memory),
+        observe_memory=jnp.asarray(observe_memory),
+        allowed=jnp.asarray(allowed),
+        label_bits=jnp.asarray([bits(ls) for ls in label_sets], jnp.int64),
+        region_lower=jnp.asarray([r.lower for r in boxes], float).reshape(-1, 3),
+        region_upper=jnp.asarray([r.upper for r in boxes], float).reshape(-1, 3),
+        region_props=jnp.asarray([[p in r.labels for p in props] for r in boxes], bool).reshape(len(boxes), len(props)),
+        prop_bits=jnp.asarray([pbit[p] for p in props], jnp.int64),
+        initial_state=jnp.asarray(sidx[abstraction_dict["initial"][0]], jnp.int32),
+        initial_memory=jnp.asarray(midx[policy["initial_memory"]], jnp.int32),
+    )
+    return sup, {"states": states, "memory": memory, "label_sets": label_sets, "propositions": props}

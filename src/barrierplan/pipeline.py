@@ -1,0 +1,637 @@
+r"""plan → synthesize → execute → report: the only place that chains the stages.
+
+``fly`` follows a given route (one reach barrier per leg, then the invariance barrier at the
+last waypoint). ``plan`` builds the barrier-certified abstraction over sampled waypoints and
+synthesizes a policy on it (Sections III-C, II-E); ``execute`` refines the policy into the
+hybrid controller of Theorem 1 and flies it on the 12-D model; ``run`` does all of it and
+writes the outputs of CONTRACTS.md. Every claim in ``summary.json`` is re-derived here from the
+raw trace and the scenario's regions, independently of the controller that produced it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from barrierplan import scenario as scenario_mod
+from barrierplan import spec as ltl
+from barrierplan.errors import ScenarioError
+from barrierplan.scenario import Scenario
+
+# ----------------------------------------------------------------------------- mission shape
+
+
+def _conjuncts(f):
+    if isinstance(f, ltl.And):
+        for g in f.operands:
+            yield from _conjuncts(g)
+    else:
+        yield f
+
+
+def forbidden_propositions(formula) -> frozenset[str]:
+    """Propositions p with a top-level conjunct ``G !p`` (or ``G !(p | q)``, ``G(!p & !q)``).
+
+    The planner keeps every waypoint ball and tube away from regions carrying them; the
+    synthesis still sees the labels, so this is only a pruning, never a change of meaning.
+    """
+    out: set[str] = set()
+    for c in _conjuncts(formula):
+        if not isinstance(c, ltl.Globally):
+            continue
+        body = ltl.negate(c.operand)  # G !p  <=>  G (body is false), body = p | q | ...
+        stack = [body]
+        while stack:
+            g = stack.pop()
+            if isinstance(g, ltl.Prop):
+                out.add(g.name)
+            elif isinstance(g, ltl.Or):
+                stack.extend(g.operands)
+    return frozenset(out)
+
+
+def recurrence_targets(formula) -> tuple[str, ...]:
+    """Propositions p with a top-level conjunct ``G F p`` (the surveillance targets)."""
+    out = []
+    for c in _conjuncts(formula):
+        if isinstance(c, ltl.Globally) and isinstance(c.operand, ltl.Finally):
+            g = c.operand.operand
+            if isinstance(g, ltl.Prop) and g.name not in out:
+                out.append(g.name)
+    return tuple(out)
+
+
+def mission_targets(formula) -> tuple[str, ...]:
+    """The propositions whose visits are counted: the GF targets, else every non-forbidden one."""
+    gf = recurrence_targets(formula)
+    if gf:
+        return gf
+    return tuple(sorted(ltl.propositions(formula) - forbidden_propositions(formula)))
+
+
+# ----------------------------------------------------------------------------- conversions
+
+
+def quad_params(sc: Scenario):
+    from barrierplan.systems.quadrotor import QuadrotorParams
+
+    return QuadrotorParams(mass=sc.vehicle.mass, inertia=sc.vehicle.inertia, gravity=sc.vehicle.gravity)
+
+
+def barrier_params(sc: Scenario):
+    from barrierplan.barriers.quadrotor import BarrierParams
+
+    b = sc.barrier
+    return BarrierParams(epsilon=b.epsilon, beta=b.beta, a1=b.a1, a2=b.a2, a3=b.a3,
+                         gamma1=b.gamma1, gamma2=b.gamma2, norm_weights=b.norm_weights)
+
+
+def tracker_gains(sc: Scenario):
+    from barrierplan.controllers.geometric import TrackerGains
+
+    t = sc.tracker
+    return TrackerGains(kx=t.kx, kv=t.kv, kR=t.kR, kOmega=t.kOmega)
+
+
+def input_bounds(sc: Scenario):
+    from barrierplan.controllers.safety_filter import InputBounds
+
+    f = sc.filter
+    if f.thrust_min <= 0 and math.isinf(f.thrust_max) and math.isinf(f.torque_max):
+        return None
+    return InputBounds.thrust_torque(f.thrust_min, f.thrust_max, f.torque_max)
+
+
+def wind_profile(w):
+    from barrierplan.systems import disturbances as dist
+
+    match w.kind:
+        case "constant":
+            return dist.ConstantWind(direction=w.direction, amplitude=w.amplitude)
+        case "gust":
+            return dist.Gust(start=w.start, end=w.end, direction=w.direction, amplitude=w.amplitude, rise=w.rise)
+        case "sinusoid":
+            return dist.SinusoidWind(direction=w.direction, amplitude=w.amplitude, period=w.period, phase=w.phase)
+        case "turbulence":
+            return dist.Turbulence(amplitude=w.amplitude, correlation_time=w.correlation_time, seed=w.seed)
+        case "worst_case":
+            return dist.WorstCase(amplitude=w.amplitude)
+        case _:
+            raise ScenarioError(f"unknown wind kind {w.kind!r}")
+
+
+def wind_model(sc: Scenario, winds=None):
+    from barrierplan.systems.disturbances import WindModel
+
+    winds = sc.disturbance.wind if winds is None else winds
+    return WindModel(profiles=tuple(wind_profile(w) for w in winds), bound=sc.disturbance.bound)
+
+
+def hover_state(position) -> np.ndarray:
+    x0 = np.zeros(12)
+    x0[:3] = position
+    return x0
+
+
+def leg_duration(sc: Scenario, r_from, r_to) -> float:
+    from barrierplan.barriers.reference import leg_duration as _duration
+
+    d = float(np.linalg.norm(np.asarray(r_to, float) - np.asarray(r_from, float)))
+    return _duration(d, sc.reference.max_speed, sc.reference.max_acceleration)
+
+
+# ----------------------------------------------------------------------------- flights
+
+
+def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, winds=None):
+    from barrierplan.simulation.simulate import simulate
+
+    return simulate(
+        hover_state(sc.start.position), supervisor, wind_model(sc, winds),
+        quad=quad_params(sc), barrier=barrier_params(sc), gains=tracker_gains(sc),
+        duration=duration, dt=sc.simulation.dt, control_every=sc.simulation.control_every,
+        log_every=sc.simulation.log_every, use_barrier=use_barrier,
+        lambda_f=sc.filter.lambda_f, input_bounds=input_bounds(sc),
+    )
+
+
+def parse_waypoints(text: str) -> np.ndarray:
+    """Parse ``"x,y,z;x,y,z;..."`` into an (K, 3) array, with a clear error on bad input."""
+    rows = [r for r in (text or "").split(";") if r.strip()]
+    if not rows:
+        raise ScenarioError('--waypoints is empty: give "x,y,z;x,y,z;..." (metres)')
+    out = []
+    for k, row in enumerate(rows):
+        parts = [p.strip() for p in row.split(",")]
+        if len(parts) != 3:
+            raise ScenarioError(f"--waypoints: waypoint {k + 1} {row.strip()!r} needs 3 numbers x,y,z")
+        try:
+            vals = [float(p) for p in parts]
+        except ValueError:
+            raise ScenarioError(f"--waypoints: waypoint {k + 1} {row.strip()!r} is not numeric") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise ScenarioError(f"--waypoints: waypoint {k + 1} {row.strip()!r} is not finite")
+        out.append(vals)
+    return np.asarray(out, float)
+
+
+def check_waypoints(sc: Scenario, waypoints: np.ndarray) -> None:
+    lo, hi = np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)
+    for k, w in enumerate(waypoints):
+        if np.any(w < lo) or np.any(w > hi):
+            raise ScenarioError(
+                f"--waypoints: waypoint {k + 1} ({', '.join(f'{v:g}' for v in w)}) is outside the "
+                f"workspace [{', '.join(f'{v:g}' for v in lo)}]–[{', '.join(f'{v:g}' for v in hi)}]; "
+                "move it inside"
+            )
+
+
+@dataclass
+class Outcome:
+    """What a command produced: the exit status, the summary and what to write."""
+
+    exit_code: int
+    summary: dict
+    trace: object = None
+    nominal_trace: object = None
+    abstraction: dict | None = None
+    policy: dict | None = None
+    waypoints: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def fly(sc: Scenario, waypoints: np.ndarray, *, duration: float | None = None,
+        use_barrier: bool = True) -> Outcome:
+    """Fly a given route without planning (``barrierplan fly``)."""
+    from barrierplan.simulation.simulate import ScheduleSupervisor
+
+    timings: dict[str, float] = {}
+    check_waypoints(sc, waypoints)
+    t0 = time.perf_counter()
+    supervisor = ScheduleSupervisor.from_waypoints(
+        waypoints, max_speed=sc.reference.max_speed, max_acceleration=sc.reference.max_acceleration
+    )
+    route_time = supervisor.end_time
+    duration = route_time + 10.0 if duration is None else float(duration)
+    if not duration > 0 or not math.isfinite(duration):
+        raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
+    start_sc = replace(sc, start=scenario_mod.Start(tuple(float(v) for v in waypoints[0])))
+    timings["route"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    trace = _simulate(start_sc, supervisor, duration, use_barrier)
+    timings["simulate"] = time.perf_counter() - t0
+    formula = None
+    try:
+        formula = ltl.parse(sc.specification)
+    except Exception:  # noqa: BLE001 - a fly scenario's mission is informational only
+        formula = None
+    summary = {
+        "command": "fly",
+        "scenario": sc.name,
+        "specification": sc.specification,
+        "waypoints": waypoints.tolist(),
+        "route_time_s": route_time,
+        "use_barrier": use_barrier,
+    }
+    summary.update(flight_metrics(start_sc, trace, formula))
+    summary["timings_s"] = timings
+    return Outcome(exit_code=0, summary=summary, trace=trace, waypoints=waypoints,
+                   extra={"scenario": start_sc})
+
+
+# ----------------------------------------------------------------------------- metrics
+
+
+def _inside(pos: np.ndarray, region) -> np.ndarray:
+    match region.kind:
+        case "box":
+            lo, hi = np.asarray(region.lower), np.asarray(region.upper)
+            return np.all((pos >= lo) & (pos <= hi), axis=1)
+        case "polytope":
+            A, b = np.asarray(region.A), np.asarray(region.b)
+            return np.all(pos @ A.T <= b, axis=1)
+        case _:
+            raise ScenarioError(f"unknown region kind {region.kind!r}")
+
+
+def _entries(mask: np.ndarray) -> int:
+    m = mask.astype(int)
+    return int(m[0] + np.sum(np.diff(m) == 1)) if len(m) else 0
+
+
+def observed_labels(sc: Scenario, position: np.ndarray) -> list[frozenset[str]]:
+    """h_X(x(t)) at every trace sample, from the scenario's regions (not the controller's)."""
+    masks = [(_inside(position, r), r.labels) for r in sc.regions]
+    out = []
+    for k in range(len(position)):
+        out.append(frozenset(lab for m, labels in masks if m[k] for lab in labels))
+    return out
+
+
+def _stutter_free(letters):
+    out = []
+    for a in letters:
+        if not out or out[-1] != a:
+            out.append(a)
+    return out
+
+
+def flight_metrics(sc: Scenario, trace, formula) -> dict:
+    """Every number of summary.json that comes from the raw trace."""
+    pos = np.asarray(trace.position)
+    ref = np.asarray(trace.reference)
+    w = np.asarray(sc.barrier.norm_weights)
+    e = pos - ref
+    dev = np.sqrt((w * e * e).sum(axis=1))
+    h0 = np.asarray(trace.h0)
+    h1 = np.asarray(trace.h1)
+    u, un = np.asarray(trace.u), np.asarray(trace.u_nominal)
+    changed = np.abs(u - un).max(axis=1) > 1e-9
+    obstacles = sc.regions_with("obstacle")
+    hits = int(sum(int(_inside(pos, r).sum()) for r in obstacles))
+    targets = mission_targets(formula) if formula is not None else ()
+    visits = {}
+    for name in targets:
+        m = np.zeros(len(pos), bool)
+        for r in sc.regions_with(name):
+            m |= _inside(pos, r)
+        visits[name] = _entries(m)
+    status = np.asarray(getattr(trace, "filter_status", np.zeros(len(pos), int)))
+    finite = bool(all(np.isfinite(np.asarray(getattr(trace, k))).all()
+                      for k in ("position", "velocity", "euler", "omega", "h0", "h1", "u")))
+    d = np.asarray(trace.disturbance)
+    out = {
+        "simulated_time_s": float(trace.t[-1] - trace.t[0]) if len(trace.t) else 0.0,
+        "samples": int(len(trace.t)),
+        "min_h0": float(h0.min()),
+        "min_h1": float(h1.min()),
+        "max_deviation_m": float(dev.max()),
+        "epsilon": sc.barrier.epsilon,
+        "obstacle_samples": hits,
+        "target_visits": visits,
+        "barrier_active_fraction": float(changed.mean()),
+        "filter_status_counts": {str(k): int(v) for k, v in zip(*np.unique(status, return_counts=True))},
+        "max_disturbance_n": float(np.abs(d).max()) if len(d) else 0.0,
+        "all_finite": finite,
+    }
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (set, frozenset)):
+        return sorted(o)
+    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+
+
+def write_json(path: Path, value) -> None:
+    path.write_text(json.dumps(value, indent=2, default=_json_default, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_outputs(out: Path, sc: Scenario, outcome: Outcome) -> None:
+    """Write summary.json, trace.npz, scenario.toml, figures and (for run) the rest."""
+    from barrierplan.report import figures, html
+
+    out.mkdir(parents=True, exist_ok=True)
+    sc_run = outcome.extra.get("scenario", sc)
+    scenario_mod.save(sc_run, out / "scenario.toml")
+    t0 = time.perf_counter()
+    if outcome.trace is not None:
+        outcome.trace.to_npz(out / "trace.npz")
+        try:
+            formula = ltl.parse(sc.specification)
+            targets = mission_targets(formula)
+        except Exception:  # noqa: BLE001
+            targets = ()
+        figures.write_figures(out, outcome.trace, sc_run, waypoints=outcome.waypoints,
+                              targets=targets, nominal_trace=outcome.nominal_trace)
+    if outcome.abstraction is not None:
+        write_json(out / "abstraction.json", outcome.abstraction)
+    if outcome.policy is not None:
+        write_json(out / "policy.json", outcome.policy)
+    outcome.summary.setdefault("timings_s", {})["report"] = time.perf_counter() - t0
+    html.write_report(out, sc_run, outcome)
+    write_json(out / "summary.json", outcome.summary)
+
+
+# ----------------------------------------------------------------------------- planning
+
+
+def abstraction_regions(sc: Scenario):
+    """The scenario's regions as the abstraction layer's shapes."""
+    from barrierplan.abstraction.regions import Box, Polytope, Region
+
+    out = []
+    for r in sc.regions:
+        match r.kind:
+            case "box":
+                shape = Box(np.asarray(r.lower), np.asarray(r.upper))
+            case "polytope":
+                shape = Polytope(np.asarray(r.A), np.asarray(r.b))
+            case _:
+                raise ScenarioError(f"region '{r.name}': unknown kind {r.kind!r}")
+        out.append(Region(name=r.name, shape=shape, labels=frozenset(r.labels)))
+    return out
+
+
+def leg_certifier(sc: Scenario):
+    """The reach-barrier certificate of a leg (conditions 9a–9c), checked numerically.
+
+    The barrier of eq. (13) is translation invariant, so the verdict depends only on the leg's
+    length and duration; the control layer caches it on that key.
+    """
+    from barrierplan.barriers.verify import certify_leg
+
+    bp, qp = barrier_params(sc), quad_params(sc)
+    bound = sc.disturbance.bound
+
+    def certify(r_from, r_to, duration) -> bool:
+        return bool(certify_leg(bp, qp, np.asarray(r_from, float), np.asarray(r_to, float),
+                                float(duration), bound).ok)
+
+    return certify
+
+
+@dataclass
+class PlanOutcome:
+    formula: object
+    result: object  # abstraction.planner.PlanResult
+    policy: dict | None
+    system: dict
+    timings: dict
+
+
+def plan(sc: Scenario) -> PlanOutcome:
+    """Sample waypoints, certify legs, abstract (Section III-C) and synthesize (Section II-E)."""
+    from barrierplan.abstraction.planner import PlannerBudget
+    from barrierplan.abstraction.planner import plan as plan_abstraction
+    from barrierplan.abstraction.regions import Box
+
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    formula = scenario_mod.check_specification(sc)
+    forbidden = forbidden_propositions(formula)
+    timings["parse"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    p = sc.planner
+    budget = PlannerBudget(
+        initial_samples=p.samples, samples_per_round=max(1, p.samples // 2),
+        max_waypoints=p.max_samples, max_rounds=p.max_rounds, max_seconds=p.time_budget,
+    )
+    result = plan_abstraction(
+        np.asarray(sc.start.position, float),
+        Box(np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)),
+        abstraction_regions(sc),
+        formula,
+        epsilon=sc.barrier.epsilon,
+        weights=np.asarray(sc.barrier.norm_weights),
+        forbidden=forbidden,
+        duration=lambda a, b: leg_duration(sc, a, b),
+        certify=leg_certifier(sc),
+        dwell=sc.reference.dwell,
+        goals=sorted(ltl.propositions(formula) - forbidden),
+        required=recurrence_targets(formula) or None,
+        seed=sc.seed,
+        clearance=p.clearance,
+        connection_radius=p.connection_radius,
+        budget=budget,
+    )
+    timings["plan_and_synthesize"] = time.perf_counter() - t0
+    policy = None
+    if result.realizable:
+        policy = result.result.policy.to_dict()
+    return PlanOutcome(formula=formula, result=result, policy=policy,
+                       system=result.abstraction.system_dict, timings=timings)
+
+
+def verify_policy(system: dict, formula, policy: dict):
+    """Model-check the closed loop of the policy on the abstraction, independently of the solver."""
+    from barrierplan.discrete.policy import Policy
+    from barrierplan.discrete.transition_system import TransitionSystem
+    from barrierplan.discrete.verify import verify
+
+    return verify(TransitionSystem.from_dict(system), formula, Policy.from_dict(policy))
+
+
+def hybrid_supervisor(sc: Scenario, planned: PlanOutcome):
+    from barrierplan.controllers.hybrid import build_supervisor
+
+    ab = planned.result.abstraction
+    legs = {"r_from": ab.r_from, "r_to": ab.r_to, "duration": ab.T}
+    return build_supervisor(planned.system, legs, planned.policy, sc.regions)
+
+
+# ----------------------------------------------------------------------------- trace checks
+
+
+def _decision_points(abstract_state: np.ndarray) -> np.ndarray:
+    """Sample indices where the abstract state changes (plus 0): the policy's decision points."""
+    s = np.asarray(abstract_state)
+    return np.concatenate([[0], np.nonzero(np.diff(s) != 0)[0] + 1]) if len(s) else np.zeros(0, int)
+
+
+def replay_memory(policy: dict, states: list[str], abstract_state, letters) -> list[tuple[int, str]]:
+    """Re-run the policy's memory on the observed label sets: (sample index, memory) per decision.
+
+    The trace's abstract states say when decisions happened; the memory is recomputed from
+    the labels observed from the raw positions, so a controller bug that fed the policy other
+    labels would show up as a mismatch (a missing table entry raises).
+    """
+    decide = {(m, s): (u, m2) for m, s, u, m2 in policy["decide"]}
+    observe = {(m, frozenset(ls)): m2 for m, ls, m2 in policy["observe"]}
+    m = policy["initial_memory"]
+    points = set(_decision_points(abstract_state).tolist())
+    out = []
+    last = None
+    for k, letter in enumerate(letters):
+        if k in points:
+            s = states[int(abstract_state[k])]
+            if (m, s) not in decide:
+                raise ScenarioError(f"replay: the policy has no decision for memory {m!r} in state {s!r}")
+            m = decide[(m, s)][1]
+            out.append((k, m))
+            last = None  # the first label set of a step is read even if it repeats
+        if letter != last:
+            key = (m, letter)
+            if key not in observe:
+                raise ScenarioError(f"replay: the policy cannot observe {sorted(letter)} in memory {m!r}")
+            m = observe[key]
+            last = letter
+    return out
+
+
+def spec_on_trace(formula, letters, abstract_state, policy, states) -> dict:
+    """Check the mission on the labels observed along the flight (Section II-C).
+
+    The finite trace is closed into a lasso at the policy's cycle: the last decision point whose
+    (abstract state, memory) repeats an earlier one; the loop is the labels observed between
+    the two. The verdict is the exact lasso semantics of LTL\\X, and the finite prefix must not
+    already violate the mission (monitor).
+    """
+    pts = replay_memory(policy, states, abstract_state, letters)
+    key = [(int(abstract_state[k]), m) for k, m in pts]
+    first: dict = {}
+    cycle = None
+    for idx, kk in enumerate(key):
+        if kk in first:
+            cycle = (first[kk], idx)
+        else:
+            first[kk] = idx
+    monitor = ltl.Monitor(formula)
+    for a in _stutter_free(letters):
+        monitor.step(a)
+    verdict = monitor.verdict.name
+    if cycle is None:
+        return {"holds": False, "monitor": verdict,
+                "detail": "the flight is too short for the policy to close a cycle"}
+    a_idx, b_idx = cycle
+    ka, kb = pts[a_idx][0], pts[b_idx][0]
+    prefix = _stutter_free(letters[:ka])
+    loop = _stutter_free(letters[ka:kb]) or [letters[ka]]
+    holds = bool(ltl.evaluate(formula, prefix, loop)) and verdict != "VIOLATED"
+    cyc_states = [states[int(abstract_state[pts[i][0]])] for i in range(a_idx, b_idx)]
+    return {"holds": holds, "monitor": verdict, "cycle_samples": [int(ka), int(kb)],
+            "cycle_states": cyc_states,
+            "detail": f"lasso closed at t-samples {ka}..{kb}, {len(prefix)} + {len(loop)} letters"}
+
+
+def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
+        use_barrier: bool = True, compare: bool = True) -> Outcome:
+    """Plan, synthesize, verify and fly the mission (``barrierplan run``)."""
+    if seed is not None:
+        sc = replace(sc, seed=int(seed))
+    if duration is not None:
+        if not (duration > 0 and math.isfinite(duration)):
+            raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
+        sc = replace(sc, duration=float(duration))
+    planned = plan(sc)
+    timings = dict(planned.timings)
+    ab = planned.result.abstraction
+    stats = planned.result.stats
+    summary: dict = {
+        "command": "run",
+        "scenario": sc.name,
+        "realizable": bool(planned.result.realizable),
+        "specification": sc.specification,
+        "waypoints": ab.waypoints.tolist(),
+        "abstract_states": int(ab.n_states),
+        "abstract_transitions": int(ab.n_transitions),
+        "planner": {k: v for k, v in getattr(stats, "__dict__", {}).items() if isinstance(v, (int, float, str))},
+    }
+    if not planned.result.realizable:
+        summary["diagnosis"] = planned.result.diagnosis
+        summary["timings_s"] = timings
+        return Outcome(exit_code=1, summary=summary, abstraction=planned.system,
+                       waypoints=ab.waypoints)
+
+    t0 = time.perf_counter()
+    check = verify_policy(planned.system, planned.formula, planned.policy)
+    timings["verify_policy"] = time.perf_counter() - t0
+    checks: dict = {"policy_model_checked": {"ok": bool(check.ok), "detail": str(getattr(check, "detail", ""))
+                                            or ("closed loop satisfies the mission" if check.ok else "counterexample found")}}
+
+    t0 = time.perf_counter()
+    supervisor, index = hybrid_supervisor(sc, planned)
+    trace = _simulate(sc, supervisor, sc.duration, use_barrier)
+    timings["simulate"] = time.perf_counter() - t0
+    nominal = None
+    if compare and use_barrier:
+        t0 = time.perf_counter()
+        nominal = _simulate(sc, supervisor, sc.duration, False)
+        timings["simulate_nominal"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    metrics = flight_metrics(sc, trace, planned.formula)
+    summary.update(metrics)
+    faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
+    letters = observed_labels(sc, np.asarray(trace.position))
+    states = index["states"]
+    if faults:
+        spec = {"holds": False, "monitor": "n/a",
+                "detail": f"{faults} samples where the hybrid controller faulted"}
+    else:
+        spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy, states)
+    summary["spec_holds_on_trace"] = bool(spec["holds"])
+    summary["spec_on_trace"] = spec
+    summary["controller_faults"] = faults
+    summary["policy_cycle"] = spec.get("cycle_states")
+    eps = sc.barrier.epsilon
+    checks["min_h0_nonnegative"] = {"ok": metrics["min_h0"] >= -1e-3, "detail": f"min h0 = {metrics['min_h0']:.4g}"}
+    checks["deviation_within_epsilon"] = {"ok": metrics["max_deviation_m"] <= eps * (1 + 1e-3),
+                                          "detail": f"max |r - r0| = {metrics['max_deviation_m']:.3f} m, epsilon = {eps}"}
+    checks["no_obstacle_samples"] = {"ok": metrics["obstacle_samples"] == 0,
+                                     "detail": f"{metrics['obstacle_samples']} samples inside obstacles"}
+    checks["targets_visited"] = {"ok": all(v >= 1 for v in metrics["target_visits"].values()),
+                                 "detail": json.dumps(metrics["target_visits"])}
+    checks["mission_on_observed_labels"] = {"ok": bool(spec["holds"]), "detail": spec["detail"]}
+    checks["disturbance_within_bound"] = {"ok": metrics["max_disturbance_n"] <= sc.disturbance.bound + 1e-9,
+                                          "detail": f"max |d_i| = {metrics['max_disturbance_n']:.2f} N, bound {sc.disturbance.bound}"}
+    summary["checks"] = checks
+    summary["policy_verified"] = bool(check.ok)
+    if nominal is not None:
+        nm = flight_metrics(sc, nominal, planned.formula)
+        summary["no_barrier"] = {k: nm[k] for k in ("min_h0", "max_deviation_m", "obstacle_samples", "target_visits")}
+        summary["comparison"] = {
+            "min h0": (metrics["min_h0"], nm["min_h0"]),
+            "max |r - r0| [m]": (metrics["max_deviation_m"], nm["max_deviation_m"]),
+            "samples inside obstacles": (metrics["obstacle_samples"], nm["obstacle_samples"]),
+            "left the epsilon-tube": (metrics["max_deviation_m"] > eps, nm["max_deviation_m"] > eps),
+        }
+    timings["checks"] = time.perf_counter() - t0
+    summary["timings_s"] = timings
+    ok = all(c["ok"] for c in checks.values())
+    return Outcome(exit_code=0 if ok else 2, summary=summary, trace=trace, nominal_trace=nominal,
+                   abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints)
