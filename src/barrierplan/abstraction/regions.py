@@ -635,6 +635,23 @@ def _meets(shape: Shape, a: np.ndarray, b: np.ndarray, radius: float, w: np.ndar
     return int(relations(a[None], b[None], radius, w, shape)[0]) != Relation.DISJOINT
 
 
+def _is_subset(a: Shape, b: Shape) -> bool:
+    """Return whether shape a ⊆ shape b (exact: boxes by corners, otherwise by LPs)."""
+    match a, b:
+        case Box(), Box():
+            return bool(np.all(a.lower >= b.lower) and np.all(a.upper <= b.upper))
+        case _:
+            pa, pb = a.as_polytope(), b.as_polytope()
+            d = pa.dim
+            for row, bound in zip(pb.A, pb.b, strict=True):
+                res = optimize.linprog(
+                    -row, A_ub=pa.A, b_ub=pa.b, bounds=[(None, None)] * d, method="highs"
+                )
+                if res.status != 0 or -res.fun > bound:
+                    return False
+            return True
+
+
 def label_sets_batch(
     r_from, r_to, radius: float, weights, regions, rel: np.ndarray | None = None
 ) -> list[frozenset[frozenset[str]]]:
@@ -647,8 +664,10 @@ def label_sets_batch(
     skipped).
 
     What is over-approximated: the requirement that x lie *outside* the regions of S \ M is
-    dropped, so L(M) may be listed although every point of Z ∩ ⋂M also lies in another region
-    (e.g. the empty set {} for a tube covered by a union of boxes none of which contains it).
+    only enforced when ⋂M ∩ box(Z) (box(Z): the tube's bounding box) lies entirely inside one
+    region of S \ M (then M is dropped); so
+    L(M) may be listed although every point of Z ∩ ⋂M lies in some other region (e.g. the
+    empty set {} for a tube covered by a union of boxes none of which contains it).
     Region tests are the sound ones of :func:`relations`. The result is exact when |S \ C| ≤ 1
     and the shapes are boxes (up to ``TOLERANCE``).
 
@@ -685,14 +704,39 @@ def label_sets_batch(
                 )
         return cache[members]
 
+    def inside(members: frozenset[int], i: int, hull: Box, memo: dict) -> bool:
+        """Whether ⋂M ∩ hull ⊆ region i (hull: the tube's bounding box, so Z ⊆ hull)."""
+        key = (members, i)
+        if key not in memo:
+            base = common(members)
+            clipped = None if base is None else intersect_shapes(base, hull)
+            memo[key] = clipped is not None and _is_subset(clipped, regions[i].shape)
+        return memo[key]
+
+    sw = np.sqrt(w)
     out = []
     for k in range(a.shape[0]):
         contained = frozenset(int(i) for i in np.flatnonzero(rel[k] == Relation.CONTAINED))
         meeting = [int(i) for i in np.flatnonzero(rel[k] == Relation.INTERSECTS)]
         found: set[frozenset[str]] = set()
+        hull = Box(np.minimum(a[k], b[k]) - radius / sw, np.maximum(a[k], b[k]) + radius / sw)
+        memo: dict = {}
 
-        def visit(members, start, k=k, meeting=meeting, found=found, contained=contained):
-            found.add(frozenset().union(*(regions[i].labels for i in members)))
+        def visit(
+            members,
+            start,
+            k=k,
+            meeting=meeting,
+            found=found,
+            contained=contained,
+            hull=hull,
+            memo=memo,
+        ):
+            # M is impossible if Z ∩ ⋂M lies inside a region R ∉ M: its points all belong to R.
+            if not members or not any(
+                i not in members and inside(members, i, hull, memo) for i in meeting
+            ):
+                found.add(frozenset().union(*(regions[i].labels for i in members)))
             for pos in range(start, len(meeting)):
                 extended = members | {meeting[pos]}
                 # One region beyond C meets Z ⊆ ⋂C by definition of S; test only the rest.

@@ -1,0 +1,100 @@
+"""A small exact synthesizer for ``G !forbidden & GF g1 & ... & GF gk`` used as a stand-in.
+
+Independent of barrierplan.discrete: on the abstraction of Section III-C every (state, input)
+has one successor, so the only adversary is the labelling (the environment picks any
+non-empty sequence of label sets of a state). The mission is realizable iff some strongly
+connected set of safe states (no label set meets ``forbidden``), reachable from the initial
+state through safe states, contains for every goal a state whose every label set has it and
+has a cycle. The policy returned is that lasso, as a list of states.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+
+class Status(enum.Enum):
+    REALIZABLE = "realizable"
+    UNREALIZABLE = "unrealizable"
+
+
+@dataclass(frozen=True)
+class StandInResult:
+    status: Status
+    policy: object
+    diagnosis: str | None
+
+
+def _sccs(nodes, succ):
+    index, low, on, stack, out = {}, {}, set(), [], []
+    counter = [0]
+
+    def strong(v):  # iterative Tarjan
+        work = [(v, iter(succ[v]))]
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        while work:
+            u, it = work[-1]
+            for x in it:
+                if x not in index:
+                    index[x] = low[x] = counter[0]
+                    counter[0] += 1
+                    stack.append(x)
+                    on.add(x)
+                    work.append((x, iter(succ[x])))
+                    break
+                if x in on:
+                    low[u] = min(low[u], index[x])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[u])
+                if low[u] == index[u]:
+                    comp = set()
+                    while True:
+                        x = stack.pop()
+                        on.discard(x)
+                        comp.add(x)
+                        if x == u:
+                            break
+                    out.append(comp)
+
+    for v in nodes:
+        if v not in index:
+            strong(v)
+    return out
+
+
+def make_standin(forbidden, goals):
+    forbidden, goals = frozenset(forbidden), frozenset(goals)
+
+    def synthesize(system: dict, formula) -> StandInResult:
+        labels = {
+            s: [frozenset(ls) for ls in system["labels"].get(s, [[]])] for s in system["states"]
+        }
+        safe = {s for s, ls in labels.items() if not any(l & forbidden for l in ls)}
+        succ = {s: [] for s in safe}
+        for s, _, t in system["transitions"]:
+            if s in safe and t in safe:
+                succ[s].append(t)
+        init = system["initial"][0]
+        if init not in safe:
+            return StandInResult(Status.UNREALIZABLE, None, "the initial state is unsafe")
+        seen, stack = {init}, [init]
+        while stack:
+            u = stack.pop()
+            for v in succ[u]:
+                if v not in seen:
+                    seen.add(v)
+                    stack.append(v)
+        sub = {s: [t for t in succ[s] if t in seen] for s in seen}
+        for comp in _sccs(sorted(seen), sub):
+            cyclic = len(comp) > 1 or any(t in comp for t in sub[next(iter(comp))])
+            if cyclic and all(any(all(g in l for l in labels[s]) for s in comp) for g in goals):
+                return StandInResult(Status.REALIZABLE, sorted(comp), None)
+        return StandInResult(Status.UNREALIZABLE, None, "no safe cycle visits every goal")
+
+    return synthesize
