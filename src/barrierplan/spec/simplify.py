@@ -145,7 +145,7 @@ def _mk_and(ops) -> Formula:
         kept.append(o)
     lits = set(kept)
     for o in kept:
-        if isinstance(o, (Prop, Not)) and _complement(o) in lits:
+        if _complement(o) in lits:
             return FALSE
     if not kept:
         return TRUE
@@ -170,7 +170,7 @@ def _mk_or(ops) -> Formula:
         kept.append(o)
     lits = set(kept)
     for o in kept:
-        if isinstance(o, (Prop, Not)) and _complement(o) in lits:
+        if _complement(o) in lits:
             return TRUE
     if not kept:
         return FALSE
