@@ -98,3 +98,23 @@ def make_standin(forbidden, goals):
         return StandInResult(Status.UNREALIZABLE, None, "no safe cycle visits every goal")
 
     return synthesize
+
+
+# The built-in scenario's layout (scenario.py's BUILTIN_TOML), as abstraction values.
+def paper_layout():
+    """Return (workspace, regions, start) of the built-in scenario."""
+    from barrierplan.abstraction.regions import Box, Region
+
+    def box(name, lo, hi, labels):
+        return Region(name, Box(lo, hi), frozenset(labels))
+
+    regions = (
+        box("o1", [10, 10, 0], [14, 30, 15], ["obstacle"]),
+        box("o2", [20, 32, 0], [30, 40, 15], ["obstacle"]),
+        box("o3", [24, 16, 0], [40, 20, 15], ["obstacle"]),
+        box("o4", [18, 0, 0], [22, 10, 15], ["obstacle"]),
+        box("t1", [2, 32, 2], [8, 38, 8], ["t1"]),
+        box("t2", [32, 32, 2], [38, 38, 8], ["t2"]),
+        box("t3", [32, 2, 2], [38, 8, 8], ["t3"]),
+    )
+    return Box([0, 0, 0], [40, 40, 15]), regions, (2.0, 2.0, 5.0)

@@ -204,6 +204,39 @@ class Roadmap:
             rejected_samples=rejected,
         )
 
+    def add_waypoints(self, points) -> Roadmap:
+        """Return a roadmap with the given waypoints appended (in order) and connected.
+
+        Parameters
+        ----------
+        points : array_like, shape (k, d)
+
+        Raises
+        ------
+        ScenarioError
+            If a point is not admissible (its ball, grown by clearance, leaves the workspace
+            or meets a forbidden region).
+        """
+        new = np.atleast_2d(np.asarray(points, dtype=float))
+        if new.shape[1] != self.workspace.dim or not np.all(np.isfinite(new)):
+            raise ScenarioError(f"waypoints must be finite {self.workspace.dim}-vectors, got {new}")
+        ok = self._admissible(new)
+        if not ok.all():
+            bad = new[~ok][0].tolist()
+            raise ScenarioError(
+                f"waypoint {bad}: its ball of radius {self.epsilon + self.clearance:g} leaves the "
+                f"workspace or meets a region labelled {sorted(self.forbidden)}; move it"
+            )
+        pts = np.vstack([self.waypoints, new])
+        edges = [tuple(e) for e in self.edges.tolist()]
+        for k in range(self.n_waypoints, pts.shape[0]):
+            edges.extend(self._connect(pts, k))
+        return replace(
+            self,
+            waypoints=_frozen(pts),
+            edges=_frozen(np.array(edges, dtype=np.int64).reshape(-1, 2), dtype=np.int64),
+        )
+
     def _connect(self, points: np.ndarray, new: int) -> list[tuple[int, int]]:
         if new == 0:
             return []
