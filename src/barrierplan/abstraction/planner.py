@@ -134,9 +134,8 @@ class PlanResult:
     Attributes
     ----------
     realizable : bool
-    result : object or None
-        The last synthesizer result (``.status``, ``.policy``, ``.diagnosis``); None when
-        synthesis was never called (a required proposition was never reachable).
+    result : object
+        The last synthesizer result (``.status``, ``.policy``, ``.diagnosis``).
     abstraction : Abstraction
         The last abstraction (the one the policy is for when realizable).
     roadmap : Roadmap
@@ -351,8 +350,9 @@ def plan(
         Propositions to bias sampling toward (default: every label not forbidden).
     required : iterable of str, optional
         Propositions the mission certainly must visit (e.g. its GF targets). While one of them
-        has no certain visit reachable from ξ_00, synthesis is skipped and sampling goes on.
-        Also the subjects of the diagnosis (default: ``goals``).
+        has no certain visit reachable from ξ_00, synthesis is skipped (except in the last
+        round) and sampling goes on. They (default: ``goals``) also choose the route
+        abstraction's visits and are the subjects of the diagnosis.
     synthesize : callable (system_dict, formula) -> result, optional
         Default: ``barrierplan.discrete.synthesize.synthesize`` on
         ``TransitionSystem.from_dict(system_dict)`` (its UnusedPropositionWarning silenced:
@@ -393,10 +393,25 @@ def plan(
         goal_bias=goal_bias,
     )
     times["sampling"] += time.perf_counter() - t
+    # Without an explicit `required`, the goals steer the route abstraction and the diagnosis
+    # but never stop synthesis (the mission may not need every goal, e.g. F t1 | F t2).
+    strict = required is not None
     required = frozenset(roadmap.goals if required is None else required)
     legs: LegTable | None = None
-    result = None
+    ab = result = None
     rounds = calls = 0
+
+    def attempt(rm: Roadmap):
+        nonlocal calls
+        t = time.perf_counter()
+        abstraction = build_abstraction(rm, dwell=dwell, legs=legs)
+        times["abstraction"] += time.perf_counter() - t
+        t = time.perf_counter()
+        outcome = synthesize(abstraction.system_dict, formula)
+        times["synthesis"] += time.perf_counter() - t
+        calls += 1
+        return abstraction, outcome
+
     while True:
         rounds += 1
         t = time.perf_counter()
@@ -407,33 +422,23 @@ def plan(
             or roadmap.n_waypoints >= budget.max_waypoints
             or time.perf_counter() - t_start >= budget.max_seconds
         )
-        realizable = used_skeleton = False
         route, missing = skeleton_edges(roadmap, legs, required)
-        hopeless = bool(missing)
-        if skeleton and not hopeless:
+        hopeless = strict and bool(missing)
+        realizable = used_skeleton = False
+        if skeleton and not missing:
             # A sparse sub-abstraction first: shortest certified routes between the start and
             # one certain visit per required proposition. Sound (any sub-roadmap gives a valid
             # abstraction) and much smaller, so synthesis and the policy stay small.
-            t = time.perf_counter()
-            ab = build_abstraction(roadmap.with_edges(route), dwell=dwell, legs=legs)
-            times["abstraction"] += time.perf_counter() - t
-            t = time.perf_counter()
-            result = synthesize(ab.system_dict, formula)
-            times["synthesis"] += time.perf_counter() - t
-            calls += 1
+            ab, result = attempt(roadmap.with_edges(route))
             realizable = used_skeleton = is_realizable(result)
-        if not realizable and (not hopeless or last_round):
-            # Without a reachable visit for every required proposition the full abstraction
-            # cannot do better; it is built anyway in the last round, for the result.
-            t = time.perf_counter()
-            ab = build_abstraction(roadmap, dwell=dwell, legs=legs)
-            times["abstraction"] += time.perf_counter() - t
-            if not hopeless:
-                t = time.perf_counter()
-                result = synthesize(ab.system_dict, formula)
-                times["synthesis"] += time.perf_counter() - t
-                calls += 1
-                realizable = is_realizable(result)
+        if not realizable and not hopeless:
+            ab, result = attempt(roadmap)
+            realizable = is_realizable(result)
+        elif hopeless and last_round:
+            # A required proposition has no reachable visit, so no sub-abstraction can win;
+            # the small route abstraction still gets the synthesizer's own answer.
+            ab, result = attempt(roadmap.with_edges(route))
+            realizable = is_realizable(result)
         if realizable or last_round:
             break
         t = time.perf_counter()
@@ -445,8 +450,6 @@ def plan(
     diagnosis = None
     if not realizable:
         diagnosis = diagnose(roadmap, ab, required, result)
-        if hopeless and result is None:
-            diagnosis += " (synthesis was not attempted)"
     stats = PlanStats(
         rounds=rounds,
         waypoints=roadmap.n_waypoints,
