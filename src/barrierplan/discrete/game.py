@@ -266,10 +266,14 @@ class ProductGame:
 
 def _label_classes(system: TransitionSystem, aps: frozenset[str]):
     index: dict[tuple[frozenset[str], ...], int] = {}
+    by_h: dict[frozenset, int] = {}
     cls = np.empty(system.n_states, dtype=np.int64)
     for s, h in enumerate(system.labels):
-        key = tuple(sorted({L & aps for L in h}, key=sorted))
-        cls[s] = index.setdefault(key, len(index))
+        c = by_h.get(h)
+        if c is None:
+            key = tuple(sorted({L & aps for L in h}, key=sorted))
+            c = by_h[h] = index.setdefault(key, len(index))
+        cls[s] = c
     letters = tuple(k for k, _ in sorted(index.items(), key=lambda kv: kv[1]))
     return cls, letters
 
@@ -374,12 +378,28 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
     np.cumsum(np.bincount(any_code // S, minlength=S), out=any_ptr[1:])
     any_col = any_code % S
 
+    # Rejecting sinks (the explicit one, and any state that only loops without acceptance
+    # on every letter the system shows) are losing unless fairness can rescue the run, so
+    # without progress groups their vertices are not expanded (they have no choices).
+    rejecting = np.zeros(Q, dtype=bool)
+    rejecting[sink] = True
+    for q, i in aut_ids.items():
+        if q == SINK or (not parity and n_marks == 0):
+            continue
+        outs = [closure[(i, int(k))] for k in present]
+        if parity:
+            rejecting[i] = all(len(o) == 1 and o[0][0] == i and o[0][1] % 2 == 1 for o in outs)
+        else:
+            rejecting[i] = all(o == ((i, 0),) for o in outs)
+    expand = ~rejecting if not system.progress_groups else np.ones(Q, dtype=bool)
+
     # Phase 2: vectorized breadth-first search over reachable (state, q) codes.
     visited = np.zeros(S * Q, dtype=bool)
     init_codes = np.array([s * Q + aut_ids[q0] for s in system.initial], dtype=np.int64)
     visited[init_codes] = True
     frontier = np.unique(init_codes)
     while frontier.size:
+        frontier = frontier[expand[frontier % Q]]
         fs, fq = frontier // Q, frontier % Q
         pa, pb, _ = _ragged_product(any_ptr, fs, clo_ptr, fq * K + letter_class[fs])
         codes = any_col[pa] * Q + clo_q[pb]
@@ -395,11 +415,12 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
 
     # Choices: (vertex, enabled input), grouped by vertex.
     en = system.enabled
-    n_ch = en[vstate].sum(axis=1).astype(np.int64)
+    en_v = en[vstate] & expand[vaut][:, None]
+    n_ch = en_v.sum(axis=1).astype(np.int64)
     choice_ptr = np.zeros(P + 1, dtype=np.int64)
     np.cumsum(n_ch, out=choice_ptr[1:])
     choice_owner = np.repeat(np.arange(P, dtype=np.int64), n_ch)
-    en_rows, en_cols = np.nonzero(en[vstate])
+    en_rows, en_cols = np.nonzero(en_v)
     choice_input = en_cols.astype(np.int64)  # np.nonzero is row-major: grouped by vertex
 
     # Outcome edges: successors(state, input) x closure(q, class).

@@ -16,10 +16,11 @@ With ``M`` memory states, ``S`` system states and the indexed label sets ``label
 
 All three are read-only; memory ``initial_memory`` starts every run.
 
-Synthesized memory (what the indices mean): ``memory_info[m] = (q, j, acc)`` — the
-deterministic automaton's state ``q`` (the policy tracks it exactly from the observed
-letters), the index ``j`` of the generalized Büchi mark being chased, and the marks ``acc``
-seen since the last decision (a bitmask; zero when not needed).
+Synthesized memory (what the indices mean): memory ``m = q * k + j`` (``memory_info[m] =
+(q, j, 0)``) — the deterministic automaton's state ``q`` (the policy tracks it exactly from
+the observed letters) and the index ``j`` of the generalized Büchi mark being chased
+(``k`` marks; ``k = 1`` for Büchi and parity). ``decide`` never changes the memory;
+``observe`` reads a letter and advances ``j`` past the marks that letter carries.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 
 from barrierplan.errors import SolverError, TransitionSystemError
 
-from .game import ProductGame, _ragged_product
+from .game import ProductGame, ragged_gather
 from .solvers import AttractorResult, GameSolution
 from .transition_system import TransitionSystem
 
@@ -56,7 +57,7 @@ class Policy:
     decide_input, decide_memory : (M, S) int32
     observe_memory : (M, len(label_sets)) int32
     memory_info : tuple or None
-        ``(q, j, acc)`` per memory state for synthesized policies, ``None`` when read from JSON.
+        ``(q, j, 0)`` per memory state for synthesized policies, ``None`` when read from JSON.
     """
 
     memory: tuple[str, ...]
@@ -204,56 +205,71 @@ class Policy:
 def _timed_choice(game: ProductGame, att: AttractorResult, good: np.ndarray) -> np.ndarray:
     r"""Per vertex, the choice minimizing the worst-case time to the next good edge.
 
-    Value iteration of the min-max shortest-path game (paper, Section III-D, "time-to-reach"):
+    The min-max shortest-path game of the paper's Section III-D ("time-to-reach"):
     :math:`V(p) = \min_c \big(d(c) + \max_{e \in c} [\,0 \text{ if good}(e) \text{ else } V(\mathrm{tgt}(e))]\big)`,
-    from :math:`V = \infty`; durations are positive, so it converges in at most as many
-    sweeps as the longest optimal path has steps. Vertices added by fairness blocks keep
-    their attractor choice (their time is unbounded).
+    solved by label-correcting value iteration from :math:`V = \infty` that only revisits
+    the choices entering vertices whose value just dropped (durations are positive, so it
+    converges). Vertices added by fairness blocks keep their attractor choice (their time
+    is unbounded), and so does every vertex whose value stays infinite.
     """
     P = game.n_vertices
     if game.n_choices == 0:
         return att.choice
-    ok = att.inside & (att.group < 0) & (np.diff(game.choice_ptr) > 0)
+    ok = att.inside & (att.group < 0)
     dur = game.choice_duration
-    has = np.diff(game.choice_ptr) > 0
     V = np.full(P, np.inf)
-    starts = game.choice_ptr[:-1][has]
-    for _ in range(P + 1):
-        ev = np.where(good, 0.0, V[game.edge_target])
-        cv = dur + np.maximum.reduceat(ev, game.edge_ptr[:-1])
-        Vn = np.full(P, np.inf)
-        Vn[has] = np.minimum.reduceat(cv, starts)
-        Vn[~ok] = np.inf
-        if np.array_equal(Vn, V):
-            break
-        V = Vn
-    choice = att.choice.copy()
-    fin = np.isfinite(V)
-    owners = game.choice_owner
-    best = fin[owners] & (cv == V[owners])
-    idx = np.flatnonzero(best)
-    uo, first = np.unique(owners[idx], return_index=True)
-    choice[uo] = idx[first]
-    return choice
+    best = att.choice.copy()
+
+    def relax(ch):
+        pos, own = ragged_gather(game.edge_ptr, ch)
+        ev = np.where(good[pos], 0.0, V[game.edge_target[pos]])
+        worst = np.full(ch.size, -np.inf)
+        np.maximum.at(worst, own, ev)
+        cv = dur[ch] + worst
+        owners = game.choice_owner[ch]
+        keep = ok[owners] & np.isfinite(cv)
+        ch, cv, owners = ch[keep], cv[keep], owners[keep]
+        order = np.lexsort((cv, owners))
+        ch, cv, owners = ch[order], cv[order], owners[order]
+        first = np.ones(owners.size, dtype=bool)
+        first[1:] = owners[1:] != owners[:-1]
+        ch, cv, owners = ch[first], cv[first], owners[first]
+        better = cv < V[owners]
+        owners = owners[better]
+        V[owners] = cv[better]
+        best[owners] = ch[better]
+        return owners
+
+    # Start from the choices whose every edge is good.
+    pos = np.flatnonzero(good)
+    start = np.unique(game.edge_choice[pos])
+    changed = relax(start)
+    while changed.size:
+        pos, _ = ragged_gather(game.in_ptr, changed)
+        e = game.in_edge[pos]
+        changed = relax(np.unique(game.edge_choice[e[~good[e]]]))
+    return best
 
 
 def extract_policy(solution: GameSolution) -> Policy:
-    """Build a policy winning from every winning initial state of ``solution``.
+    """Build a policy winning from every winning state of ``solution``.
 
-    The memory is ``(q, j, acc)`` (module docstring); only the closed loop's reachable
-    ``(m, s)`` and ``(m, L)`` entries are defined. Among winning moves it prefers the one
-    that reaches the next acceptance condition in the fewest steps, or in the least worst-case
-    time when the system has durations.
+    Memory is ``(q, j)``: the deterministic automaton's state (tracked exactly through
+    ``observe``) and the index of the generalized Büchi mark being chased, advanced by
+    ``observe`` as soon as a letter carries that mark. Decisions are defined for every
+    winning vertex and every ``j`` (the attractors are computed inside the winning region,
+    so each equals it and the closed loop never leaves it). Among winning moves the policy
+    takes the one that reaches the next acceptance mark in the fewest steps, or in the least
+    worst-case time when the system has durations (paper, Section III-D).
     """
     game = solution.game
     system = game.system
     S, Q = system.n_states, game.n_aut
     if solution.kind == "parity":
-        k, track = 1, False
+        k = 1
         best = solution.parity_choice[None, :]
     else:
         k = len(solution.attractors)
-        track = k > 1
         timed = system.durations is not None
         best = np.stack(
             [
@@ -261,131 +277,44 @@ def extract_policy(solution: GameSolution) -> Policy:
                 for a, g in zip(solution.attractors, solution.good, strict=True)
             ]
         )
-    nacc = (1 << k) if track else 1
-    NM = Q * k * nacc  # memory codes (q, j, acc)
     Z = solution.winning
+    M = Q * k  # memory index q * k + j
 
-    def mcode(q, j, acc):
-        return (q * k + j) * nacc + acc
-
-    # Full label classes (observe keys are the actual label sets, not restricted to aps).
-    full_index: dict[frozenset, int] = {}
-    full_class = np.array([full_index.setdefault(h, len(full_index)) for h in system.labels], np.int64)
-    full_sets = list(full_index)
-    aps = frozenset(game.automaton.aps)
-
-    # Post of each (state, input) pair, flattened.
-    U = system.n_inputs
-    rows, cols = [], []
-    for u, mat in enumerate(system.post):
-        coo = mat.tocoo()
-        rows.append(coo.row.astype(np.int64) * U + u)
-        cols.append(coo.col.astype(np.int64))
-    pr, pc = np.concatenate(rows), np.concatenate(cols)
-    o = np.lexsort((pc, pr))
-    pr, pc = pr[o], pc[o]
-    pair_ptr = np.zeros(S * U + 1, np.int64)
-    np.cumsum(np.bincount(pr, minlength=S * U), out=pair_ptr[1:])
-
-    K = len(game.class_letters)
-    win_init = [s for s, v in zip(system.initial, game.initial_vertex, strict=True) if Z[v]]
-    seen = np.zeros(NM * S, dtype=bool)
-    q0 = int(game.vertex_aut[game.initial_vertex[0]]) if game.initial_vertex.size else 0
-    frontier = np.unique(np.array([mcode(q0, 0, 0) * S + s for s in win_init], np.int64))
-    seen[frontier] = True
-    dec_m, dec_s, dec_u, dec_m2 = [], [], [], []
-    obs: dict[tuple[int, frozenset], int] = {}
-    obs_done: set[tuple[int, int, int]] = set()
-    letter_cache: dict[tuple[int, frozenset], tuple[int, int]] = {}
-    while frontier.size:
-        m, s = frontier // S, frontier % S
-        acc = m % nacc
-        j = (m // nacc) % k
-        q = m // (nacc * k)
-        p = game.code_to_vertex[s * Q + q]
-        if (p < 0).any():
-            raise SolverError("internal error: the closed loop left the product game")
-        if track:
-            zin = Z[p]
-            for _ in range(k):
-                adv = zin & (((acc >> j) & 1) == 1)
-                j = np.where(adv, (j + 1) % k, j)
-        c = best[j, p]
-        if (c < 0).any():
-            bad = int(np.flatnonzero(c < 0)[0])
-            raise SolverError(
-                f"internal error: no winning move at state {system.states[int(s[bad])]!r}"
-            )
-        u = game.choice_input[c]
-        m1 = mcode(q, j, 0)
-        dec_m.append(m)
-        dec_s.append(s)
-        dec_u.append(u)
-        dec_m2.append(m1)
-        # Observation entries, once per (q, j, full label class).
-        trip = np.unique(np.stack([q, j, full_class[s]]), axis=1)
-        for qq, jj, fc in trip.T.tolist():
-            if (qq, jj, fc) in obs_done:
-                continue
-            obs_done.add((qq, jj, fc))
-            stack = [(qq, 0)]
-            visited = {(qq, 0)}
-            while stack:
-                qa, aa = stack.pop()
-                for L in full_sets[fc]:
-                    key = (qa, L & aps)
-                    if key not in letter_cache:
-                        letter_cache[key] = game.letter_step(qa, key[1])
-                    q2, bits = letter_cache[key]
-                    a2 = (aa | bits) if track else 0
-                    obs[(mcode(qa, jj, aa), L)] = mcode(q2, jj, a2)
-                    if (q2, a2) not in visited:
-                        visited.add((q2, a2))
-                        stack.append((q2, a2))
-        # Next decision points: memories after >= 1 letter x successors.
-        pa, pb, own = _ragged_product(pair_ptr, s * U + u, game.clo_ptr, q * K + game.letter_class[s])
-        nq = game.clo_q[pb]
-        nacc_v = game.clo_acc[pb] if track else np.zeros_like(nq)
-        nm = mcode(nq, j[own], nacc_v)
-        codes = nm * S + pc[pa]
-        codes = codes[~seen[codes]]
-        codes = np.unique(codes)
-        seen[codes] = True
-        frontier = codes
-
-    dm = np.concatenate(dec_m) if dec_m else np.zeros(0, np.int64)
-    ds = np.concatenate(dec_s) if dec_s else np.zeros(0, np.int64)
-    du = np.concatenate(dec_u) if dec_u else np.zeros(0, np.int64)
-    dm2 = np.concatenate(dec_m2) if dec_m2 else np.zeros(0, np.int64)
-    om_keys = np.array([k_[0] for k_ in obs], np.int64)
-    om_vals = np.array(list(obs.values()), np.int64)
-    used = np.unique(np.concatenate([[mcode(q0, 0, 0)], dm, dm2, om_keys, om_vals]))
-    renum = {int(c): i for i, c in enumerate(used)}
-    M = used.size
-    label_sets = tuple(sorted({L for h in system.labels for L in h}, key=sorted))
-    lidx = {L: i for i, L in enumerate(label_sets)}
     di = np.full((M, S), -1, np.int32)
-    dmem = np.full((M, S), -1, np.int32)
-    mi = np.searchsorted(used, dm)
-    di[mi, ds] = du
-    dmem[mi, ds] = np.searchsorted(used, dm2)
+    p = np.flatnonzero(Z)
+    c = best[:, p]  # (k, |Z|)
+    if (c < 0).any():
+        raise SolverError("internal error: a winning vertex has no winning move")
+    q, s = game.vertex_aut[p], game.vertex_state[p]
+    for j in range(k):
+        di[q * k + j, s] = game.choice_input[c[j]]
+    dmem = np.where(di >= 0, np.arange(M, dtype=np.int32)[:, None], -1).astype(np.int32)
+
+    label_sets = tuple(sorted({L for h in system.labels for L in h}, key=sorted))
+    aps = frozenset(game.automaton.aps)
     om = np.full((M, len(label_sets)), -1, np.int32)
-    for (mc, L), m2 in obs.items():
-        om[renum[mc], lidx[L]] = renum[m2]
-    info = []
-    for c in used.tolist():
-        acc_, rest = c % nacc, c // nacc
-        info.append((rest // k, rest % k, acc_))
-    names = tuple(f"m{i}" for i in range(M))
+    for qq in range(Q):
+        for li, L in enumerate(label_sets):
+            q2, acc = game.letter_step(qq, L & aps)
+            for j in range(k):
+                j2 = j
+                if solution.kind != "parity":
+                    bits = acc if game.n_marks else int(q2 != game.sink)
+                    for _ in range(k):
+                        if (bits >> j2) & 1:
+                            j2 = (j2 + 1) % k
+                        else:
+                            break
+                om[qq * k + j, li] = q2 * k + j2
+    q0 = int(game.vertex_aut[game.initial_vertex[0]]) if game.initial_vertex.size else 0
     return Policy(
-        memory=names,
-        initial_memory=renum[mcode(q0, 0, 0)],
+        memory=tuple(f"q{qq}_j{j}" for qq in range(Q) for j in range(k)),
+        initial_memory=q0 * k,
         states=system.states,
         inputs=system.inputs,
         label_sets=label_sets,
         decide_input=di,
         decide_memory=dmem,
         observe_memory=om,
-        memory_info=tuple(info),
+        memory_info=tuple((qq, j, 0) for qq in range(Q) for j in range(k)),
     )
-

@@ -37,6 +37,7 @@ __all__ = [
     "AttractorResult",
     "GameSolution",
     "attractor",
+    "doomed",
     "solve",
     "solve_buchi",
     "solve_generalized_buchi",
@@ -250,6 +251,29 @@ def _has_choice(game: ProductGame) -> np.ndarray:
     return np.diff(game.choice_ptr) > 0
 
 
+def doomed(game: ProductGame) -> np.ndarray:
+    """Vertices from which the environment forces a dead vertex (no choice) in finitely many steps.
+
+    A finite run is losing whatever the fairness assumption says, so these vertices lose
+    every objective; removing them first saves the fixpoints a round.
+    """
+    live = np.diff(game.choice_ptr).astype(np.int64)
+    bad = live == 0
+    spoiled = np.zeros(game.n_choices, dtype=bool)
+    frontier = np.flatnonzero(bad)
+    while frontier.size:
+        pos, _ = ragged_gather(game.in_ptr, frontier)
+        ch = np.unique(game.edge_choice[game.in_edge[pos]])
+        ch = ch[~spoiled[ch]]
+        spoiled[ch] = True
+        o, k = np.unique(game.choice_owner[ch], return_counts=True)
+        live[o] -= k
+        o = o[(live[o] == 0) & ~bad[o]]
+        bad[o] = True
+        frontier = o
+    return bad
+
+
 def _mark_bits(game: ProductGame) -> tuple[np.ndarray, int]:
     """Per-edge mark bitmask; with zero marks every edge off the sink carries mark 0."""
     if game.n_marks == 0:
@@ -273,7 +297,7 @@ def solve_generalized_buchi(game: ProductGame, *, fair: bool = True) -> GameSolu
         raise SolverError("solve_generalized_buchi needs a generalized Büchi game, got parity")
     bits, k = _mark_bits(game)
     has = [((bits >> i) & 1).astype(bool) for i in range(k)]
-    Z = _has_choice(game)
+    Z = ~doomed(game)
     while True:
         atts, goods = [], []
         Znew = Z.copy()
@@ -308,7 +332,7 @@ def solve_safety(game: ProductGame, safe: np.ndarray | None = None, *, fair: boo
     """
     if safe is None:
         safe = game.vertex_aut != game.sink
-    Z = _has_choice(game) & safe
+    Z = ~doomed(game) & safe
     while True:
         good = Z[game.edge_target]
         a = attractor(game, Z, good, fair=fair)
