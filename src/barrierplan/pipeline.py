@@ -463,7 +463,8 @@ def verify_policy(system: dict, formula, policy: dict):
     from barrierplan.discrete.transition_system import TransitionSystem
     from barrierplan.discrete.verify import verify
 
-    return verify(TransitionSystem.from_dict(system), formula, Policy.from_dict(policy))
+    ts = TransitionSystem.from_dict(system)
+    return verify(ts, formula, Policy.from_dict(policy, ts))
 
 
 def hybrid_supervisor(sc: Scenario, planned: PlanOutcome):
@@ -580,8 +581,11 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     t0 = time.perf_counter()
     check = verify_policy(planned.system, planned.formula, planned.policy)
     timings["verify_policy"] = time.perf_counter() - t0
-    checks: dict = {"policy_model_checked": {"ok": bool(check.ok), "detail": str(getattr(check, "detail", ""))
-                                            or ("closed loop satisfies the mission" if check.ok else "counterexample found")}}
+    checks: dict = {"policy_model_checked": {
+        "ok": bool(check.ok),
+        "detail": (f"closed loop x TGBA of the negation: {check.closed_loop_nodes} nodes, no fair "
+                   "accepting cycle") if check.ok else check.reason,
+    }}
 
     t0 = time.perf_counter()
     supervisor, index = hybrid_supervisor(sc, planned)

@@ -31,6 +31,9 @@ from barrierplan.barriers.reference import Leg
 from barrierplan.errors import TransitionSystemError
 
 
+_MARGIN = 1e-9
+
+
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class HybridSupervisor:
@@ -83,7 +86,10 @@ class HybridSupervisor:
     def step(self, carry, t, x):
         state, nxt, memory, t0, last, fault = carry
         label = self._label_index(x[:3])
-        done = (t - t0 >= self.duration[state]) & (nxt >= 0) & ~fault
+        # XLA may recompute t (= t0 + i dt) and this test in several fusions that round
+        # differently; a margin far above rounding (1e-9 s) keeps every fusion's verdict the
+        # same when a duration is an exact multiple of dt (e.g. the dwell).
+        done = (t - t0 >= self.duration[state] - _MARGIN) & (nxt >= 0) & ~fault
         # Transition complete: enter the successor and decide there (Theorem 1's induction).
         entered = self._enter(jnp.maximum(nxt, 0), memory, t, label, fault)
         # Otherwise: observe a change of label set.
