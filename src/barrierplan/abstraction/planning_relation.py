@@ -128,7 +128,7 @@ def certify_legs(
     return LegTable(legs)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Abstraction:
     r"""The transition system 𝒯 and, per abstract state, the leg the controller runs.
 

@@ -109,6 +109,23 @@ def weighted_norm(e, weights) -> np.ndarray:
     return np.sqrt(np.sum(w * e * e, axis=-1))
 
 
+class _ArrayValue:
+    """Structural equality and hashing for frozen dataclasses whose fields are arrays."""
+
+    def _key(self):
+        return tuple(
+            (v.shape, v.tobytes()) if isinstance(v, np.ndarray) else v
+            for k, v in vars(self).items()
+            if not k.startswith("_")
+        )
+
+    def __eq__(self, other):
+        return type(self) is type(other) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash((type(self).__name__, self._key()))
+
+
 class Relation(enum.IntEnum):
     """How a tube (or ball) relates to a region."""
 
@@ -120,8 +137,8 @@ class Relation(enum.IntEnum):
     """Every point of the tube lies in the region (proven, with margin)."""
 
 
-@dataclass(frozen=True)
-class Box:
+@dataclass(frozen=True, eq=False)
+class Box(_ArrayValue):
     """Closed axis-aligned box ``{r : lower <= r <= upper}``.
 
     Parameters
@@ -173,8 +190,8 @@ class Box:
         return self.lower, self.upper
 
 
-@dataclass(frozen=True)
-class Polytope:
+@dataclass(frozen=True, eq=False)
+class Polytope(_ArrayValue):
     r"""Closed convex polytope ``{r : A r <= b}`` (H-representation), bounded and non-empty.
 
     Parameters
@@ -332,8 +349,8 @@ class Region:
         object.__setattr__(self, "labels", labels)
 
 
-@dataclass(frozen=True)
-class Ball:
+@dataclass(frozen=True, eq=False)
+class Ball(_ArrayValue):
     r"""The set :math:`X_i = \{r : \|r - r_i\|_W \le \epsilon\}` (Section IV)."""
 
     center: np.ndarray
@@ -354,8 +371,8 @@ class Ball:
         return Tube(self.center, self.center, self.radius, self.weights)
 
 
-@dataclass(frozen=True)
-class Tube:
+@dataclass(frozen=True, eq=False)
+class Tube(_ArrayValue):
     r"""The capsule swept by the ball of radius ε whose centre moves on [r_from, r_to].
 
     It over-approximates :math:`\mathcal{R}^{-1}(\xi_{ij})` of eq. (10) in position space.

@@ -34,7 +34,7 @@ def _frozen(a, dtype=float) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Roadmap:
     r"""Waypoints and undirected, forbidden-free edges of the sampling planner.
 
