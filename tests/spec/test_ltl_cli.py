@@ -1,0 +1,125 @@
+"""`barrierplan ltl` per CONTRACTS.md: check (single and batch), translate, info, bad input."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from barrierplan.cli import main
+
+MISSION = "G !obstacle & GF t1 & GF t2 & GF t3"
+
+
+@pytest.fixture
+def word(tmp_path):
+    def make(prefix, loop):
+        p = tmp_path / "w.json"
+        p.write_text(json.dumps({"prefix": prefix, "loop": loop}))
+        return str(p)
+
+    return make
+
+
+def test_check_true_and_false(word, capsys):
+    w = word([["obstacle"]], [["t1"], ["t2", "t3"]])
+    assert main(["ltl", "check", "GF t1 & GF t3", "--word", w]) == 0
+    assert capsys.readouterr().out == "true\n"
+    assert main(["ltl", "check", MISSION, "--word", w]) == 1
+    assert capsys.readouterr().out == "false\n"
+
+
+@pytest.mark.parametrize(
+    "formula, fragment",
+    [
+        ("a U X b", "next operator X is not allowed"),
+        ("(a & b", "unbalanced parentheses"),
+        ("a b", "expected a binary operator"),
+        ("", "empty formula"),
+        ("a # b", "unknown character"),
+    ],
+)
+def test_bad_formula_exits_2_with_caret(word, capsys, formula, fragment):
+    assert main(["ltl", "check", formula, "--word", word([], [[]])]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("barrierplan: error: ") and fragment in err
+    if formula:
+        assert "^" in err.splitlines()[-1]
+
+
+def test_bad_word_exits_2(tmp_path, capsys):
+    p = tmp_path / "w.json"
+    p.write_text('{"prefix": [], "loop": []}')
+    assert main(["ltl", "check", "a", "--word", str(p)]) == 2
+    assert "loop must be non-empty" in capsys.readouterr().err
+    p.write_text("{not json")
+    assert main(["ltl", "check", "a", "--word", str(p)]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
+    assert main(["ltl", "check", "a", "--word", str(tmp_path / "missing.json")]) == 2
+
+
+def test_batch_goes_on_after_bad_lines(tmp_path, capsys):
+    lines = [
+        {"formula": "GF a", "prefix": [], "loop": [["a"], []]},
+        "this is not json",
+        {"formula": "a U X b", "prefix": [], "loop": [[]]},
+        {"formula": "F b", "prefix": [["a"]], "loop": [[]]},
+        {"formula": "a", "prefix": [], "loop": []},
+        {"formula": "a W b", "prefix": [], "loop": [["a"]]},
+    ]
+    p = tmp_path / "batch.jsonl"
+    p.write_text("\n".join(x if isinstance(x, str) else json.dumps(x) for x in lines) + "\n")
+    code = main(["ltl", "check", "--batch", str(p)])
+    out = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert len(out) == 6
+    assert out[0] == {"holds": True}
+    assert "error" in out[1]
+    assert "next operator X" in out[2]["error"]
+    assert out[3] == {"holds": False}
+    assert "loop must be non-empty" in out[4]["error"]
+    assert out[5] == {"holds": True}
+    assert code == 2  # some lines had errors; every line was answered
+
+
+def test_batch_from_stdin():
+    proc = subprocess.run(
+        [sys.executable, "-m", "barrierplan", "ltl", "check", "--batch", "-"],
+        input=json.dumps({"formula": "G a", "prefix": [], "loop": [["a"]]}) + "\n",
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0 and json.loads(proc.stdout) == {"holds": True}
+
+
+def test_translate_formats(capsys):
+    assert main(["ltl", "translate", MISSION]) == 0
+    hoa = capsys.readouterr().out
+    assert hoa.startswith("HOA: v1") and "States: 1" in hoa and "generalized-Buchi 3" in hoa
+    assert main(["ltl", "translate", MISSION, "--deterministic"]) == 0
+    hoa = capsys.readouterr().out
+    assert "States: 2" in hoa and "deterministic" in hoa and "complete" in hoa
+    assert main(["ltl", "translate", "FG a", "--deterministic", "--format", "json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["deterministic"] and js["acceptance"]["kind"] == "parity_min_even"
+    assert main(["ltl", "translate", "a U b", "--format", "dot"]) == 0
+    assert capsys.readouterr().out.startswith("digraph")
+
+
+def test_info(capsys):
+    assert main(["ltl", "info", MISSION]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["class"] == "recurrence"
+    assert info["propositions"] == ["obstacle", "t1", "t2", "t3"]
+    assert info["tgba"]["states"] == 1 and info["tgba"]["deterministic"]
+    assert info["deterministic"]["acceptance"] == "generalized_buchi"
+
+
+def test_ltl_does_not_import_jax():
+    code = (
+        "import sys; from barrierplan.cli import main; "
+        "main(['ltl', 'info', 'G(a -> F b)']); "
+        "assert 'jax' not in sys.modules, 'ltl imported jax'"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
