@@ -32,25 +32,56 @@ from barrierplan.spec.automata import AbstractAutomaton, AcceptanceKind
 
 from .transition_system import TransitionSystem
 
-__all__ = ["ProductGame", "build_game", "step_closure", "ragged_gather"]
+__all__ = ["ProductGame", "build_game", "step_closure", "ragged_gather", "unique_ints", "unique_counts", "unique_first"]
 
 SINK_PRIORITY = 1
 
 
-def ragged_gather(ptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def unique_ints(x: np.ndarray) -> np.ndarray:
+    """Sorted unique values of an int array (sort-based; NumPy 2's hash path is slow here)."""
+    if x.size < 2:
+        return x.copy()
+    xs = np.sort(x)
+    keep = np.empty(xs.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(xs[1:], xs[:-1], out=keep[1:])
+    return xs[keep]
+
+
+def unique_counts(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted unique values and their multiplicities."""
+    if x.size == 0:
+        return x.copy(), np.zeros(0, dtype=np.int64)
+    xs = np.sort(x)
+    start = np.flatnonzero(np.concatenate(([True], xs[1:] != xs[:-1])))
+    return xs[start], np.diff(np.append(start, xs.size))
+
+
+def unique_first(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted unique values and the index of each one's first occurrence."""
+    if x.size == 0:
+        return x.copy(), np.zeros(0, dtype=np.int64)
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    start = np.concatenate(([True], xs[1:] != xs[:-1]))
+    return xs[start], order[start]
+
+
+def ragged_gather(ptr: np.ndarray, rows: np.ndarray, with_owner: bool = False):
     """Positions ``ptr[r]:ptr[r+1]`` for every ``r`` in ``rows``, concatenated.
 
     Returns ``(positions, owner)`` where ``owner[i]`` is the index into ``rows`` that
-    position ``i`` came from. Time linear in the output.
+    position ``i`` came from (``None`` unless ``with_owner``). Time linear in the output.
     """
     starts = ptr[rows]
     counts = ptr[rows + 1] - starts
     total = int(counts.sum())
     if total == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    owner = np.repeat(np.arange(rows.size, dtype=np.int64), counts)
+        z = np.zeros(0, dtype=np.int64)
+        return z, (z if with_owner else None)
     offsets = np.cumsum(counts) - counts
-    pos = np.arange(total, dtype=np.int64) - np.repeat(offsets, counts) + np.repeat(starts, counts)
+    pos = np.arange(total, dtype=np.int64) + np.repeat(starts - offsets, counts)
+    owner = np.repeat(np.arange(rows.size, dtype=np.int64), counts) if with_owner else None
     return pos, owner
 
 
@@ -320,7 +351,7 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
     # (lazy exploration of the automaton; tiny compared with the product).
     SINK = -1  # provisional; renumbered below
     q0 = int(automaton.initial[0])
-    present = np.unique(letter_class)
+    present = unique_ints(letter_class)
     closure_raw: dict[tuple[int, int], tuple[tuple[int, int], ...]] = {}
     aut_ids = {q0: 0}
     todo = [q0]
@@ -369,11 +400,11 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
         pair_cols.append(coo.col.astype(np.int64))
     pr = np.concatenate(pair_rows) if pair_rows else np.zeros(0, np.int64)
     pc = np.concatenate(pair_cols) if pair_cols else np.zeros(0, np.int64)
-    order = np.lexsort((pc, pr))
+    order = np.argsort(pr, kind="stable")  # columns are already sorted within each CSR row
     pr, pc = pr[order], pc[order]
     pair_ptr = np.zeros(S * U + 1, dtype=np.int64)
     np.cumsum(np.bincount(pr, minlength=S * U), out=pair_ptr[1:])
-    any_code = np.unique((pr // U) * S + pc)
+    any_code = unique_ints((pr // U) * S + pc)
     any_ptr = np.zeros(S + 1, dtype=np.int64)
     np.cumsum(np.bincount(any_code // S, minlength=S), out=any_ptr[1:])
     any_col = any_code % S
@@ -397,14 +428,14 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
     visited = np.zeros(S * Q, dtype=bool)
     init_codes = np.array([s * Q + aut_ids[q0] for s in system.initial], dtype=np.int64)
     visited[init_codes] = True
-    frontier = np.unique(init_codes)
+    frontier = unique_ints(init_codes)
     while frontier.size:
         frontier = frontier[expand[frontier % Q]]
         fs, fq = frontier // Q, frontier % Q
         pa, pb, _ = _ragged_product(any_ptr, fs, clo_ptr, fq * K + letter_class[fs])
         codes = any_col[pa] * Q + clo_q[pb]
         codes = codes[~visited[codes]]
-        codes = np.unique(codes)
+        codes = unique_ints(codes)
         visited[codes] = True
         frontier = codes
     vcode = np.flatnonzero(visited).astype(np.int64)

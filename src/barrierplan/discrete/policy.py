@@ -32,7 +32,7 @@ import numpy as np
 
 from barrierplan.errors import SolverError, TransitionSystemError
 
-from .game import ProductGame, ragged_gather
+from .game import ProductGame, ragged_gather, unique_ints
 from .solvers import AttractorResult, GameSolution
 from .transition_system import TransitionSystem
 
@@ -220,34 +220,36 @@ def _timed_choice(game: ProductGame, att: AttractorResult, good: np.ndarray) -> 
     V = np.full(P, np.inf)
     best = att.choice.copy()
 
-    def relax(ch):
-        pos, own = ragged_gather(game.edge_ptr, ch)
+    def relax(ch):  # ch: sorted unique choices, hence grouped by owner
+        pos, _ = ragged_gather(game.edge_ptr, ch)
+        counts = game.edge_ptr[ch + 1] - game.edge_ptr[ch]
         ev = np.where(good[pos], 0.0, V[game.edge_target[pos]])
-        worst = np.full(ch.size, -np.inf)
-        np.maximum.at(worst, own, ev)
-        cv = dur[ch] + worst
+        cv = dur[ch] + np.maximum.reduceat(ev, np.cumsum(counts) - counts)
         owners = game.choice_owner[ch]
         keep = ok[owners] & np.isfinite(cv)
         ch, cv, owners = ch[keep], cv[keep], owners[keep]
-        order = np.lexsort((cv, owners))
-        ch, cv, owners = ch[order], cv[order], owners[order]
-        first = np.ones(owners.size, dtype=bool)
-        first[1:] = owners[1:] != owners[:-1]
-        ch, cv, owners = ch[first], cv[first], owners[first]
-        better = cv < V[owners]
-        owners = owners[better]
-        V[owners] = cv[better]
-        best[owners] = ch[better]
-        return owners
+        if ch.size == 0:
+            return ch
+        seg = np.flatnonzero(np.concatenate(([True], owners[1:] != owners[:-1])))
+        segmin = np.minimum.reduceat(cv, seg)
+        seg_len = np.diff(np.append(seg, ch.size))
+        idx = np.flatnonzero(cv == np.repeat(segmin, seg_len))
+        sid = np.repeat(np.arange(seg.size), seg_len)[idx]
+        first = idx[np.concatenate(([True], sid[1:] != sid[:-1]))]
+        o = owners[first]
+        better = cv[first] < V[o]
+        o, first = o[better], first[better]
+        V[o] = cv[first]
+        best[o] = ch[first]
+        return o
 
-    # Start from the choices whose every edge is good.
-    pos = np.flatnonzero(good)
-    start = np.unique(game.edge_choice[pos])
+    # Start from the choices with a good edge.
+    start = unique_ints(game.edge_choice[np.flatnonzero(good)])
     changed = relax(start)
     while changed.size:
         pos, _ = ragged_gather(game.in_ptr, changed)
         e = game.in_edge[pos]
-        changed = relax(np.unique(game.edge_choice[e[~good[e]]]))
+        changed = relax(unique_ints(game.edge_choice[e[~good[e]]]))
     return best
 
 

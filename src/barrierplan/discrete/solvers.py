@@ -31,7 +31,7 @@ import numpy as np
 
 from barrierplan.errors import SolverError
 
-from .game import ProductGame, ragged_gather
+from .game import ProductGame, ragged_gather, unique_counts, unique_first, unique_ints
 
 __all__ = [
     "AttractorResult",
@@ -117,7 +117,7 @@ def _fair_block(game: ProductGame, g: int, cand: np.ndarray, inY: np.ndarray, go
     ch = np.flatnonzero(game.choice_fair[g] & cand[game.choice_owner])
     if ch.size == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    pos, own = ragged_gather(game.edge_ptr, ch)
+    pos, own = ragged_gather(game.edge_ptr, ch, True)
     tgt = game.edge_target[pos]
     ok = good[pos] | inY[tgt]
     bad = ~ok & ~cand[tgt]
@@ -136,12 +136,12 @@ def _fair_block(game: ProductGame, g: int, cand: np.ndarray, inY: np.ndarray, go
         li = li[li >= 0]
         if li.size == 0:
             break
-        li, k = np.unique(li, return_counts=True)
+        li, k = unique_counts(li)
         died = li[cnt[li] == 0]
         cnt[li] += k
         if died.size == 0:
             break
-        o, k2 = np.unique(owners[died], return_counts=True)
+        o, k2 = unique_counts(owners[died])
         alive_cnt[o] -= k2
         gone = o[(alive_cnt[o] == 0) & inX[o]]
         inX[gone] = False
@@ -151,7 +151,7 @@ def _fair_block(game: ProductGame, g: int, cand: np.ndarray, inY: np.ndarray, go
     ao = game.choice_owner[alive]
     keep = inX[ao]
     ao, alive = ao[keep], alive[keep]
-    uo, first = np.unique(ao, return_index=True)
+    uo, first = unique_first(ao)
     xchoice = np.full(P, -1, dtype=np.int64)
     xchoice[uo] = alive[first]
     return X, xchoice[X]
@@ -197,7 +197,7 @@ def attractor(
         owners = game.choice_owner[zero_choices]
         keep = allowed[owners] & ~inY[owners]
         owners, zc = owners[keep], zero_choices[keep]
-        owners, first = np.unique(owners, return_index=True)
+        owners, first = unique_first(owners)
         inY[owners] = True
         rank[owners] = r
         choice[owners] = zc[first]
@@ -208,7 +208,7 @@ def attractor(
         t = np.flatnonzero(target & allowed & ~inY)
         inY[t] = True
         rank[t] = 0
-        frontier = np.union1d(frontier, t)
+        frontier = unique_ints(np.concatenate([frontier, t]))
     r = 0
     groups = range(game.choice_fair.shape[0]) if fair else range(0)
     while True:
@@ -219,7 +219,7 @@ def attractor(
             e = e[~good[e]]
             if e.size == 0:
                 break
-            ch, k = np.unique(game.edge_choice[e], return_counts=True)
+            ch, k = unique_counts(game.edge_choice[e])
             bad_cnt[ch] -= k
             frontier = add(ch[bad_cnt[ch] == 0], r)
         added = False
@@ -263,10 +263,10 @@ def doomed(game: ProductGame) -> np.ndarray:
     frontier = np.flatnonzero(bad)
     while frontier.size:
         pos, _ = ragged_gather(game.in_ptr, frontier)
-        ch = np.unique(game.edge_choice[game.in_edge[pos]])
+        ch = unique_ints(game.edge_choice[game.in_edge[pos]])
         ch = ch[~spoiled[ch]]
         spoiled[ch] = True
-        o, k = np.unique(game.choice_owner[ch], return_counts=True)
+        o, k = unique_counts(game.choice_owner[ch])
         live[o] -= k
         o = o[(live[o] == 0) & ~bad[o]]
         bad[o] = True
@@ -375,7 +375,7 @@ def _parity_graph(game: ProductGame) -> tuple[_Graph, int]:
     dst = [P + np.arange(C), P + C + linv, ucode // K]
     src = np.concatenate(src)
     dst = np.concatenate(dst)
-    pair = np.unique(src * n + dst)
+    pair = unique_ints(src * n + dst)
     src, dst = pair // n, pair % n
     succ_ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=n), out=succ_ptr[1:])
@@ -401,19 +401,19 @@ def _attr2(G: _Graph, sub: np.ndarray, target: np.ndarray, player: int):
     deg = np.bincount(src_all[inside], minlength=G.n)
     frontier = np.flatnonzero(A)
     while frontier.size:
-        pos, own = ragged_gather(G.pred_ptr, frontier)
+        pos, own = ragged_gather(G.pred_ptr, frontier, True)
         pv = G.pred[pos]
         tv = frontier[own]
         keep = sub[pv] & ~A[pv]
         pv, tv = pv[keep], tv[keep]
         mine = G.owner[pv] == player
         mv, mt = pv[mine], tv[mine]
-        mv, first = np.unique(mv, return_index=True)
+        mv, first = unique_first(mv)
         strat[mv] = mt[first]
-        ov, k = np.unique(pv[~mine], return_counts=True)
+        ov, k = unique_counts(pv[~mine])
         deg[ov] -= k
         ov = ov[deg[ov] == 0]
-        new = np.union1d(mv, ov)
+        new = unique_ints(np.concatenate([mv, ov]))
         A[new] = True
         frontier = new
     return A, strat
