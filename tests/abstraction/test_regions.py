@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import optimize
 
 from barrierplan.abstraction.regions import (
@@ -314,3 +316,49 @@ def test_labels_are_sound_against_dense_samples():
 
 def test_tolerance_is_small():
     assert 0 < TOLERANCE < 1e-6
+
+
+# ------------------------------------------------------------------ properties
+
+
+_coord = st.floats(-10, 10, allow_nan=False)
+_vec = st.tuples(_coord, _coord, _coord)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    a=_vec,
+    b=_vec,
+    lo=_vec,
+    size=st.tuples(*[st.floats(0.1, 8)] * 3),
+    r=st.floats(0.05, 3),
+    shrink=st.floats(0.1, 0.99),
+)
+def test_relations_are_monotone_in_the_radius(a, b, lo, size, r, shrink):
+    box = Box(lo, np.add(lo, size))
+    big = relation(Tube(a, b, r, W1), box)
+    small = relation(Tube(a, b, r * shrink, W1), box)
+    if big is Relation.DISJOINT:
+        assert small is Relation.DISJOINT
+    if big is Relation.CONTAINED:
+        assert small is Relation.CONTAINED
+    # a tube contains its end balls, so it is never "more contained" than they are
+    ends = [relation(Ball(c, r, W1), box) for c in (a, b)]
+    if big is Relation.CONTAINED:
+        assert ends == [Relation.CONTAINED] * 2
+    if big is Relation.DISJOINT:
+        assert ends == [Relation.DISJOINT] * 2
+
+
+def test_the_paper_gap_between_o1_and_o4_is_closed_for_epsilon_2():
+    """o1's corner (14, 10) and o4's corner (18, 10) are 4 m apart: no ε = 2 tube passes."""
+    o1, o4 = Box([10, 10, 0], [14, 30, 15]), Box([18, 0, 0], [22, 10, 15])
+    rng = np.random.default_rng(2)
+    x = rng.uniform(14, 18, 500)  # where the segment crosses y = 10
+    a = np.stack([x - rng.uniform(-3, 3, 500), np.full(500, 5.0), np.full(500, 5.0)], axis=1)
+    b = 2 * np.stack([x, np.full(500, 10.0), np.full(500, 5.0)], axis=1) - a
+    hit = (relations(a, b, 2.0, W1, o1) != Relation.DISJOINT) | (
+        relations(a, b, 2.0, W1, o4) != Relation.DISJOINT
+    )
+    assert hit.all()
+    assert relation(Ball([16, 10, 5], 2.0 - 1e-6, W1), o1) is Relation.DISJOINT  # narrower: free
