@@ -22,6 +22,7 @@ RANK = {
     "scenario": 6,
     "report": 7,
     "pipeline": 8,
+    "evidence": 8.5,
     "cli": 9,
     "__main__": 10,
     "__init__": 0,
