@@ -108,9 +108,11 @@ def h0_value(r, euler, r0, b: BarrierParams):
     >>> round(float(h0_value(z, z, z, b)), 12) == round(4 * 0.95 + 4 * 0.05 / (math.pi / 2) * 0.25 * math.atan(2.0), 12)
     True
     """
-    e = r - r0
-    n2 = jnp.sum(jnp.asarray(b.norm_weights) * e * e)
-    proj = e @ thrust_axis(euler)
+    e, axis, w = r - r0, thrust_axis(euler), jnp.asarray(b.norm_weights)
+    # Sums of three terms written out: no reduce kernels, so XLA fuses h0 and its autodiff
+    # passes into a few kernels (the closed loop's cost is dominated by the kernel count).
+    n2 = w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]
+    proj = e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2]
     eps2 = b.epsilon * b.epsilon
     return eps2 * (1.0 - b.beta) - n2 - eps2 * b.beta / (math.pi / 2.0) * b.a1 * jnp.arctan(
         b.a2 * proj + b.a3
@@ -144,8 +146,8 @@ def barrier_constraint(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams, 
 
 def deviation(r, r0, b: BarrierParams):
     r"""Return :math:`\|r - r_0\|_W`, m."""
-    e = r - r0
-    return jnp.sqrt(jnp.sum(jnp.asarray(b.norm_weights) * e * e))
+    e, w = r - r0, jnp.asarray(b.norm_weights)
+    return jnp.sqrt(w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2])
 
 
 def h0_numpy(position, euler, reference_, b: BarrierParams) -> np.ndarray:

@@ -117,12 +117,13 @@ def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     J = jnp.asarray(quad.inertia)
     F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + jnp.array([0.0, 0.0, m * quad.gravity])
     R = rotation(xi)
-    fz = F @ R[:, 2]
+    fz = jnp.sum(F * R[:, 2])
     b3 = F / jnp.linalg.norm(F)
     b1d = jnp.array([jnp.cos(gains.yaw), jnp.sin(gains.yaw), 0.0])
     b2 = jnp.cross(b3, b1d)
     b2 = b2 / jnp.linalg.norm(b2)
     Rd = jnp.stack([jnp.cross(b2, b3), b2, b3], axis=1)
-    eR = 0.5 * _vee(Rd.T @ R - R.T @ Rd)
+    RdtR = jnp.sum(Rd[:, :, None] * R[:, None, :], axis=0)  # Rd^T R without a dot kernel
+    eR = 0.5 * _vee(RdtR - RdtR.T)
     tau = -gains.kR * eR - gains.kOmega * om + jnp.cross(om, J * om)
     return jnp.concatenate([fz[None], tau])

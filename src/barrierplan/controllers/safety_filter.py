@@ -158,8 +158,8 @@ def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds 
 
 def _project_halfspace(u_nom, a, c, w, tol):
     winv_a = a / w
-    q = a @ winv_a
-    deficit = c - a @ u_nom
+    q = jnp.sum(a * winv_a)
+    deficit = c - jnp.sum(a * u_nom)
     violated = deficit > 0.0
     degenerate = q <= tol * tol
     lam = jnp.where(violated & ~degenerate, deficit / jnp.where(degenerate, 1.0, q), 0.0)
@@ -175,15 +175,15 @@ def _project_halfspace(u_nom, a, c, w, tol):
 def _project_halfspace_box(u_nom, a, c, w, lo, hi, tol):
     d = a / w
     u0 = jnp.clip(u_nom, lo, hi)
-    deficit0 = c - a @ u0
+    deficit0 = c - jnp.sum(a * u0)
     best = jnp.sum(jnp.maximum(a * lo, a * hi))  # max of a^T u over the box
-    degenerate = (a @ d) <= tol * tol
+    degenerate = jnp.sum(a * d) <= tol * tol
     target = jnp.minimum(c, best)  # infeasible: get as close as the box allows
     safe_d = jnp.where(d == 0.0, 1.0, d)
     bp = jnp.concatenate([(lo - u_nom) / safe_d, (hi - u_nom) / safe_d])
     bp = jnp.where(jnp.concatenate([d, d]) == 0.0, 0.0, bp)
     bp = jnp.concatenate([jnp.zeros(1), jnp.maximum(bp, 0.0)])
-    phi = jax.vmap(lambda lam: a @ jnp.clip(u_nom + lam * d, lo, hi))(bp)
+    phi = jnp.sum(a * jnp.clip(u_nom + bp[:, None] * d, lo, hi), axis=1)
     below = phi < target
     big = jnp.finfo(jnp.float64).max
     lam_lo = jnp.max(jnp.where(below, bp, 0.0))
@@ -204,7 +204,7 @@ def _project_halfspace_box(u_nom, a, c, w, lo, hi, tol):
         jnp.where(degenerate, FilterStatus.DEGENERATE,
                   jnp.where(feasible, FilterStatus.ACTIVE, FilterStatus.INFEASIBLE)),
     ).astype(jnp.int32)
-    slack = jnp.where(violated, jnp.maximum(c - a @ u, 0.0), 0.0)
+    slack = jnp.where(violated, jnp.maximum(c - jnp.sum(a * u), 0.0), 0.0)
     slack = jnp.where(status == FilterStatus.ACTIVE, 0.0, slack)
     return FilterResult(u=u, status=status, slack=slack, multiplier=2.0 * lam)
 

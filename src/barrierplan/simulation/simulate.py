@@ -143,7 +143,7 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
-                           slack=jnp.maximum(c - a @ u, 0.0), multiplier=jnp.asarray(0.0))
+                           slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
     r0 = reference(leg, t)
     h0 = h0_value(x[0:3], x[6:9], r0, barrier)
     record = dict(

@@ -77,6 +77,11 @@ class QuadrotorParams:
         return cls(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81)
 
 
+def _trig(euler):
+    """Return (cos, sin) of the Euler angles, each (3,)."""
+    return jnp.cos(euler), jnp.sin(euler)
+
+
 def rotation(euler):
     r"""Return :math:`R(\xi) = R_z(\psi) R_y(\theta) R_x(\phi)` (body to world), shape (3, 3).
 
@@ -86,10 +91,7 @@ def rotation(euler):
     >>> np.allclose(rotation(jnp.array([0.0, 0.0, np.pi / 2])) @ jnp.array([1.0, 0, 0]), [0, 1, 0])
     True
     """
-    phi, theta, psi = euler[0], euler[1], euler[2]
-    cf, sf = jnp.cos(phi), jnp.sin(phi)
-    ct, st = jnp.cos(theta), jnp.sin(theta)
-    cp, sp = jnp.cos(psi), jnp.sin(psi)
+    (cf, ct, cp), (sf, st, sp) = _trig(euler)
     return jnp.array(
         [
             [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
@@ -101,10 +103,7 @@ def rotation(euler):
 
 def thrust_axis(euler):
     r"""Return the body z axis in the world frame, :math:`R(\xi) e_3`, shape (3,)."""
-    phi, theta, psi = euler[0], euler[1], euler[2]
-    cf, sf = jnp.cos(phi), jnp.sin(phi)
-    ct, st = jnp.cos(theta), jnp.sin(theta)
-    cp, sp = jnp.cos(psi), jnp.sin(psi)
+    (cf, ct, cp), (sf, st, sp) = _trig(euler)
     return jnp.array([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
 
 
@@ -125,6 +124,14 @@ def euler_rate_matrix(euler):
     )
 
 
+def euler_rates(euler, omega):
+    r"""Return :math:`\dot\xi = T(\xi)\omega`, shape (3,) (written out: no matrix product on the hot path)."""
+    (cf, ct, _), (sf, st, _) = _trig(euler)
+    p, q, r = omega[0], omega[1], omega[2]
+    a = sf * q + cf * r
+    return jnp.stack([p + st * a / ct, cf * q - sf * r, a / ct])
+
+
 def split_state(x):
     """Return ``(r, v, xi, omega)``, each shape (3,), of a state of shape (12,)."""
     return x[0:3], x[3:6], x[6:9], x[9:12]
@@ -135,7 +142,7 @@ def drift(x, p: QuadrotorParams):
     _, v, xi, om = split_state(x)
     J = jnp.asarray(p.inertia)
     acc = jnp.array([0.0, 0.0, -1.0]) * p.gravity
-    xidot = euler_rate_matrix(xi) @ om
+    xidot = euler_rates(xi, om)
     omdot = -jnp.cross(om, J * om) / J
     return jnp.concatenate([v, acc, xidot, omdot])
 
@@ -144,16 +151,16 @@ def input_matrix(x, p: QuadrotorParams):
     r"""Return :math:`g_u(x)`, shape (12, 4), for u = (f_z, tau_1, tau_2, tau_3)."""
     xi = x[6:9]
     J = jnp.asarray(p.inertia)
-    g = jnp.zeros((STATE_DIM, INPUT_DIM), dtype=x.dtype)
-    g = g.at[3:6, 0].set(thrust_axis(xi) / p.mass)
-    g = g.at[9:12, 1:4].set(jnp.diag(1.0 / J))
-    return g
+    z = jnp.zeros((3, 3), dtype=x.dtype)
+    col = jnp.concatenate([jnp.zeros(3), thrust_axis(xi) / p.mass, jnp.zeros(6)])
+    tau = jnp.concatenate([z, z, z, jnp.eye(3) / J[:, None]])
+    return jnp.concatenate([col[:, None], tau], axis=1)
 
 
 def disturbance_matrix(x, p: QuadrotorParams):
     r"""Return :math:`g_d(x)`, shape (12, 3): a world-frame force d enters :math:`\dot v` as d / m."""
-    g = jnp.zeros((STATE_DIM, DISTURBANCE_DIM), dtype=x.dtype)
-    return g.at[3:6, :].set(jnp.eye(3) / p.mass)
+    z = jnp.zeros((3, 3), dtype=x.dtype)
+    return jnp.concatenate([z, jnp.eye(3) / p.mass, z, z])
 
 
 def dynamics(x, u, d, p: QuadrotorParams):
@@ -172,7 +179,7 @@ def dynamics(x, u, d, p: QuadrotorParams):
     _, v, xi, om = split_state(x)
     J = jnp.asarray(p.inertia)
     acc = (u[0] * thrust_axis(xi) + d) / p.mass - jnp.array([0.0, 0.0, 1.0]) * p.gravity
-    xidot = euler_rate_matrix(xi) @ om
+    xidot = euler_rates(xi, om)
     omdot = (u[1:4] - jnp.cross(om, J * om)) / J
     return jnp.concatenate([v, acc, xidot, omdot])
 
