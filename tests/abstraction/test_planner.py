@@ -150,3 +150,46 @@ def test_the_real_synthesizer_finds_a_policy_that_passes_the_independent_check()
     policy = res.result.policy
     check = verify_mod.verify(ts, MISSION, Policy.from_dict(policy.to_dict(), ts))
     assert check.ok, check
+
+
+class _CountingCertifier:
+    def __init__(self, verdict=lambda a, b, T: True):
+        self.calls = {}
+        self.verdict = verdict
+
+    def __call__(self, a, b, T):
+        ok = bool(self.verdict(a, b, T))
+        self.calls[(tuple(a), tuple(b))] = ok
+        return ok
+
+
+def test_legs_are_certified_lazily_and_every_abstract_leg_was_certified():
+    # Reject every leg that climbs more than 3 m: the planner must route around them.
+    cert = _CountingCertifier(lambda a, b, T: b[2] - a[2] <= 3.0)
+    res = _plan(certify=cert)
+    assert res.realizable
+    ab = res.abstraction
+    n_legs = 2 * res.stats.edges
+    assert res.stats.certified_legs == len(cert.calls) < n_legs / 2  # lazy: few legs checked
+    for i, j in zip(ab.leg_from.tolist(), ab.leg_to.tolist(), strict=True):
+        if i != j:
+            key = (tuple(ab.waypoints[i]), tuple(ab.waypoints[j]))
+            assert cert.calls[key] is True
+    assert res.stats.rejected_legs == sum(not v for v in cert.calls.values()) > 0
+
+
+def test_a_target_cut_off_in_the_roadmap_costs_only_route_certificates():
+    ws, paper, start = paper_layout()
+    walls = [
+        Region("w1", Box([28, 0, 0], [30, 12, 15]), frozenset({"obstacle"})),
+        Region("w2", Box([28, 10, 0], [40, 12, 15]), frozenset({"obstacle"})),
+    ]
+    cert = _CountingCertifier()
+    res = _plan(
+        [*paper, *walls],
+        certify=cert,
+        budget=PlannerBudget(initial_samples=60, samples_per_round=40, max_rounds=2),
+    )
+    assert not res.realizable
+    # Only the legs on the routes to t1 and t2 were certified, never the whole roadmap.
+    assert 0 < len(cert.calls) < res.stats.edges

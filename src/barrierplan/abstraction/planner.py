@@ -112,6 +112,8 @@ class PlanStats:
     """Sizes and timings of a planning run (times in s, per stage, summed over rounds).
 
     ``states``, ``inputs`` and ``transitions`` are those of the returned abstraction;
+    ``certified_legs`` counts the certificate calls (legs are certified lazily), of which
+    ``rejected_legs`` failed;
     ``skeleton`` says whether it is the sparse route abstraction (see :func:`plan`).
     """
 
@@ -122,6 +124,7 @@ class PlanStats:
     inputs: int
     transitions: int
     rejected_legs: int
+    certified_legs: int
     synthesis_calls: int
     skeleton: bool
     times: Mapping[str, float]
@@ -164,6 +167,8 @@ def diagnose(
     ab: Abstraction,
     propositions,
     result=None,
+    *,
+    rejected: int | None = None,
 ) -> str:
     """Explain, per needed proposition, why the mission may have failed.
 
@@ -210,7 +215,8 @@ def diagnose(
         if states.size == 0:
             reasons.append(
                 f"{p} is connected to the start in the roadmap, but only through legs whose "
-                f"barrier certificate failed ({len(ab.rejected_legs)} legs rejected)"
+                f"barrier certificate failed "
+                f"({len(ab.rejected_legs) if rejected is None else rejected} legs rejected)"
             )
             continue
         reach_visits[p] = states
@@ -256,27 +262,30 @@ def _reachability(ab: Abstraction) -> np.ndarray:
 def skeleton_edges(
     roadmap: Roadmap, legs: LegTable, required
 ) -> tuple[list[tuple[int, int]], frozenset[str]]:
-    """Return the roadmap edges on shortest certified routes between the start and the visits.
+    """Return the roadmap edges on shortest routes between the start and the visits.
 
     For every required proposition the certain visit (ball inside a region carrying it)
-    closest to the start in leg time is chosen; the result is the union of the shortest
-    certified routes (Dijkstra on T_ij) between every ordered pair of the start and these
-    visits (pairs without a route are skipped).
+    closest to the start in leg time is chosen; the result is the union of the shortest routes
+    (Dijkstra on T_ij) between every ordered pair of the start and these visits (pairs without
+    a route are skipped). Routes use every directed leg not known to be rejected, so legs whose
+    certificate is still undecided may lie on them (the planner then certifies those and asks
+    again).
 
     Returns
     -------
     edges : list of (int, int)
+        Undirected roadmap edges (i < j).
     missing : frozenset of str
         Required propositions without any certain visit reachable from the start.
     """
     n = roadmap.n_waypoints
-    certified = [e for e in legs.certified() if e[0] < n and e[1] < n]
-    if not certified:
+    usable = [e for e, (_, ok) in legs.legs.items() if ok is not False and max(e) < n]
+    if not usable:
         return [], frozenset(required)
-    rows, cols = np.array(certified).T
-    cost = np.array([legs.legs[e][0] for e in certified])
+    rows, cols = np.array(usable).T
+    cost = np.array([legs.legs[e][0] for e in usable])
     graph = csr_matrix((cost, (rows, cols)), shape=(n, n))
-    dist0, _ = dijkstra(graph, indices=0, return_predecessors=True)
+    dist0 = dijkstra(graph, indices=0)
     hubs = [0]
     missing = set()
     for p in sorted(required):
@@ -292,9 +301,7 @@ def skeleton_edges(
     edges: set[tuple[int, int]] = set()
     for a, src in enumerate(hubs):
         for dst in hubs:
-            if dst == src:
-                continue
-            if not np.isfinite(dist[a, dst]):
+            if dst == src or not np.isfinite(dist[a, dst]):
                 continue
             v = dst
             while v != src:
@@ -302,6 +309,16 @@ def skeleton_edges(
                 edges.add((min(u, v), max(u, v)))
                 v = u
     return sorted(edges), frozenset(missing)
+
+
+def _certified_route(roadmap, legs, required, certify, duration):
+    """Certify the legs of the route abstraction lazily until its routes are all certified."""
+    while True:
+        route, missing = skeleton_edges(roadmap, legs, required)
+        todo = [e for i, j in route for e in ((i, j), (j, i)) if legs.legs[e][1] is None]
+        if not todo:
+            return route, missing, legs
+        legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs, only=todo)
 
 
 def plan(
@@ -414,15 +431,17 @@ def plan(
 
     while True:
         rounds += 1
-        t = time.perf_counter()
-        legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
-        times["legs"] += time.perf_counter() - t
         last_round = (
             rounds >= budget.max_rounds
             or roadmap.n_waypoints >= budget.max_waypoints
             or time.perf_counter() - t_start >= budget.max_seconds
         )
-        route, missing = skeleton_edges(roadmap, legs, required)
+        t = time.perf_counter()
+        # Time every leg (cheap), certify lazily: first only the legs of the shortest routes
+        # between the start and the visits, the rest only if the whole roadmap is needed.
+        legs = certify_legs(roadmap, duration=duration, certify=None, previous=legs)
+        route, missing, legs = _certified_route(roadmap, legs, required, certify, duration)
+        times["legs"] += time.perf_counter() - t
         hopeless = strict and bool(missing)
         realizable = used_skeleton = False
         if skeleton and not missing:
@@ -432,6 +451,9 @@ def plan(
             ab, result = attempt(roadmap.with_edges(route))
             realizable = used_skeleton = is_realizable(result)
         if not realizable and not hopeless:
+            t = time.perf_counter()
+            legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
+            times["legs"] += time.perf_counter() - t
             ab, result = attempt(roadmap)
             realizable = is_realizable(result)
         elif hopeless and last_round:
@@ -449,7 +471,7 @@ def plan(
     times["total"] = time.perf_counter() - t_start
     diagnosis = None
     if not realizable:
-        diagnosis = diagnose(roadmap, ab, required, result)
+        diagnosis = diagnose(roadmap, ab, required, result, rejected=len(legs.rejected()))
     stats = PlanStats(
         rounds=rounds,
         waypoints=roadmap.n_waypoints,
@@ -457,7 +479,8 @@ def plan(
         states=ab.n_states,
         inputs=ab.n_inputs,
         transitions=ab.n_transitions,
-        rejected_legs=len(ab.rejected_legs),
+        rejected_legs=len(legs.rejected()),
+        certified_legs=len(legs.certified()) + len(legs.rejected()),
         synthesis_calls=calls,
         skeleton=used_skeleton,
         times=MappingProxyType(times),

@@ -70,42 +70,54 @@ def _frozen(a, dtype=float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class LegTable:
-    """Duration T_ij and certificate verdict of every directed leg tried so far.
+    """Duration T_ij and certificate verdict of every directed leg seen so far.
 
-    ``legs[(i, j)] == (T_ij, certified)``. Waypoint indices are stable under
-    :meth:`Roadmap.extend`, so the planner reuses the table across rounds.
+    ``legs[(i, j)] == (T_ij, verdict)`` with verdict True (certified), False (rejected) or
+    None (timed but not yet certified: the planner certifies lazily). Waypoint indices are
+    stable under :meth:`Roadmap.extend`, so the planner reuses the table across rounds.
     """
 
-    legs: Mapping[tuple[int, int], tuple[float, bool]]
+    legs: Mapping[tuple[int, int], tuple[float, bool | None]]
 
     def __post_init__(self):
         object.__setattr__(self, "legs", MappingProxyType(dict(self.legs)))
 
     def certified(self) -> list[tuple[int, int]]:
-        return sorted(e for e, (_, ok) in self.legs.items() if ok)
+        return sorted(e for e, (_, ok) in self.legs.items() if ok is True)
 
     def rejected(self) -> list[tuple[int, int]]:
-        return sorted(e for e, (_, ok) in self.legs.items() if not ok)
+        return sorted(e for e, (_, ok) in self.legs.items() if ok is False)
+
+    def unknown(self) -> list[tuple[int, int]]:
+        return sorted(e for e, (_, ok) in self.legs.items() if ok is None)
+
+
+def _directed(roadmap: Roadmap) -> list[tuple[int, int]]:
+    return [(a, b) for i, j in roadmap.edges.tolist() for a, b in ((i, j), (j, i))]
 
 
 def certify_legs(
     roadmap: Roadmap,
     *,
     duration: DurationFn,
-    certify: CertifyFn,
+    certify: CertifyFn | None,
     previous: LegTable | None = None,
+    only=None,
 ) -> LegTable:
-    """Return T_ij and the certificate of both directions of every roadmap edge.
+    """Return T_ij of both directions of every roadmap edge, certifying the undecided ones.
 
     Parameters
     ----------
     roadmap : Roadmap
     duration : callable (r_i, r_j) -> float
         T_ij in s (positive, finite).
-    certify : callable (r_i, r_j, T_ij) -> bool
-        True when a reach barrier satisfying eq. (9) exists for the leg.
+    certify : callable (r_i, r_j, T_ij) -> bool, or None
+        True when a reach barrier satisfying eq. (9) exists for the leg; None only times the
+        legs (verdicts stay None).
     previous : LegTable, optional
-        Legs already decided (not recomputed).
+        Legs already timed or decided (never recomputed).
+    only : iterable of (int, int), optional
+        Certify only these directed legs (default: every undecided one).
 
     Raises
     ------
@@ -114,17 +126,22 @@ def certify_legs(
     """
     legs = dict(previous.legs) if previous is not None else {}
     r = roadmap.waypoints
-    for i, j in roadmap.edges.tolist():
-        for a, b in ((i, j), (j, i)):
-            if (a, b) in legs:
-                continue
-            T = float(duration(r[a], r[b]))
-            if not (np.isfinite(T) and T > 0):
-                raise SolverError(
-                    f"leg duration for {r[a].tolist()} -> {r[b].tolist()} is {T}; the duration "
-                    "callable must return a positive, finite time in seconds"
-                )
-            legs[(a, b)] = (T, bool(certify(r[a], r[b], T)))
+    for a, b in _directed(roadmap):
+        if (a, b) in legs:
+            continue
+        T = float(duration(r[a], r[b]))
+        if not (np.isfinite(T) and T > 0):
+            raise SolverError(
+                f"leg duration for {r[a].tolist()} -> {r[b].tolist()} is {T}; the duration "
+                "callable must return a positive, finite time in seconds"
+            )
+        legs[(a, b)] = (T, None)
+    if certify is not None:
+        todo = sorted(set(only)) if only is not None else _directed(roadmap)
+        for a, b in todo:
+            T, verdict = legs[(a, b)]
+            if verdict is None:
+                legs[(a, b)] = (T, bool(certify(r[a], r[b], T)))
     return LegTable(legs)
 
 
@@ -293,7 +310,7 @@ def build_abstraction(
     if not (np.isfinite(dwell) and dwell > 0):
         raise SolverError(f"dwell must be a positive time in seconds, got {dwell}")
     needs_callables = legs is None or any(
-        (a, b) not in legs.legs for i, j in roadmap.edges.tolist() for a, b in ((i, j), (j, i))
+        legs.legs.get(e, (0.0, None))[1] is None for e in _directed(roadmap)
     )
     if needs_callables and (duration is None or certify is None):
         raise SolverError("build_abstraction needs `duration` and `certify` (or a full `legs`)")
