@@ -86,7 +86,8 @@ def bench_planner():
             print(
                 f"  {'route' if skeleton else 'whole'} seed {seed}: realizable={res.realizable} "
                 f"rounds={st.rounds} waypoints={st.waypoints} edges={st.edges} "
-                f"states={st.states} transitions={st.transitions} wall={wall:.3f}s {tm}"
+                f"certified_legs={st.certified_legs} states={st.states} transitions={st.transitions} "
+                f"wall={wall:.3f}s {tm}"
             )
             if not res.realizable:
                 print(f"    diagnosis: {res.diagnosis}")
