@@ -32,6 +32,9 @@ def _setup():
     sc = scenario.builtin()
     formula = scenario.check_specification(sc)
     forbidden = pipeline.forbidden_propositions(formula)
+    t = time.perf_counter()
+    pipeline.leg_duration(sc, np.zeros(3), np.ones(3))  # imports the control layer (JAX) once
+    print(f"control-layer import (not counted below): {time.perf_counter() - t:.2f} s")
     try:
         certify = pipeline.leg_certifier(sc)
         certify(np.zeros(3), np.array([5.0, 0.0, 0.0]), 10.0)
