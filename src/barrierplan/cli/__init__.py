@@ -8,6 +8,7 @@ imports (JAX, matplotlib) happen inside handlers so that ``barrierplan ltl`` sta
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from barrierplan import __version__
@@ -50,6 +51,15 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:  # a bug: one line for the user, the traceback on request
+        if os.environ.get("BARRIERPLAN_DEBUG"):
+            raise
+        print(
+            f"barrierplan: internal error: {type(exc).__name__}: {exc} "
+            "(set BARRIERPLAN_DEBUG=1 for the traceback, and please report it)",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":

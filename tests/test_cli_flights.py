@@ -1,0 +1,111 @@
+"""End to end through the CLI: outputs per CONTRACTS.md, re-checked by the independent checker."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECKER = ROOT.parent / "shared" / "checks" / "check_flight.py"
+EXAMPLES = ROOT / "examples"
+
+
+def _cli(*args, timeout=900):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "barrierplan", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=ROOT)
+
+
+def _check(folder, *flags):
+    if not CHECKER.exists():
+        pytest.skip("shared/checks/check_flight.py is not beside the checkout")
+    return subprocess.run([sys.executable, str(CHECKER), str(folder), *flags], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def gust_flight(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fly")
+    r = _cli("fly", "--waypoints", "5,5,5;25,8,6;25,25,8", "--duration", "100", "--out", out)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_fly_writes_the_contract_outputs(gust_flight):
+    for name in ("summary.json", "trace.npz", "scenario.toml", "figures/trajectory.png",
+                 "figures/barriers.png", "figures/inputs.png", "report.html"):
+        assert (gust_flight / name).exists(), name
+    tr = np.load(gust_flight / "trace.npz")
+    n = len(tr["t"])
+    for key, shape in (("position", (n, 3)), ("euler", (n, 3)), ("u", (n, 4)), ("u_nominal", (n, 4)),
+                       ("h0", (n,)), ("disturbance", (n, 3)), ("abstract_state", (n,))):
+        assert tr[key].shape == shape, key
+    s = json.loads((gust_flight / "summary.json").read_text())
+    assert s["min_h0"] == pytest.approx(float(tr["h0"].min()), abs=1e-12)
+    assert s["simulated_time_s"] == pytest.approx(100.0, abs=0.05)
+
+
+def test_fly_passes_the_independent_checker_with_the_gust(gust_flight):
+    r = _check(gust_flight, "--require-gust")
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_filter_acts_in_the_gust_and_hands_back_after(gust_flight):
+    tr = np.load(gust_flight / "trace.npz")
+    t = tr["t"]
+    changed = np.abs(tr["u"] - tr["u_nominal"]).max(axis=1) > 1e-9
+    assert changed[(t > 60) & (t < 80)].any()
+    assert not changed[(t > 95) & (t <= 100)].any(), "the filter should hand control back after the wind"
+
+
+def test_no_barrier_strays_further(gust_flight, tmp_path):
+    r = _cli("fly", "--waypoints", "5,5,5;25,8,6;25,25,8", "--duration", "100", "--out", tmp_path, "--no-barrier")
+    assert r.returncode == 0, r.stderr
+    with_b = json.loads((gust_flight / "summary.json").read_text())["max_deviation_m"]
+    without = json.loads((tmp_path / "summary.json").read_text())["max_deviation_m"]
+    assert without > with_b
+
+
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (["fly", "--waypoints", "5,5,5;95,8,6"], "outside the workspace"),
+        (["fly", "--waypoints", "5,5;25,8,6"], "needs 3 numbers"),
+        (["fly", "--waypoints", "5,5,nan"], "not finite"),
+        (["fly", "--waypoints", "5,5,5", "--duration", "-3"], "--duration must be a positive"),
+        (["fly", "no_such_file.toml", "--waypoints", "5,5,5"], "does not exist"),
+        (["run", "--duration", "0"], "--duration must be a positive"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(args, fragment):
+    r = _cli(*args)
+    assert r.returncode == 2
+    assert fragment in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_bad_scenario_key_exit_2(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text((EXAMPLES / "sequencing.toml").read_text().replace("[barrier]", "[barrier]\ngain = 3"))
+    r = _cli("run", p)
+    assert r.returncode == 2 and "unknown key 'gain'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_mission_naming_an_undefined_proposition_exit_2(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text((EXAMPLES / "sequencing.toml").read_text().replace('F t3))', 'F t9))'))
+    r = _cli("run", p)
+    assert r.returncode == 2 and "'t9'" in r.stderr and "no region defines" in r.stderr
+
+
+def test_unrealizable_example_is_an_answer_with_a_diagnosis(tmp_path):
+    r = _cli("run", EXAMPLES / "unrealizable.toml", "--out", tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert r.stdout.splitlines()[0] == "UNREALIZABLE"
+    assert "t2" in r.stdout
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["realizable"] is False and "t2" in s["diagnosis"]
+    assert (tmp_path / "abstraction.json").exists()
