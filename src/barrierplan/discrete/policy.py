@@ -267,6 +267,8 @@ def extract_policy(solution: GameSolution) -> Policy:
     game = solution.game
     system = game.system
     S, Q = system.n_states, game.n_aut
+    if solution.kind == "fair_parity":
+        return _fair_parity_policy(solution)
     if solution.kind == "parity":
         k = 1
         best = solution.parity_choice[None, :]
@@ -319,4 +321,88 @@ def extract_policy(solution: GameSolution) -> Policy:
         decide_memory=dmem,
         observe_memory=om,
         memory_info=tuple((qq, j, 0) for qq in range(Q) for j in range(k)),
+    )
+
+
+def _fair_parity_policy(solution: GameSolution) -> Policy:
+    """Policy for parity with progress groups (solvers.FairParity): memory ``(q, r, b, x)``.
+
+    ``r`` are the per-group least priorities since leaving the group, ``b`` whether the
+    current step's choice stays inside each group, ``x`` the least priority read so far in
+    the current step (``None`` before the first letter of a run). ``decide`` folds the last
+    step into ``r`` and looks up the extended arena's winning choice; ``observe`` tracks the
+    automaton and ``x``. Built by exploring the closed loop from the winning initial states.
+    """
+    game = solution.game
+    system = game.system
+    fp = solution.fair_parity
+    aps = frozenset(game.automaton.aps)
+    G = game.choice_fair.shape[0]
+    start_r = (fp.top,) * G
+    q0 = int(game.vertex_aut[game.initial_vertex[0]])
+    m0 = (q0, start_r, (False,) * G, None)
+    mem: dict[tuple, int] = {m0: 0}
+    decide: dict[tuple[int, int], tuple[int, int]] = {}
+    observe: dict[tuple[int, frozenset], int] = {}
+    letters: dict[tuple[int, frozenset], tuple[int, int]] = {}
+
+    def mid(m):
+        return mem.setdefault(m, len(mem))
+
+    todo = [(m0, s) for s, v in zip(system.initial, game.initial_vertex, strict=True) if solution.winning[v]]
+    seen = set(todo)
+    while todo:
+        m, s = todo.pop()
+        q, r, b, x = m
+        r2 = r if x is None else fp.update(r, b, x)[0]
+        p = game.vertex_of(s, q)
+        i = fp.index.get((p, r2), -1)
+        if i < 0 or not fp.winning[i]:
+            raise SolverError("internal error: the closed loop left the fair parity winning region")
+        c = int(fp.choice[i])
+        u = int(game.choice_input[c])
+        m1 = (q, r2, tuple(bool(v) for v in game.choice_fair[:, c]), fp.top)
+        decide[(mid(m), s)] = (u, mid(m1))
+        stack, inside, after = [m1], {m1}, set()
+        while stack:
+            mm = stack.pop()
+            for L in system.labels[s]:
+                key = (mm[0], L & aps)
+                if key not in letters:
+                    letters[key] = game.letter_step(*key)
+                q2, pr = letters[key]
+                m2 = (q2, mm[1], mm[2], min(mm[3], pr))
+                observe[(mid(mm), L)] = mid(m2)
+                after.add(m2)
+                if m2 not in inside:
+                    inside.add(m2)
+                    stack.append(m2)
+        for t in system.successors(s, u).tolist():
+            for m2 in after:
+                if (m2, t) not in seen:
+                    seen.add((m2, t))
+                    todo.append((m2, t))
+    M = len(mem)
+    label_sets = tuple(sorted({L for h in system.labels for L in h}, key=sorted))
+    lidx = {L: i for i, L in enumerate(label_sets)}
+    di = np.full((M, system.n_states), -1, np.int32)
+    dm = np.full((M, system.n_states), -1, np.int32)
+    for (a, s), (u, b) in decide.items():
+        di[a, s], dm[a, s] = u, b
+    om = np.full((M, len(label_sets)), -1, np.int32)
+    for (a, L), b in observe.items():
+        om[a, lidx[L]] = b
+    info = [None] * M
+    for m, i in mem.items():
+        info[i] = (m[0], 0, 0)
+    return Policy(
+        memory=tuple(f"m{i}" for i in range(M)),
+        initial_memory=0,
+        states=system.states,
+        inputs=system.inputs,
+        label_sets=label_sets,
+        decide_input=di,
+        decide_memory=dm,
+        observe_memory=om,
+        memory_info=tuple(info),
     )

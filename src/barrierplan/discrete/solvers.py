@@ -98,6 +98,7 @@ class GameSolution:
     attractors: tuple = ()
     good: tuple = ()
     parity_choice: np.ndarray | None = None
+    fair_parity: object | None = None
 
     @property
     def winning_initial(self) -> np.ndarray:
@@ -362,19 +363,19 @@ class _Graph:
     prio: np.ndarray
 
 
-def _parity_graph(game: ProductGame) -> tuple[_Graph, int]:
-    """Vertices: P (system), C (environment), landing (target, priority) pairs (environment)."""
-    P, C = game.n_vertices, game.n_choices
-    K = game.n_marks + 1
-    lcode = game.edge_target * K + game.edge_acc
+def _parity_graph(P, choice_owner, edge_choice, edge_target, edge_acc, K) -> _Graph:
+    """Vertices: P (system), C choices (environment), landing (target, priority) pairs (environment).
+
+    Priorities ``0..K-1`` sit on landing vertices; every play passes one per step, so the
+    neutral priority given to the other vertices never decides a play.
+    """
+    C = choice_owner.size
+    lcode = edge_target * K + edge_acc
     ucode, linv = np.unique(lcode, return_inverse=True)
     L = ucode.size
     n = P + C + L
-    # P -> C
-    src = [game.choice_owner, P + game.edge_choice, P + C + np.arange(L)]
-    dst = [P + np.arange(C), P + C + linv, ucode // K]
-    src = np.concatenate(src)
-    dst = np.concatenate(dst)
+    src = np.concatenate([choice_owner, P + edge_choice, P + C + np.arange(L)])
+    dst = np.concatenate([P + np.arange(C), P + C + linv, ucode // K])
     pair = unique_ints(src * n + dst)
     src, dst = pair // n, pair % n
     succ_ptr = np.zeros(n + 1, dtype=np.int64)
@@ -385,10 +386,117 @@ def _parity_graph(game: ProductGame) -> tuple[_Graph, int]:
     np.cumsum(np.bincount(dst, minlength=n), out=pred_ptr[1:])
     owner = np.ones(n, dtype=np.int8)
     owner[:P] = 0
-    neutral = K + 1
-    prio = np.full(n, neutral, dtype=np.int64)
+    prio = np.full(n, K + 1, dtype=np.int64)
     prio[P + C :] = ucode % K
-    return _Graph(n, succ_ptr, dst, pred_ptr, pred, owner, prio), P
+    return _Graph(n, succ_ptr, dst, pred_ptr, pred, owner, prio)
+
+
+@dataclass(frozen=True, eq=False)
+class FairParity:
+    r"""Parity with progress groups, reduced to parity on an extended arena.
+
+    For each group :math:`g` in turn, :math:`\mathrm{Par} \lor \Diamond\Box B_g` becomes a
+    parity condition by remembering :math:`r_g`, the least priority seen since the last step
+    outside the group (``top`` = none): a step inside the group emits the even priority
+    ``N`` (least significant) and folds its priority into :math:`r_g`; a step outside emits
+    :math:`\min(r_g, x)` and resets :math:`r_g`. If the run eventually stays in the group,
+    only ``N`` is seen infinitely often (even: winning); otherwise every priority of the
+    original run is accounted for at the next step outside the group, so the least one seen
+    infinitely often is unchanged. Iterating over the groups handles their disjunction.
+
+    Attributes
+    ----------
+    N, top : int
+        The emitted even priority and the "none" value of :math:`r_g`.
+    index : dict
+        ``(vertex, r tuple) -> extended vertex``.
+    choice : (n_ext,) int64
+        Winning choice (an original choice index) per extended vertex, ``-1`` if losing.
+    winning : (n_ext,) bool
+    """
+
+    N: int
+    top: int
+    index: dict
+    choice: np.ndarray
+    winning: np.ndarray
+
+    def update(self, r: tuple, in_group: tuple, x: int) -> tuple[tuple, int]:
+        """New ``r`` and the emitted priority after a step of priority ``x``."""
+        out = []
+        for rg, b in zip(r, in_group, strict=True):
+            if b:
+                out.append(min(rg, x))
+                x = self.N
+            else:
+                x = min(rg, x)
+                out.append(self.top)
+        return tuple(out), x
+
+
+def _solve_fair_parity(game: ProductGame) -> tuple[np.ndarray, FairParity]:
+    K = game.n_marks
+    N = K + (K % 2)
+    top = N + 1
+    G = game.choice_fair.shape[0]
+    fp = FairParity(N=N, top=top, index={}, choice=np.zeros(0, np.int64), winning=np.zeros(0, bool))  # for update()
+    fair_T = game.choice_fair.T
+    index: dict[tuple[int, tuple], int] = {}
+    ext_p: list[int] = []
+    todo: list[int] = []
+
+    def vid(p, r):
+        i = index.get((p, r))
+        if i is None:
+            i = index[(p, r)] = len(ext_p)
+            ext_p.append(p)
+            todo.append(i)
+        return i
+
+    start = (top,) * G
+    ext_r: dict[int, tuple] = {}
+    for p in game.initial_vertex.tolist():
+        ext_r[vid(p, start)] = start
+    c_owner, c_orig, e_choice, e_target, e_acc = [], [], [], [], []
+    while todo:
+        i = todo.pop()
+        p, r = ext_p[i], ext_r[i]
+        for c in range(int(game.choice_ptr[p]), int(game.choice_ptr[p + 1])):
+            b = tuple(bool(x) for x in fair_T[c])
+            ci = len(c_owner)
+            c_owner.append(i)
+            c_orig.append(c)
+            for e in range(int(game.edge_ptr[c]), int(game.edge_ptr[c + 1])):
+                r2, x = fp.update(r, b, int(game.edge_acc[e]))
+                j = vid(int(game.edge_target[e]), r2)
+                ext_r.setdefault(j, r2)
+                e_choice.append(ci)
+                e_target.append(j)
+                e_acc.append(x)
+    n_ext = len(ext_p)
+    co = np.array(c_owner, dtype=np.int64)
+    order = np.argsort(co, kind="stable")  # choices grouped by owner
+    rank_of = np.empty_like(order)
+    rank_of[order] = np.arange(order.size)
+    co = co[order]
+    corig = np.array(c_orig, dtype=np.int64)[order]
+    ec = rank_of[np.array(e_choice, dtype=np.int64)] if e_choice else np.zeros(0, np.int64)
+    et = np.array(e_target, dtype=np.int64)
+    ea = np.array(e_acc, dtype=np.int64)
+    graph = _parity_graph(n_ext, co, ec, et, ea, top)
+    has = np.bincount(co, minlength=n_ext) > 0
+    dead = np.zeros(graph.n, dtype=bool)
+    dead[:n_ext] = ~has
+    lose, _ = _attr2(graph, np.ones(graph.n, bool), dead, 1)
+    W0, _, s0 = _zielonka(graph, ~lose)
+    win = W0[:n_ext].copy()
+    choice = np.where(win, s0[:n_ext] - n_ext, -1)
+    choice = np.where(choice >= 0, corig[np.maximum(choice, 0)], -1)
+    winning = np.zeros(game.n_vertices, dtype=bool)
+    for (p, r), i in index.items():
+        if r == start and win[i]:
+            winning[p] = True
+    return winning, FairParity(N=N, top=top, index=dict(index), choice=choice, winning=win)
 
 
 def _attr2(G: _Graph, sub: np.ndarray, target: np.ndarray, player: int):
@@ -465,11 +573,11 @@ def solve_parity(game: ProductGame, *, fair: bool = True) -> GameSolution:
     if not game.parity:
         raise SolverError("solve_parity needs a parity game")
     if fair and game.choice_fair.shape[0]:
-        raise SolverError(
-            "progress groups with a mission that needs a parity automaton are not supported yet; "
-            "use a mission whose automaton is deterministic (generalized Büchi), or drop the progress groups"
-        )
-    G, P = _parity_graph(game)
+        winning, fp = _solve_fair_parity(game)
+        winning.flags.writeable = False
+        return GameSolution(game=game, winning=winning, kind="fair_parity", fair_parity=fp)
+    P = game.n_vertices
+    G = _parity_graph(P, game.choice_owner, game.edge_choice, game.edge_target, game.edge_acc, game.n_marks + 1)
     # Dead system vertices (no choice) lose; so does everything the environment forces there.
     dead = np.zeros(G.n, dtype=bool)
     dead[:P] = ~_has_choice(game)
