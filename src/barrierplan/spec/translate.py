@@ -45,34 +45,50 @@ from .syntax import (
     WeakUntil,
     nnf,
     subformulas,
+    to_string,
 )
 
 __all__ = ["translate", "TableauAutomaton"]
 
-_EMPTY = frozenset()
-
-
 def _antichain(alts):
-    """Keep the alternatives not dominated by another (subset obligations and promises)."""
+    """Keep the alternatives not dominated by another (subset obligations and promises).
+
+    An alternative is ``(next, promises)``, both bit masks: ``next`` over the tableau's
+    closure, ``promises`` over the eventualities.
+    """
     if len(alts) <= 1:
         return alts
-    alts = sorted(set(alts), key=lambda a: (len(a[0]), a[1].bit_count()))
+    alts = sorted(set(alts), key=lambda a: (a[0].bit_count(), a[1].bit_count()))
     kept: list = []
     for n, p in alts:
-        if any(p2 & ~p == 0 and n2 <= n for n2, p2 in kept):
-            continue
-        kept.append((n, p))
+        for n2, p2 in kept:
+            if not (p2 & ~p) and not (n2 & ~n):
+                break
+        else:
+            kept.append((n, p))
     return kept
+
+
+_NOTHING = ((0, 0),)
 
 
 def _product(xs, ys):
     if not xs or not ys:
-        return []
-    if len(xs) == 1 and not xs[0][0] and not xs[0][1]:
+        return ()
+    if xs is _NOTHING or xs == _NOTHING:
         return ys
-    if len(ys) == 1 and not ys[0][0] and not ys[0][1]:
+    if ys == _NOTHING:
         return xs
-    return _antichain([(n1 | n2, p1 | p2) for n1, p1 in xs for n2, p2 in ys])
+    if len(xs) == 1 and len(ys) == 1:
+        return ((xs[0][0] | ys[0][0], xs[0][1] | ys[0][1]),)
+    return tuple(_antichain([(n1 | n2, p1 | p2) for n1, p1 in xs for n2, p2 in ys]))
+
+
+def _bits(x: int):
+    while x:
+        b = x & -x
+        yield b.bit_length() - 1
+        x ^= b
 
 
 class TableauAutomaton(AbstractAutomaton):
@@ -99,22 +115,38 @@ class TableauAutomaton(AbstractAutomaton):
             raise SpecError(f"propositions {missing} are used by the formula but not in aps")
         self.aps = tuple(sorted(names))
         self._bit = {a: 1 << i for i, a in enumerate(self.aps)}
-        ev = [g for g in subformulas(self.simplified) if isinstance(g, (Until, Finally, StrongRelease))]
+        subs = list(subformulas(self.simplified))
+        ev = [g for g in subs if isinstance(g, (Until, Finally, StrongRelease))]
         self.eventualities = tuple(ev)
         self._ev_bit = {g: 1 << i for i, g in enumerate(ev)}
         self._all_marks = (1 << len(ev)) - 1
         self.acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, len(ev))
+        # the closure: every obligation a next state can hold is one of these
+        closure = [
+            g for g in subs if isinstance(g, (Until, Finally, StrongRelease, Release, Globally, WeakUntil))
+        ]
+        self._closure = tuple(closure)
+        self._cbit = {g: 1 << i for i, g in enumerate(closure)}
         self._mask_of: dict[Formula, int] = {}
         self._neg: dict[Formula, Formula] = {}
         self._expand_cache: dict = {}
         self._succ_cache: dict = {}
         self._reduce_cache: dict = {}
+        self._imp: list[int | None] = [None] * len(closure)
+        self._impby: list[int | None] = [None] * len(closure)
+        self._contra: list[int | None] = [None] * len(closure)
+        self._order = sorted(range(len(closure)), key=lambda i: self._order_key(closure[i]))
         self._states: list[frozenset] = []
-        self._index: dict[frozenset, int] = {}
+        self._state_keys: list = []
+        self._index: dict = {}
         f = self.simplified
         init = frozenset(f.operands) if isinstance(f, And) else frozenset((f,))
-        start = self._reduce(init)
-        self.initial = (self._state_id(frozenset((FALSE,)) if start is None else start),)
+        if all(g in self._cbit for g in init):
+            n = self._reduce(sum(self._cbit[g] for g in init))
+            key = ("false",) if n is None else n
+        else:
+            key = ("init", init)
+        self.initial = (self._state_id(key),)
         self.is_deterministic = False  # not known without exploring; see `explore`
 
     # -- states ----------------------------------------------------------------
@@ -126,12 +158,18 @@ class TableauAutomaton(AbstractAutomaton):
         """The obligations (a set of NNF formulas, read as a conjunction) of ``state``."""
         return self._states[state]
 
-    def _state_id(self, s: frozenset) -> int:
-        i = self._index.get(s)
+    def _state_id(self, key) -> int:
+        i = self._index.get(key)
         if i is None:
             i = len(self._states)
-            self._index[s] = i
-            self._states.append(s)
+            self._index[key] = i
+            self._state_keys.append(key)
+            if isinstance(key, int):
+                self._states.append(frozenset(self._closure[b] for b in _bits(key)))
+            elif key[0] == "false":
+                self._states.append(frozenset((FALSE,)))
+            else:
+                self._states.append(key[1])
         return i
 
     def _negation(self, f: Formula) -> Formula:
@@ -141,28 +179,67 @@ class TableauAutomaton(AbstractAutomaton):
             self._neg[f] = g
         return g
 
-    def _reduce(self, n: frozenset):
+    @staticmethod
+    def _order_key(g: Formula):
+        """Larger formulas first, so that a subsumed smaller member is the one dropped."""
+        text = to_string(g)
+        return (-len(text), text)
+
+    def _implied(self, i: int) -> int:
+        """Closure members h ≠ closure[i] with closure[i] ⇒ h (syntactically), as a mask."""
+        got = self._imp[i]
+        if got is None:
+            g = self._closure[i]
+            got = 0
+            for j, h in enumerate(self._closure):
+                if j != i and implies(g, h):
+                    got |= 1 << j
+            self._imp[i] = got
+        return got
+
+    def _implied_by(self, j: int) -> int:
+        got = self._impby[j]
+        if got is None:
+            got = 0
+            for i in range(len(self._closure)):
+                if self._implied(i) >> j & 1:
+                    got |= 1 << i
+            self._impby[j] = got
+        return got
+
+    def _contradicted(self, i: int) -> int:
+        """Closure members h with closure[i] ⇒ ¬h (syntactically), as a mask."""
+        got = self._contra[i]
+        if got is None:
+            g = self._closure[i]
+            got = 0
+            for j, h in enumerate(self._closure):
+                if implies(g, self._negation(h)):
+                    got |= 1 << j
+            self._contra[i] = got
+        return got
+
+    def _reduce(self, n: int):
         """Drop members implied by others; None if two members contradict each other."""
         got = self._reduce_cache.get(n, 0)
-        if got != 0:
+        if got != 0 or n == 0:
             return got
-        items = sorted((g for g in n if not isinstance(g, TrueConst)), key=lambda g: (-len(str(g)), str(g)))
-        kept = list(items)
-        for f in items:
-            if any(g is not f and implies(g, f) for g in kept):
-                kept.remove(f)
-        result: frozenset | None = frozenset(kept)
-        for i, f in enumerate(kept):
-            if isinstance(f, FalseConst):
-                result = None
-                break
-            for g in kept[i + 1 :]:
-                if implies(f, self._negation(g)):
-                    result = None
-                    break
-            if result is None:
-                break
-        self._reduce_cache[n] = result
+        key = n
+        implied = 0
+        contra = 0
+        for i in _bits(n):
+            implied |= self._implied(i)
+            contra |= self._contradicted(i)
+        if contra & n:
+            result = None
+        else:
+            candidates = implied & n
+            if candidates:
+                for i in self._order:
+                    if candidates >> i & 1 and self._implied_by(i) & n & ~(1 << i):
+                        n &= ~(1 << i)
+            result = n
+        self._reduce_cache[key] = result
         return result
 
     # -- one-step unfolding ----------------------------------------------------
@@ -182,15 +259,15 @@ class TableauAutomaton(AbstractAutomaton):
             return got
         match f:
             case TrueConst():
-                r = [(_EMPTY, 0)]
+                r = _NOTHING
             case FalseConst():
-                r = []
+                r = ()
             case Prop(name):
-                r = [(_EMPTY, 0)] if m & self._bit[name] else []
+                r = _NOTHING if m & self._bit[name] else ()
             case Not(Prop(name)):
-                r = [] if m & self._bit[name] else [(_EMPTY, 0)]
+                r = () if m & self._bit[name] else _NOTHING
             case And(ops):
-                r = [(_EMPTY, 0)]
+                r = _NOTHING
                 for o in ops:
                     r = _product(r, self._expand(o, m))
                     if not r:
@@ -198,24 +275,21 @@ class TableauAutomaton(AbstractAutomaton):
             case Or(ops):
                 r = _antichain([alt for o in ops for alt in self._expand(o, m)])
             case Until(a, b):
-                bit = self._ev_bit[f]
-                me = frozenset((f,))
-                r = _antichain(
-                    list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)]
-                )
+                bit, me = self._ev_bit[f], self._cbit[f]
+                r = _antichain(list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)])
             case Finally(b):
-                r = _antichain(list(self._expand(b, m)) + [(frozenset((f,)), self._ev_bit[f])])
+                r = _antichain(list(self._expand(b, m)) + [(self._cbit[f], self._ev_bit[f])])
             case StrongRelease(a, b):
                 # a M b ≡ b ∧ (a ∨ X(a M b)), least fixpoint: postponing is a promise
-                stay = list(self._expand(a, m)) + [(frozenset((f,)), self._ev_bit[f])]
-                r = _product(self._expand(b, m), _antichain(stay))
+                stay = list(self._expand(a, m)) + [(self._cbit[f], self._ev_bit[f])]
+                r = _product(self._expand(b, m), tuple(_antichain(stay)))
             case Release(a, b):
-                stay = list(self._expand(a, m)) + [(frozenset((f,)), 0)]
-                r = _product(self._expand(b, m), _antichain(stay))
+                stay = list(self._expand(a, m)) + [(self._cbit[f], 0)]
+                r = _product(self._expand(b, m), tuple(_antichain(stay)))
             case Globally(b):
-                r = _product(self._expand(b, m), [(frozenset((f,)), 0)])
+                r = _product(self._expand(b, m), ((self._cbit[f], 0),))
             case WeakUntil(a, b):
-                me = frozenset((f,))
+                me = self._cbit[f]
                 r = _antichain(list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)])
             case _:
                 raise TypeError(f"not a formula in negation normal form: {f!r}")
@@ -239,31 +313,34 @@ class TableauAutomaton(AbstractAutomaton):
         got = self._succ_cache.get(key)
         if got is not None:
             return got
-        alts = [(_EMPTY, 0)]
+        alts = _NOTHING
         for f in self._states[state]:
             alts = _product(alts, self._expand(f, m))
             if not alts:
                 break
-        promised: dict[frozenset, int] = {}
+        promised: dict[int, int] = {}
         for n, p in alts:
             t = self._reduce(n)
             if t is None:
                 continue
             # parallel edges to one state merge: their marks unite (promises intersect)
             promised[t] = promised[t] & p if t in promised else p
-        targets = sorted(promised.items(), key=lambda kv: (len(kv[0]), kv[1].bit_count()))
-        kept: list = []
-        for t, p in targets:
-            if any(t2 <= t and p2 & ~p == 0 for t2, p2 in kept):
-                continue
-            kept.append((t, p))
+        if len(promised) > 1:
+            targets = sorted(promised.items(), key=lambda kv: (kv[0].bit_count(), kv[1].bit_count()))
+            kept: list = []
+            for t, p in targets:
+                for t2, p2 in kept:
+                    if not (t2 & ~t) and not (p2 & ~p):
+                        break
+                else:
+                    kept.append((t, p))
+        else:
+            kept = list(promised.items())
         full = self._all_marks
         edges = []
         for t, p in kept:
             marks = full & ~p
-            edges.append(
-                Edge(self._state_id(t), frozenset(i for i in range(marks.bit_length()) if marks >> i & 1))
-            )
+            edges.append(Edge(self._state_id(t), frozenset(_bits(marks))))
         edges.sort()
         out = tuple(edges)
         self._succ_cache[key] = out
@@ -275,14 +352,12 @@ class TableauAutomaton(AbstractAutomaton):
         return self.successors_mask(state, self.letter_mask(letter))
 
     def state_label(self, state: int) -> str:
-        from .syntax import to_string
-
         s = self._states[state]
         return " & ".join(sorted(to_string(g) for g in s)) if s else "true"
 
 
 def translate(f: Formula, aps=None) -> TableauAutomaton:
-    r"""Translate an LTL\\X formula into a transition-based generalized Büchi automaton.
+    r"""Translate an LTL\X formula into a transition-based generalized Büchi automaton.
 
     Parameters
     ----------
