@@ -146,7 +146,7 @@ def _exhaustive(seed: int, n: int):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_losing_answers_have_no_policy(seed):
-    assert _exhaustive(seed, 40) > 20
+    assert _exhaustive(seed, 100) > 60
 
 
 @pytest.mark.slow
