@@ -1,0 +1,329 @@
+r"""Numerical checks of the barrier conditions (7a)/(7b) and (9a)–(9c) for the quadrotor barrier.
+
+The barrier of eq. (13) is translation invariant (the dynamics do not depend on r), so one
+check covers every leg with the same displacement r_to − r_from and duration; results are
+cached by (displacement, duration, parameters).
+
+For a leg, states are sampled in the safe set :math:`C = \{h_0 \ge 0, h_1 \ge 0\}` at times in
+[t_start, t_start + T]: positions in the tube, attitudes up to ``tilt_bound``, velocities
+relative to ṙ0 up to ``velocity_bound`` and body rates up to ``rate_bound``; a third of the
+samples is moved onto :math:`h_1 = 0` (h1 is affine in v: shift v along ∇_r h0) and a third
+onto :math:`h_0 = 0` (bisection along r − r0), where the condition matters. At each sample
+the margin
+
+.. math::
+    \mu = \gamma_2 h_1 + \partial_t h_1 + L_f h_1 - d_{max}\|L_{g_d}h_1\|_1 + \max_{u \in U} L_{g_u}h_1\, u
+
+is computed exactly: for an unbounded input set the max is +∞ unless
+:math:`L_{g_u}h_1 = 0` (degenerate, footnote 3); for a box
+:math:`U = [lo, hi]` it is :math:`\sum_i \max(a_i lo_i, a_i hi_i)`. Condition (9c)
+((7b) for an invariance leg) holds at the sample iff :math:`\mu \ge 0`.
+
+The degenerate configurations of footnote 3 are where :math:`L_{g_u}h_1 = 0`: with W = I,
+this happens when r − r0 is parallel to the thrust axis R e3 at the offset s* solving
+:math:`\nabla_r h_0 \cdot R e_3 = 0`. They are sampled separately and reported (count and how
+many of them violate the condition), not counted against the certificate, as in the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from barrierplan._jax import jax, jnp
+from barrierplan.barriers.quadrotor import (
+    BarrierParams,
+    barrier_constraint,
+    deviation,
+    h0,
+    h0_value,
+    h1,
+)
+from barrierplan.barriers.reference import Leg, reference_derivatives
+from barrierplan.errors import ScenarioError
+from barrierplan.systems._validate import finite_array, positive
+from barrierplan.systems.quadrotor import QuadrotorParams, thrust_axis
+
+#: Below this (in the QP's unit metric) L_gu h1 counts as zero.
+DEGENERATE_TOL = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Certificate:
+    """Outcome of :func:`certify_leg`.
+
+    Attributes
+    ----------
+    ok : bool
+        Every non-degenerate sample satisfies (9c) / (7b), and (7a)/(9a)/(9b) hold on the samples.
+    fraction : float
+        Share of the samples in C that satisfy the barrier condition.
+    n_samples : int
+        Samples in C that were checked.
+    worst_margin : float
+        Smallest margin μ (+inf when every sample has L_gu h1 ≠ 0 and the input is unbounded).
+    worst_state : tuple
+        The state (12,) of the worst sample, relative to r_from.
+    worst_time : float
+        Its time since the leg's start, s.
+    implications_ok : bool
+        h0 >= 0 ⇒ ||r - r0||_W <= ε held on every sample (7a, 9b), and h_rch(0) = h_inv(r_from),
+        h_rch(T) = h_inv(r_to) (9a, 9b).
+    max_deviation_ratio : float
+        max ||r - r0||_W / ε over samples with h0 >= 0 (< 1 expected).
+    degenerate_samples : int
+        Samples on the degenerate set of footnote 3 (L_gu h1 = 0).
+    degenerate_violations : int
+        How many of those violate the condition (the drift alone is not enough).
+    min_input_gain : float
+        Smallest ||L_gu h1|| over the (non-degenerate) samples: how close they came.
+    duration : float
+        The leg's duration T, s.
+    displacement : tuple
+        r_to - r_from, m.
+    """
+
+    ok: bool
+    fraction: float
+    n_samples: int
+    worst_margin: float
+    worst_state: tuple
+    worst_time: float
+    implications_ok: bool
+    max_deviation_ratio: float
+    degenerate_samples: int
+    degenerate_violations: int
+    min_input_gain: float
+    duration: float
+    displacement: tuple
+
+
+def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
+    a, c, lie = barrier_constraint(t, x, b, leg, quad, d_max)
+    base = -c  # gamma2 h1 + drift - d_max ||L_gd h1||_1
+    gain = jnp.sqrt(jnp.sum(a * a))
+    best = jnp.sum(jnp.maximum(a * lower, a * upper))
+    unbounded = jnp.where(gain > DEGENERATE_TOL, jnp.inf, base)
+    margin = jnp.where(bounded, base + best, unbounded)
+    return margin, base, gain, lie.h
+
+
+def _solve_h1_zero(t, x, b, leg, quad):
+    # h1 = gamma1 h0 + dh0/dt + grad_r h0 . v + grad_xi h0 . T w: affine in v, so one shift
+    # along grad_r h0 puts the state on h1 = 0 exactly.
+    gr = jax.grad(lambda y: h0(t, y, (b, leg)))(x)[0:3]
+    val = h1(t, x, ((b, leg), quad))
+    n2 = jnp.sum(gr * gr)
+    shift = jnp.where(n2 > 1e-14, -val / jnp.where(n2 > 1e-14, n2, 1.0), 0.0)
+    return x.at[3:6].add(shift * gr)
+
+
+def _solve_h0_zero(t, x, b, leg):
+    # Move r along r - r0 to h0 = 0 by bisection on the scale s in [0, 1.5 eps / |e|].
+    r0, _, _ = reference_derivatives(leg, t)
+    e = x[0:3] - r0
+    ne = jnp.maximum(jnp.linalg.norm(e), 1e-9)
+    u = e / ne
+
+    def h_at(s):
+        return h0_value(r0 + s * u, x[6:9], r0, b)
+
+    def body(_, lohi):
+        lo, hi = lohi
+        mid = 0.5 * (lo + hi)
+        pos = h_at(mid) >= 0
+        return jnp.where(pos, mid, lo), jnp.where(pos, hi, mid)
+
+    lo, _ = jax.lax.fori_loop(0, 60, body, (0.0, 1.5 * b.epsilon))
+    return x.at[0:3].set(r0 + lo * u)
+
+
+@functools.partial(jax.jit, static_argnames=("n", "n_deg", "bounded"))
+def _check(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n, n_deg, bounded):
+    k = jax.random.split(key, 12)
+    T = leg.duration
+    m = n + n_deg
+    ts = leg.t_start + jax.random.uniform(k[0], (m,)) * T
+    r0, v0, _ = jax.vmap(lambda t: reference_derivatives(leg, t))(ts)
+    d = jax.random.normal(k[1], (m, 3))
+    d = d / jnp.linalg.norm(d, axis=1, keepdims=True)
+    rad = b.epsilon * jax.random.uniform(k[2], (m, 1)) ** (1.0 / 3.0)
+    w = jnp.asarray(b.norm_weights)
+    ang = jnp.concatenate([jax.random.uniform(k[3], (m, 2), minval=-tilt, maxval=tilt),
+                           jax.random.uniform(k[4], (m, 1), minval=-math.pi, maxval=math.pi)], 1)
+    # the last n_deg samples sit on the degenerate set of footnote 3: r - r0 = s* R e3, omega = 0
+    deg = jnp.arange(m) >= n
+    offset = jnp.where(deg[:, None], s_star * jax.vmap(thrust_axis)(ang), rad * d / jnp.sqrt(w))
+    pos = r0 + offset
+    vrel = jax.random.normal(k[5], (m, 3))
+    vrel = vel * vrel / jnp.linalg.norm(vrel, axis=1, keepdims=True) * jax.random.uniform(k[6], (m, 1))
+    om = jax.random.uniform(k[7], (m, 3), minval=-rate, maxval=rate)
+    om = jnp.where(deg[:, None], 0.0, om)
+    xs = jnp.concatenate([pos, v0 + vrel, ang, om], axis=1)
+    third = n // 3
+    xs = xs.at[:third].set(jax.vmap(lambda t, x: _solve_h1_zero(t, x, b, leg, quad))(ts[:third], xs[:third]))
+    xs = xs.at[third:2 * third].set(
+        jax.vmap(lambda t, x: _solve_h0_zero(t, x, b, leg))(ts[third:2 * third], xs[third:2 * third]))
+    # samples pushed outside the sampling region by the h1 = 0 shift are dropped
+    in_region = jnp.linalg.norm(xs[:, 3:6] - v0, axis=1) <= vel * (1.0 + 1e-9)
+    margin, base, gain, h1v = jax.vmap(
+        lambda t, x: _margins(t, x, b, leg, quad, d_max, lower, upper, bounded))(ts, xs)
+    h0v = jax.vmap(lambda t, x: h0(t, x, (b, leg)))(ts, xs)
+    devs = jax.vmap(lambda r, c: deviation(r, c, b))(xs[:, 0:3], r0)
+    return ts, xs, margin, gain, h0v, h1v, devs, in_region, deg
+
+
+def degenerate_offset(b: BarrierParams) -> float:
+    r"""Return s* with :math:`\nabla_r h_0 \cdot R e_3 = 0` for :math:`r - r_0 = s^* R e_3` (W = I), m.
+
+    Solves :math:`2 s + \kappa a_2 / (1 + (a_2 s + a_3)^2) = 0`,
+    :math:`\kappa = \epsilon^2\beta a_1/(\pi/2)`, by bisection.
+    """
+    kappa = float(b.epsilon) ** 2 * float(b.beta) * float(b.a1) / (math.pi / 2)
+
+    def g(s):
+        return 2 * s + kappa * b.a2 / (1 + (b.a2 * s + b.a3) ** 2)
+
+    lo, hi = -abs(kappa * b.a2) - 1.0, abs(kappa * b.a2) + 1.0
+    if g(lo) * g(hi) > 0:
+        return float("nan")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(lo) * g(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def check_implication(b: BarrierParams, *, n_samples: int = 20000, seed: int = 0) -> float:
+    r"""Return max ||r - r0||_W / ε over random (r - r0, ξ) with h0 >= 0 (7a, 9b: must be < 1).
+
+    Samples r - r0 uniformly in the box ±1.5 ε / √w and attitudes uniformly in the Euler box.
+    """
+    rng = np.random.default_rng(seed)
+    w = np.asarray(b.norm_weights, float)
+    e = rng.uniform(-1.5, 1.5, (n_samples, 3)) * float(b.epsilon) / np.sqrt(w)
+    ang = rng.uniform(-math.pi, math.pi, (n_samples, 3))
+    ang[:, 1] /= 2
+    hv = jax.vmap(lambda ee, a: h0_value(ee, a, jnp.zeros(3), b))(jnp.asarray(e), jnp.asarray(ang))
+    dev = np.sqrt((w * e * e).sum(axis=1)) / float(b.epsilon)
+    ok = np.asarray(hv) >= 0
+    return float(dev[ok].max()) if ok.any() else 0.0
+
+
+def certify_leg(barrier_params: BarrierParams, quad_params: QuadrotorParams, r_from, r_to,
+                duration: float, disturbance_bound: float, *, input_bounds=None,
+                n_samples: int = 3000, seed: int = 0, velocity_bound: float = 3.0,
+                tilt_bound: float = math.radians(45.0), rate_bound: float = 3.0) -> Certificate:
+    r"""Check (9a)–(9c) numerically for the reach barrier from ``r_from`` to ``r_to`` in ``duration`` s.
+
+    An invariance barrier is ``r_from == r_to`` ((7a), (7b)). See the module docstring for
+    the sampling and the margin.
+
+    Parameters
+    ----------
+    barrier_params : BarrierParams
+    quad_params : QuadrotorParams
+    r_from, r_to : array_like, shape (3,)
+        Waypoints, m.
+    duration : float
+        T_ij, s (> 0 unless r_from == r_to).
+    disturbance_bound : float
+        d_max, N.
+    input_bounds : InputBounds-like, optional
+        Anything with ``lower`` and ``upper`` (4,); None: the unbounded input of the paper.
+    n_samples : int
+        States sampled in C.
+    seed : int
+    velocity_bound, tilt_bound, rate_bound : float
+        Sampling region: |v − ṙ0| (m/s), |φ|, |θ| (rad), |ω_i| (rad/s).
+
+    Returns
+    -------
+    Certificate
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A non-finite or out-of-range argument.
+
+    Examples
+    --------
+    >>> c = certify_leg(BarrierParams.paper(), QuadrotorParams.paper(), (0, 0, 5), (10, 0, 5),
+    ...                 20.0, 30.0, n_samples=300)
+    >>> c.ok, c.implications_ok
+    (True, True)
+    """
+    a = finite_array("r_from", r_from, (3,))
+    bvec = finite_array("r_to", r_to, (3,))
+    T = float(duration)
+    if not math.isfinite(T) or T < 0 or (T == 0 and not np.array_equal(a, bvec)):
+        raise ScenarioError(f"certify_leg: duration must be > 0 s for a reach leg, got {duration!r}")
+    d_max = positive("disturbance.bound", disturbance_bound)
+    if input_bounds is None:
+        lo = hi = None
+    else:
+        lo = tuple(float(v) for v in np.asarray(input_bounds.lower))
+        hi = tuple(float(v) for v in np.asarray(input_bounds.upper))
+    key = (tuple((bvec - a).round(12).tolist()), round(T, 12), _params_key(barrier_params),
+           _params_key(quad_params), d_max, lo, hi, int(n_samples), int(seed),
+           float(velocity_bound), float(tilt_bound), float(rate_bound))
+    return _certify_cached(key, barrier_params, quad_params)
+
+
+def _params_key(p):
+    return tuple(tuple(np.ravel(np.asarray(v)).tolist()) for v in jax.tree_util.tree_leaves(p))
+
+
+_CACHE: dict = {}
+
+
+def _certify_cached(key, b, quad) -> Certificate:
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    disp, T, _, _, d_max, lo, hi, n, seed, vel, tilt, rate = key
+    leg = Leg(r_from=(0.0, 0.0, 0.0), r_to=disp, t_start=0.0, duration=T)
+    bounded = lo is not None
+    lower = jnp.asarray(lo if bounded else (0.0,) * 4)
+    upper = jnp.asarray(hi if bounded else (0.0,) * 4)
+    rkey = jax.random.PRNGKey(seed)
+    s_star = degenerate_offset(b)
+    n_deg = 256 if (math.isfinite(s_star) and np.allclose(np.asarray(b.norm_weights), 1.0)) else 0
+    out = _check(rkey, b, leg, quad, d_max, lower, upper, vel, tilt, rate,
+                 s_star if n_deg else 0.0, n=n, n_deg=n_deg, bounded=bounded)
+    ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = map(np.asarray, out)
+    in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
+    inside = in_c & ~deg
+    ok_pts = margin >= -1e-9
+    count = int(inside.sum())
+    frac = float(ok_pts[inside].mean()) if count else 1.0
+    if count:
+        idx = np.flatnonzero(inside)[int(np.argmin(margin[inside]))]
+        worst, wstate, wtime = float(margin[idx]), tuple(xs[idx].tolist()), float(ts[idx])
+        min_gain = float(gain[inside].min())
+    else:
+        worst, wstate, wtime, min_gain = float("inf"), (), 0.0, float("inf")
+    deg_n = int((in_c & deg).sum())
+    deg_v = int((in_c & deg & ~ok_pts).sum())
+    eps = float(b.epsilon)
+    pos = (h0v >= 0) & ~deg
+    ratio = float(devs[pos].max() / eps) if pos.any() else 0.0
+    # (9a)/(9b): at t = 0 and t = T the reach barrier is the invariance barrier at r_from / r_to.
+    hold_a, hold_b = Leg.hold((0.0, 0.0, 0.0)), Leg.hold(disp)
+    x = jnp.asarray(xs[0]) if count else jnp.zeros(12)
+    ends = abs(float(h0(0.0, x, (b, leg)) - h0(0.0, x, (b, hold_a)))) < 1e-12 and abs(
+        float(h0(T, x, (b, leg)) - h0(T, x, (b, hold_b)))) < 1e-12
+    implications_ok = bool(ratio <= 1.0 and ends)
+    cert = Certificate(
+        ok=bool(frac == 1.0 and implications_ok), fraction=frac, n_samples=count,
+        worst_margin=worst, worst_state=wstate, worst_time=wtime, implications_ok=implications_ok,
+        max_deviation_ratio=ratio, degenerate_samples=deg_n, degenerate_violations=deg_v,
+        min_input_gain=min_gain, duration=T, displacement=tuple(disp),
+    )
+    _CACHE[key] = cert
+    return cert
