@@ -156,7 +156,8 @@ TULIP_SCRIPT = textwrap.dedent(
     sys_vars = {"x": (0, m), "y": (0, m)}
     move = ("((x' = x) & (y' = y)) | ((x' = x + 1) & (y' = y)) | ((x' = x - 1) & (y' = y)) | "
             "((x' = x) & (y' = y + 1)) | ((x' = x) & (y' = y - 1))")
-    safe = [move] + [f"!((x' >= {a}) & (x' <= {b}) & (y' >= {c}) & (y' <= {d}))" for a, b, c, d in boxes]
+    bounds = f"(x' >= 0) & (x' <= {m}) & (y' >= 0) & (y' <= {m})"
+    safe = [move, bounds] + [f"!((x' >= {a}) & (x' <= {b}) & (y' >= {c}) & (y' <= {d}))" for a, b, c, d in boxes]
     prog = [f"(x = {m}) & (y = {m})", f"(x = {m}) & (y = 0)", f"(x = 0) & (y = {m})"]
     s = spec.GRSpec(sys_vars=sys_vars, sys_init={"(x = 0) & (y = 0)"}, sys_safety=set(safe),
                     sys_prog=set(prog))
