@@ -91,7 +91,7 @@ def abstraction(n_side: int, seed: int = 0) -> TransitionSystem:
     for x0, x1, y0, y1 in obstacle_boxes(80):
         m = (wx >= x0 * f) & (wx <= x1 * f) & (wy >= y0 * f) & (wy <= y1 * f)
         region[m] = "obstacle"
-    c = max(2, n_side // 20)
+    c = max(2, n_side // 6)
     region[(wx >= n_side - c) & (wy >= n_side - c)] = "t1"
     region[(wx >= n_side - c) & (wy < c)] = "t2"
     region[(wx < c) & (wy >= n_side - c)] = "t3"
@@ -250,7 +250,7 @@ def main() -> int:
     print(f"log-log slope of time vs edges: {slope:.2f} (1.0 = linear)")
 
     print("\n== 3. abstraction-shaped system (Section III-C), mission", MISSION)
-    side = 130 if not args.quick else 60
+    side = 146 if not args.quick else 60
     t = time.perf_counter()
     ab = abstraction(side)
     build = time.perf_counter() - t

@@ -1,0 +1,93 @@
+"""Hypothesis properties: monotonicity of the fixpoints in what the environment may do.
+
+Giving the environment more choice (another label set in some h(s), another successor)
+can only shrink the winning initial states; restricting it (a progress group, a removed
+successor) can only grow them. The attractor is monotone in its goal edges.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from random_cases import PATTERNS, random_system
+
+from barrierplan.discrete import TransitionSystem, attractor, build_game, synthesize
+from barrierplan.spec import determinize, parse
+
+SETTINGS = settings(max_examples=60, deadline=None, derandomize=True)
+
+
+def _win(ts, f):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return set(synthesize(ts, f, diagnose=False).winning_initial)
+
+
+def _case(seed):
+    rng = np.random.default_rng(seed)
+    ts = random_system(rng, int(rng.integers(2, 6)), int(rng.integers(1, 4)), p_group=0.0)
+    return rng, ts, PATTERNS[int(rng.integers(len(PATTERNS)))]
+
+
+@SETTINGS
+@given(st.integers(0, 10**9))
+def test_more_label_sets_never_help(seed):
+    rng, ts, f = _case(seed)
+    d = ts.to_dict()
+    s = ts.states[int(rng.integers(ts.n_states))]
+    extra = [p for p in ("p", "q", "o") if rng.random() < 0.5]
+    d["labels"][s] = sorted(d["labels"].get(s, [[]]) + [extra])
+    assert _win(TransitionSystem.from_dict(d), f) <= _win(ts, f)
+
+
+@SETTINGS
+@given(st.integers(0, 10**9))
+def test_progress_groups_never_hurt(seed):
+    rng, ts, f = _case(seed)
+    d = ts.to_dict()
+    d["progress_groups"] = [
+        {
+            "inputs": [u for u in ts.inputs if rng.random() < 0.6] or [ts.inputs[0]],
+            "states": [s for s in ts.states if rng.random() < 0.5] or [ts.states[0]],
+        }
+    ]
+    assert _win(TransitionSystem.from_dict(d), f) >= _win(ts, f)
+
+
+@SETTINGS
+@given(st.integers(0, 10**9))
+def test_fewer_successors_never_hurt(seed):
+    rng, ts, f = _case(seed)
+    trans = ts.to_dict()["transitions"]
+    pairs = {}
+    for i, (a, u, _) in enumerate(trans):
+        pairs.setdefault((a, u), []).append(i)
+    multi = [v for v in pairs.values() if len(v) > 1]
+    if not multi:
+        return
+    drop = multi[int(rng.integers(len(multi)))][0]
+    d = ts.to_dict()
+    d["transitions"] = [t for i, t in enumerate(trans) if i != drop]
+    assert _win(TransitionSystem.from_dict(d), f) >= _win(ts, f)
+
+
+@SETTINGS
+@given(st.integers(0, 10**9))
+def test_attractor_is_monotone_in_its_goal(seed):
+    rng, ts, _ = _case(seed)
+    f = parse("G !o & GF p & GF q")
+    game = build_game(ts, determinize(f, letters=[L & {"o", "p", "q"} for h in ts.labels for L in h]))
+    small = rng.random(game.n_edges) < 0.2
+    big = small | (rng.random(game.n_edges) < 0.2)
+    allowed = np.ones(game.n_vertices, dtype=bool)
+    a, b = attractor(game, allowed, small), attractor(game, allowed, big)
+    assert not (a.inside & ~b.inside).any()
+    # ranks certify the strategy: each chosen move is good or goes strictly down
+    for p in np.flatnonzero(a.inside):
+        c = a.choice[p]
+        for e in range(game.edge_ptr[c], game.edge_ptr[c + 1]):
+            t = game.edge_target[e]
+            assert small[e] or (a.inside[t] and a.rank[t] < a.rank[p])
