@@ -153,3 +153,29 @@ def test_losing_answers_have_no_policy(seed):
 @pytest.mark.parametrize("seed", range(200, 206))
 def test_losing_answers_have_no_policy_many(seed):
     _exhaustive(seed, 300)
+
+
+PARITY_MISSIONS = ["FG p", "FG p | GF q", "FG !o & GF p", "F G (p | q)", "GF p -> FG q", "FG p & G !o"]
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_parity_with_progress_groups(seed):
+    """Parity missions on systems that all have a progress group: policies verify, and losing
+    answers are confirmed by the exhaustive positional search (exact for parity)."""
+    rng = np.random.default_rng(1000 + seed)
+    policies = confirmed = parity = 0
+    for i in range(60):
+        ts = random_system(rng, int(rng.integers(2, 4)), int(rng.integers(1, 3)), props=("p", "q", "o"), p_group=1.0)
+        f = PARITY_MISSIONS[i % len(PARITY_MISSIONS)]
+        res = _quiet_synthesize(ts, f)
+        parity += res.stats["acceptance"] == "parity_min_even"
+        if res.policy is not None:
+            win = tuple(ts.state_index[s] for s in res.winning_initial)
+            assert verify(ts, f, res.policy, initial=win).ok, (f, ts.to_dict())
+            policies += 1
+        for s0 in ts.initial:
+            found = _exists_positional_policy(ts, f, s0)
+            if found is not None:
+                assert found == (ts.states[s0] in res.winning_initial), (f, ts.to_dict(), ts.states[s0])
+                confirmed += 1
+    assert policies > 10 and confirmed > 20 and parity > 30
