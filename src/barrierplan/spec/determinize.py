@@ -44,7 +44,7 @@ from .automata import (
 from .syntax import Formula
 from .translate import translate
 
-__all__ = ["determinize", "is_deterministic_tgba"]
+__all__ = ["determinize", "is_deterministic_tgba", "minimize"]
 
 
 def is_deterministic_tgba(aut: ExplicitAutomaton) -> bool:
@@ -264,6 +264,99 @@ def _tree_name(tree) -> str:
     )
 
 
+def _powerset(aut: ExplicitAutomaton, accepting_state: int | None, max_states: int) -> ExplicitAutomaton:
+    """Subset construction for a TGBA whose acceptance needs no run-level bookkeeping.
+
+    ``accepting_state`` is None for an automaton with no acceptance set (a safety formula:
+    a word is accepted iff some run never blocks, i.e. iff the subset never becomes empty);
+    otherwise it is the ``true`` state of a guarantee formula's TGBA (a word is accepted iff
+    some run reaches it, after which it loops on every letter). The result is deterministic
+    Büchi (one acceptance set).
+    """
+    start = frozenset(aut.initial)
+    ids = {start: 0}
+    order = [start]
+    edges: list[dict] = []
+    j = 0
+    while j < len(order):
+        subset = order[j]
+        j += 1
+        good = subset != frozenset() if accepting_state is None else accepting_state in subset
+        marks = frozenset({0}) if good else frozenset()
+        row = {}
+        for letter in aut.letters:
+            nxt = frozenset(e.target for q in subset for e in aut.edges[q][letter])
+            if accepting_state is not None and accepting_state in subset:
+                nxt = frozenset((accepting_state,))
+            t = ids.get(nxt)
+            if t is None:
+                t = ids[nxt] = len(order)
+                order.append(nxt)
+                if len(order) > max_states:
+                    raise SpecError(f"the deterministic automaton exceeds {max_states} states")
+            row[letter] = (Edge(t, marks),)
+        edges.append(row)
+    names = None
+    if aut.names:
+        names = [" | ".join(aut.names[q] for q in sorted(sub)) or "false" for sub in order]
+    return ExplicitAutomaton(
+        aut.aps, [0], Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1), edges, aut.letters, names
+    )
+
+
+def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """Merge bisimilar states of a deterministic automaton (Moore partition refinement).
+
+    Two states are merged when, on every letter, their edges carry the same marks and lead
+    to merged states; runs of the quotient map to runs with the same marks, so the language
+    is unchanged for any transition-based acceptance condition.
+    """
+    n = aut.num_states
+    letters = aut.letters
+    block = [0] * n
+    count = 1
+    while True:
+        sigs: dict = {}
+        new_block = [0] * n
+        for q in range(n):
+            sig = (block[q],) + tuple(
+                (block[e.target], e.marks) for x in letters for e in aut.edges[q][x]
+            )
+            new_block[q] = sigs.setdefault(sig, len(sigs))
+        if len(sigs) == count:
+            break
+        block, count = new_block, len(sigs)
+    if count == n:
+        return aut
+    # renumber blocks so that the initial state's block is 0 (BFS order)
+    rep: dict[int, int] = {}
+    for q in range(n):
+        rep.setdefault(block[q], q)
+    order = []
+    ids: dict[int, int] = {}
+    for q in aut.initial:
+        if block[q] not in ids:
+            ids[block[q]] = len(order)
+            order.append(block[q])
+    k = 0
+    while k < len(order):
+        q = rep[order[k]]
+        k += 1
+        for x in letters:
+            for e in aut.edges[q][x]:
+                if block[e.target] not in ids:
+                    ids[block[e.target]] = len(order)
+                    order.append(block[e.target])
+    edges = [
+        {x: tuple(Edge(ids[block[e.target]], e.marks) for e in aut.edges[rep[b]][x]) for x in letters}
+        for b in order
+    ]
+    names = [aut.names[rep[b]] for b in order] if aut.names else None
+    return ExplicitAutomaton(
+        aut.aps, [ids[block[q]] for q in aut.initial], aut.acceptance, edges, letters, names
+    )
+
+
 def determinize(
     f: Formula,
     letters: Iterable[frozenset[str]] | None = None,
@@ -307,7 +400,15 @@ def determinize(
             raise SpecError("determinize() needs at least one letter")
     explicit = prune(explore(tgba, alphabet, max_states=max_states))
     if is_deterministic_tgba(explicit):
-        return _complete(explicit)
+        return minimize(_complete(explicit))
+    if explicit.acceptance.count == 0:
+        # no eventuality (a safety formula): subsets of runs that have not blocked
+        return minimize(_powerset(explicit, None, max_states))
+    if tgba.simplified.is_guarantee:
+        # a guarantee formula is satisfied once a run reaches the `true` state
+        true_states = [q for q in range(explicit.num_states) if explicit.names[q] == "true"]
+        if true_states:
+            return minimize(_powerset(explicit, true_states[0], max_states))
     succ, init, order = _degeneralize(explicit)
     dpa = _safra(succ, init, alphabet, len(order), max_states)
-    return ExplicitAutomaton(aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names)
+    return minimize(ExplicitAutomaton(aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names))

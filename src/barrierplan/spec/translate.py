@@ -131,6 +131,7 @@ class TableauAutomaton(AbstractAutomaton):
         self._neg: dict[Formula, Formula] = {}
         self._expand_cache: dict = {}
         self._succ_cache: dict = {}
+        self._members: dict = {}
         self._reduce_cache: dict = {}
         self._imp: list[int | None] = [None] * len(closure)
         self._impby: list[int | None] = [None] * len(closure)
@@ -227,9 +228,16 @@ class TableauAutomaton(AbstractAutomaton):
         key = n
         implied = 0
         contra = 0
-        for i in _bits(n):
-            implied |= self._implied(i)
-            contra |= self._contradicted(i)
+        imp, con = self._imp, self._contra
+        rest = n
+        while rest:
+            b = rest & -rest
+            rest ^= b
+            i = b.bit_length() - 1
+            x = imp[i]
+            implied |= self._implied(i) if x is None else x
+            y = con[i]
+            contra |= self._contradicted(i) if y is None else y
         if contra & n:
             result = None
         else:
@@ -313,9 +321,16 @@ class TableauAutomaton(AbstractAutomaton):
         got = self._succ_cache.get(key)
         if got is not None:
             return got
+        members = self._members.get(state)
+        if members is None:
+            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
+        cache = self._expand_cache
         alts = _NOTHING
-        for f in self._states[state]:
-            alts = _product(alts, self._expand(f, m))
+        for f, fm in members:
+            r = cache.get((f, m & fm))
+            if r is None:
+                r = self._expand(f, m)
+            alts = _product(alts, r)
             if not alts:
                 break
         promised: dict[int, int] = {}
