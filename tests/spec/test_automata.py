@@ -132,3 +132,12 @@ def test_dot_and_json():
     js = to_json(a)
     assert js["aps"] == ["a", "b"] and js["acceptance"]["kind"] == "generalized_buchi"
     assert sum(len(s["edges"]) for s in js["states"]) == 3
+
+
+def test_letters_may_be_any_collection_and_extra_names_are_ignored():
+    d = determinize(parse(MISSION))
+    a = translate(parse(MISSION))
+    for letter in ({"t1", "camera_on"}, ["t1"], ("t1", "t1")):
+        (e,) = d.successors(d.initial[0], letter)
+        (g,) = a.successors(a.initial[0], letter)
+        assert e.marks == g.marks == frozenset({0})

@@ -121,7 +121,10 @@ class ExplicitAutomaton(AbstractAutomaton):
         return sum(len({e for es in row.values() for e in es}) for row in self.edges)
 
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
-        key = letter & self._apset if not letter <= self._apset else frozenset(letter)
+        if type(letter) is frozenset and letter <= self._apset:
+            key = letter
+        else:
+            key = frozenset(letter).intersection(self._apset)
         row = self.edges[state]
         got = row.get(key)
         if got is None:
