@@ -91,3 +91,57 @@ def test_attractor_is_monotone_in_its_goal(seed):
         for e in range(game.edge_ptr[c], game.edge_ptr[c + 1]):
             t = game.edge_target[e]
             assert small[e] or (a.inside[t] and a.rank[t] < a.rank[p])
+
+
+def _naive_values(game, ok, good, dur):
+    """Plain Bellman iteration of the min-max time-to-reach game (reference)."""
+    V = np.full(game.n_vertices, np.inf)
+    for _ in range(game.n_vertices + 2):
+        new = np.full_like(V, np.inf)
+        for c in range(game.n_choices):
+            p = game.choice_owner[c]
+            if not ok[p]:
+                continue
+            es = range(game.edge_ptr[c], game.edge_ptr[c + 1])
+            worst = max(0.0 if good[e] else V[game.edge_target[e]] for e in es)
+            new[p] = min(new[p], dur[c] + worst)
+        if np.array_equal(new, V):
+            break
+        V = new
+    return V
+
+
+@SETTINGS
+@given(st.integers(0, 10**9), st.booleans())
+def test_time_to_reach_choice_is_optimal(seed, deterministic):
+    from barrierplan.discrete.policy import _timed_choice
+
+    rng = np.random.default_rng(seed)
+    ts = random_system(rng, int(rng.integers(2, 7)), int(rng.integers(1, 4)), p_group=0.0,
+                       p_second=0.0 if deterministic else 0.4)
+    d = ts.to_dict()
+    d["durations"] = {s: {u: float(rng.integers(1, 9)) for u in row} for s, row in
+                      _enabled_names(ts).items()}
+    ts = TransitionSystem.from_dict(d)
+    f = parse("GF p & GF q")
+    game = build_game(ts, determinize(f, letters=[L & {"p", "q"} for h in ts.labels for L in h]))
+    bits = game.edge_acc
+    for i in range(game.n_marks):
+        good = ((bits >> i) & 1).astype(bool)
+        att = attractor(game, np.ones(game.n_vertices, bool), good)
+        ok = att.inside & (att.group < 0)
+        V = _naive_values(game, ok, good, game.choice_duration)
+        choice = _timed_choice(game, att, good)
+        for p in np.flatnonzero(ok & np.isfinite(V)):
+            c = choice[p]
+            es = range(game.edge_ptr[c], game.edge_ptr[c + 1])
+            val = game.choice_duration[c] + max(0.0 if good[e] else V[game.edge_target[e]] for e in es)
+            assert val == V[p]
+
+
+def _enabled_names(ts):
+    return {
+        ts.states[s]: [ts.inputs[u] for u in np.flatnonzero(ts.enabled[s])]
+        for s in range(ts.n_states)
+        if ts.enabled[s].any()
+    }

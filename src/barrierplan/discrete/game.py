@@ -296,17 +296,15 @@ class ProductGame:
 
 
 def _label_classes(system: TransitionSystem, aps: frozenset[str]):
+    r"""Per state, the index of :math:`h(\xi)` restricted to ``aps``; and those letter tuples."""
+    base, outputs = system.label_classes
     index: dict[tuple[frozenset[str], ...], int] = {}
-    by_h: dict[frozenset, int] = {}
-    cls = np.empty(system.n_states, dtype=np.int64)
-    for s, h in enumerate(system.labels):
-        c = by_h.get(h)
-        if c is None:
-            key = tuple(sorted({L & aps for L in h}, key=sorted))
-            c = by_h[h] = index.setdefault(key, len(index))
-        cls[s] = c
+    remap = np.empty(len(outputs), dtype=np.int64)
+    for i, h in enumerate(outputs):
+        key = tuple(sorted({L & aps for L in h}, key=sorted))
+        remap[i] = index.setdefault(key, len(index))
     letters = tuple(k for k, _ in sorted(index.items(), key=lambda kv: kv[1]))
-    return cls, letters
+    return remap[base], letters
 
 
 def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> ProductGame:

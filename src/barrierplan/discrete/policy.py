@@ -29,6 +29,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
 
 from barrierplan.errors import SolverError, TransitionSystemError
 
@@ -149,7 +151,7 @@ class Policy:
         if data["initial_memory"] not in midx:
             raise TransitionSystemError(f"policy initial_memory {data['initial_memory']!r} is not in 'memory'")
         sidx, uidx = system.state_index, system.input_index
-        labels = sorted({L for h in system.labels for L in h}, key=sorted)
+        labels = list(system.label_sets)
         for e in data["observe"]:
             if isinstance(e, list) and len(e) == 3 and isinstance(e[1], list):
                 L = frozenset(e[1])
@@ -217,6 +219,9 @@ def _timed_choice(game: ProductGame, att: AttractorResult, good: np.ndarray) -> 
         return att.choice
     ok = att.inside & (att.group < 0)
     dur = game.choice_duration
+    fast = _timed_choice_dijkstra(game, ok, good, dur, att.choice)
+    if fast is not None:
+        return fast
     V = np.full(P, np.inf)
     best = att.choice.copy()
 
@@ -250,6 +255,56 @@ def _timed_choice(game: ProductGame, att: AttractorResult, good: np.ndarray) -> 
         pos, _ = ragged_gather(game.in_ptr, changed)
         e = game.in_edge[pos]
         changed = relax(unique_ints(game.edge_choice[e[~good[e]]]))
+    return best
+
+
+def _timed_choice_dijkstra(game, ok, good, dur, fallback):
+    """Fast path of the time-to-reach game when no choice has two distinct non-good targets.
+
+    Then the environment has no real choice in timing (max over one value) and the game
+    is a shortest-path problem towards the good edges: Dijkstra (SciPy, compiled) on the
+    reversed graph from a super-source. Returns ``None`` when the condition fails.
+    """
+    C, P = game.n_choices, game.n_vertices
+    ng = ~good
+    big = np.iinfo(np.int64).max
+    t_min = np.full(C, big)
+    t_max = np.full(C, -1)
+    e_ng = np.flatnonzero(ng)
+    np.minimum.at(t_min, game.edge_choice[e_ng], game.edge_target[e_ng])
+    np.maximum.at(t_max, game.edge_choice[e_ng], game.edge_target[e_ng])
+    has_ng = t_max >= 0
+    if (has_ng & (t_min != t_max)).any():
+        return None
+    owner = game.choice_owner
+    live = ok[owner]
+    # reversed edges target -> owner (weight: duration); super-source P -> owner for all-good choices
+    step = live & has_ng
+    step &= ok[np.where(has_ng, t_max, 0)]
+    src = np.concatenate([t_max[step], np.full(int((live & ~has_ng).sum()), P)])
+    dst = np.concatenate([owner[step], owner[live & ~has_ng]])
+    w = np.concatenate([dur[step], dur[live & ~has_ng]])
+    if src.size == 0:
+        return fallback
+    order = np.lexsort((w, dst, src))
+    src, dst, w = src[order], dst[order], w[order]
+    first = np.concatenate(([True], (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])))
+    graph = sp.csr_array((w[first], (src[first], dst[first])), shape=(P + 1, P + 1))
+    V = dijkstra(graph, directed=True, indices=P)[:P]
+    cv = np.where(has_ng, V[np.where(has_ng, t_max, 0)], 0.0) + dur
+    cv[~live] = np.inf
+    best = fallback.copy()
+    fin = np.isfinite(cv)
+    idx = np.flatnonzero(fin)
+    o = owner[idx]
+    seg = np.flatnonzero(np.concatenate(([True], o[1:] != o[:-1]))) if idx.size else idx
+    if idx.size:
+        segmin = np.minimum.reduceat(cv[idx], seg)
+        seg_len = np.diff(np.append(seg, idx.size))
+        hit = np.flatnonzero(cv[idx] == np.repeat(segmin, seg_len))
+        sid = np.repeat(np.arange(seg.size), seg_len)[hit]
+        pick = idx[hit[np.concatenate(([True], sid[1:] != sid[:-1]))]]
+        best[owner[pick]] = pick
     return best
 
 
@@ -294,7 +349,7 @@ def extract_policy(solution: GameSolution) -> Policy:
         di[q * k + j, s] = game.choice_input[c[j]]
     dmem = np.where(di >= 0, np.arange(M, dtype=np.int32)[:, None], -1).astype(np.int32)
 
-    label_sets = tuple(sorted({L for h in system.labels for L in h}, key=sorted))
+    label_sets = system.label_sets
     aps = frozenset(game.automaton.aps)
     om = np.full((M, len(label_sets)), -1, np.int32)
     for qq in range(Q):
@@ -383,7 +438,7 @@ def _fair_parity_policy(solution: GameSolution) -> Policy:
                     seen.add((m2, t))
                     todo.append((m2, t))
     M = len(mem)
-    label_sets = tuple(sorted({L for h in system.labels for L in h}, key=sorted))
+    label_sets = system.label_sets
     lidx = {L: i for i, L in enumerate(label_sets)}
     di = np.full((M, system.n_states), -1, np.int32)
     dm = np.full((M, system.n_states), -1, np.int32)

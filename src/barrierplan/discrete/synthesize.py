@@ -67,7 +67,7 @@ class SynthesisResult:
 
 
 def _letters(system: TransitionSystem, props: frozenset[str]):
-    return sorted({L & props for h in system.labels for L in h}, key=sorted)
+    return sorted({L & props for L in system.label_sets}, key=sorted)
 
 
 def _automaton(f, system: TransitionSystem) -> AbstractAutomaton:
@@ -177,7 +177,7 @@ def synthesize(
 
 
 def _certainly_visible(system: TransitionSystem, p: str) -> bool:
-    return any(all(p in L for L in h) for h in system.labels)
+    return any(all(p in L for L in h) for h in system.label_classes[1])
 
 
 def _diagnose(system: TransitionSystem, f, losing: tuple[str, ...], can_split: bool) -> str:
@@ -210,7 +210,7 @@ def _diagnose(system: TransitionSystem, f, losing: tuple[str, ...], can_split: b
         if not found:
             lines.append("every conjunct and every pair of conjuncts is satisfiable alone; only the whole mission fails")
     for p in sorted(spec.propositions(f)):
-        shown = any(p in L for h in system.labels for L in h)
+        shown = any(p in L for L in system.label_sets)
         if shown and not _certainly_visible(system, p):
             lines.append(
                 f"note: {p} is never certainly visible: every state that may show it may also show "

@@ -246,9 +246,22 @@ class TransitionSystem:
         return {n: i for i, n in enumerate(self.inputs)}
 
     @cached_property
+    def label_classes(self) -> tuple[np.ndarray, tuple[frozenset[frozenset[str]], ...]]:
+        r"""``(class, outputs)``: the distinct :math:`h(\xi)` and each state's index into them."""
+        index: dict[frozenset[frozenset[str]], int] = {}
+        cls = np.fromiter((index.setdefault(h, len(index)) for h in self.labels), np.int64, self.n_states)
+        cls.flags.writeable = False
+        return cls, tuple(index)
+
+    @cached_property
+    def label_sets(self) -> tuple[frozenset[str], ...]:
+        """Every label set some state may show, sorted."""
+        return tuple(sorted({L for h in self.label_classes[1] for L in h}, key=sorted))
+
+    @cached_property
     def propositions(self) -> frozenset[str]:
         """Every proposition some state may show."""
-        return frozenset(p for h in self.labels for L in h for p in L)
+        return frozenset(p for L in self.label_sets for p in L)
 
     @cached_property
     def n_transitions(self) -> int:

@@ -117,7 +117,9 @@ def verify(
     end_bit = n_marks + G
     required = (1 << (end_bit + 1)) - 1
     lidx = policy.label_index
-    labels = [sorted(h, key=sorted) for h in system.labels]
+    cls, outputs = system.label_classes
+    sorted_outputs = [sorted(h, key=sorted) for h in outputs]
+    labels = [sorted_outputs[c] for c in cls.tolist()]
     starts = system.initial if initial is None else tuple(initial)
 
     # Node kinds: ("D", s, m) decision point; ("S", s, u, m, started) inside a step.
