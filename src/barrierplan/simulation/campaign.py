@@ -1,0 +1,886 @@
+r"""Monte-Carlo campaigns: many closed-loop flights under drawn winds and initial states.
+
+A campaign flies N runs of one supervisor (the hybrid controller of Theorem 1, or a schedule)
+on the 12-D model (eq. 12) with the CBF-QP of Section IV. Run ``i`` is drawn from its own seed
+``SeedSequence([seed, i])``, so a run's wind and initial state do not depend on the chunking,
+the executor, or on which chunks were already done when a campaign is resumed.
+
+Runs are grouped into chunks of fixed size K; a chunk is one ``jax.vmap``-ed batch of the
+simulation loop (:mod:`barrierplan.simulation.simulate`) *fused with the per-run reductions*
+(one jitted XLA computation), so only a few numbers per run ever leave it: min h0 (and when),
+min h1, the max deviation :math:`\|r - r_0\|_W`, samples inside each region, entries into each
+proposition's regions, the clearance to obstacle regions, the filter-status counts, the
+largest QP slack, controller faults, non-finite flags, the largest wind component, and the
+observed-label word (the samples where the region set or the abstract state changes, enough
+to re-check the mission exactly: labels only matter up to stuttering, Section II-D).
+
+Chunks run locally (one after the other in this process) or as tasks on a Dask cluster
+(``dask.distributed``). Each finished chunk is written at once, atomically, as one file in
+``DIR/runs.parquet/`` (a Parquet dataset; ``.npz`` files in ``DIR/runs.npz/`` when pyarrow is
+missing), so an interrupted campaign loses at most the chunks in flight, and ``resume`` flies
+only the chunks whose file is missing. Chunks are always padded to K runs, so every chunk is
+the same XLA computation: the results are bit-for-bit the same locally and on Dask.
+
+The winds all share one pytree structure, the sum of a turbulence, a gust, a sinusoid, a
+constant wind and the worst-case adversary, with unused amplitudes 0 (see :class:`WindDraw`).
+Drawn (``random``) winds keep :math:`\sum_k a_k \le d_{max}`, so every component of their sum
+is inside :math:`D = \{|d_i| \le d_{max}\}` without the clip of
+:class:`~barrierplan.systems.disturbances.WindModel`; ``worst_case`` runs fly the adversary
+:math:`d_i = -d_{max}\,\mathrm{sign}(L_{g_d}h_{1,i})` (the vertex of D the robust barrier
+condition guards against).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from barrierplan._jax import jax, jnp
+from barrierplan.barriers.quadrotor import BarrierParams, h0_value, h1_lie_derivatives
+from barrierplan.barriers.reference import reference
+from barrierplan.controllers.geometric import TrackerGains
+from barrierplan.controllers.safety_filter import FilterStatus, InputBounds
+from barrierplan.errors import Error, ScenarioError
+from barrierplan.simulation import simulate as _sim
+from barrierplan.systems import disturbances as dist
+from barrierplan.systems.quadrotor import QuadrotorParams
+
+#: Wind families a run can be drawn from.
+FAMILIES = ("random", "worst_case")
+#: ``--wind`` choices: one family, or both alternating by run index (even: random).
+WIND_CHOICES = ("random", "worst-case", "both")
+#: Filter statuses counted per run (FilterStatus values 0..3); anything else is ``status_other``.
+N_STATUS = len(FilterStatus)
+
+
+class CampaignError(Error, RuntimeError):
+    """A campaign cannot run or resume as asked (the message names the fix)."""
+
+
+# ----------------------------------------------------------------------------- regions
+
+
+@dataclass(frozen=True)
+class RegionTable:
+    """Regions as padded half-space systems :math:`A r \\le b` (boxes also as lower/upper).
+
+    Parameters
+    ----------
+    names : tuple of str
+        Region names, R of them (at most 62: their membership is a bit mask).
+    labels : tuple of tuple of str
+        The propositions true inside each region.
+    A : array (R, F, 3); b : array (R, F)
+        Half-spaces, padded with rows ``0 r <= 1``.
+    lower, upper : arrays (R, 3)
+        The box of a box region (NaN for a polytope).
+    is_box : array (R,) bool
+    """
+
+    names: tuple
+    labels: tuple
+    A: np.ndarray
+    b: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    is_box: np.ndarray
+
+    @classmethod
+    def from_regions(cls, regions) -> RegionTable:
+        """Build from objects with ``name``, ``kind`` ("box" / "polytope"), ``labels`` and the shape's fields."""
+        regions = list(regions)
+        if len(regions) > 62:
+            raise ScenarioError(f"{len(regions)} regions: a campaign supports at most 62")
+        rows = []
+        for r in regions:
+            match getattr(r, "kind", "box"):
+                case "box":
+                    lo, hi = np.asarray(r.lower, float), np.asarray(r.upper, float)
+                    A = np.vstack([np.eye(3), -np.eye(3)])
+                    b = np.concatenate([hi, -lo])
+                    rows.append((A, b, lo, hi, True))
+                case "polytope":
+                    A, b = np.asarray(r.A, float), np.asarray(r.b, float)
+                    rows.append((A, b, np.full(3, np.nan), np.full(3, np.nan), False))
+                case other:
+                    raise ScenarioError(f"region '{r.name}': unknown kind {other!r}")
+        F = max([len(b) for _, b, *_ in rows], default=1)
+        R = len(rows)
+        A_all = np.zeros((R, F, 3))
+        b_all = np.ones((R, F))
+        for i, (A, b, *_rest) in enumerate(rows):
+            A_all[i, : len(b)] = A
+            b_all[i, : len(b)] = b
+        return cls(
+            names=tuple(r.name for r in regions),
+            labels=tuple(tuple(r.labels) for r in regions),
+            A=A_all, b=b_all,
+            lower=np.array([x[2] for x in rows]).reshape(R, 3),
+            upper=np.array([x[3] for x in rows]).reshape(R, 3),
+            is_box=np.array([x[4] for x in rows], bool).reshape(R),
+        )
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        """Every proposition some region carries, sorted."""
+        return tuple(sorted({p for labs in self.labels for p in labs}))
+
+    def prop_matrix(self) -> np.ndarray:
+        """(R, P) bool: region r carries proposition p (order of :attr:`propositions`)."""
+        props = self.propositions
+        return np.array([[p in labs for p in props] for labs in self.labels], bool).reshape(
+            len(self.labels), len(props))
+
+    def labels_of_bits(self, bits: int) -> frozenset[str]:
+        """The label set :math:`h_\\mathcal{X}(x)` of a region-membership bit mask."""
+        return frozenset(p for i, labs in enumerate(self.labels) if bits >> i & 1 for p in labs)
+
+
+# ----------------------------------------------------------------------------- winds
+
+
+def _unit(v) -> tuple[float, float, float]:
+    v = np.asarray(v, float)
+    n = float(np.linalg.norm(v))
+    if not n > 0:
+        raise ScenarioError(f"wind direction must be non-zero, got {v.tolist()}")
+    return tuple(float(x) for x in v / n)
+
+
+@dataclass(frozen=True)
+class WindDraw:
+    r"""One run's wind: turbulence + gust + sinusoid + constant + worst case (amplitudes in N, 0 = off).
+
+    Every run of a campaign has this same structure, so the runs stack into one batch.
+    ``peak`` (the sum of the amplitudes) bounds every component of the summed force.
+    """
+
+    turbulence_amplitude: float = 0.0
+    turbulence_correlation_time: float = 1.0
+    turbulence_seed: int = 0
+    gust_amplitude: float = 0.0
+    gust_start: float = 0.0
+    gust_end: float = 1.0
+    gust_rise: float = 0.0
+    gust_direction: tuple = (-1.0, 0.0, 0.0)
+    sinusoid_amplitude: float = 0.0
+    sinusoid_direction: tuple = (-1.0, 0.0, 0.0)
+    sinusoid_period: float = 10.0
+    sinusoid_phase: float = 0.0
+    constant_amplitude: float = 0.0
+    constant_direction: tuple = (-1.0, 0.0, 0.0)
+    worst_case_amplitude: float = 0.0
+
+    @property
+    def peak(self) -> float:
+        """Sum of the amplitudes, N: an upper bound on every |d_i| of the summed wind."""
+        return (self.turbulence_amplitude + self.gust_amplitude + self.sinusoid_amplitude
+                + self.constant_amplitude + self.worst_case_amplitude)
+
+    def model(self, bound: float) -> dist.WindModel:
+        """The wind as a :class:`~barrierplan.systems.disturbances.WindModel` with d_max = ``bound``."""
+        return dist.WindModel(profiles=(
+            dist.Turbulence(amplitude=self.turbulence_amplitude,
+                            correlation_time=self.turbulence_correlation_time,
+                            seed=int(self.turbulence_seed)),
+            dist.Gust(start=self.gust_start, end=self.gust_end, direction=self.gust_direction,
+                      amplitude=self.gust_amplitude, rise=self.gust_rise),
+            dist.SinusoidWind(direction=self.sinusoid_direction, amplitude=self.sinusoid_amplitude,
+                              period=self.sinusoid_period, phase=self.sinusoid_phase),
+            dist.ConstantWind(direction=self.constant_direction, amplitude=self.constant_amplitude),
+            dist.WorstCase(amplitude=self.worst_case_amplitude),
+        ), bound=bound)
+
+    def profiles(self) -> list[dict]:
+        """The active profiles as scenario ``[[disturbance.wind]]`` tables (replayable by ``run``)."""
+        out = []
+        if self.turbulence_amplitude > 0:
+            out.append({"kind": "turbulence", "amplitude": self.turbulence_amplitude,
+                        "correlation_time": self.turbulence_correlation_time,
+                        "seed": int(self.turbulence_seed)})
+        if self.gust_amplitude > 0:
+            out.append({"kind": "gust", "amplitude": self.gust_amplitude, "start": self.gust_start,
+                        "end": self.gust_end, "rise": self.gust_rise,
+                        "direction": list(self.gust_direction)})
+        if self.sinusoid_amplitude > 0:
+            out.append({"kind": "sinusoid", "amplitude": self.sinusoid_amplitude,
+                        "direction": list(self.sinusoid_direction),
+                        "period": self.sinusoid_period, "phase": self.sinusoid_phase})
+        if self.constant_amplitude > 0:
+            out.append({"kind": "constant", "amplitude": self.constant_amplitude,
+                        "direction": list(self.constant_direction)})
+        if self.worst_case_amplitude > 0:
+            out.append({"kind": "worst_case", "amplitude": self.worst_case_amplitude})
+        return out
+
+    def to_row(self) -> dict:
+        """Flat columns ``wind_<field>`` (directions as three columns)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, tuple):
+                for k, x in zip("xyz", v):
+                    out[f"wind_{f.name}_{k}"] = float(x)
+            elif f.name == "turbulence_seed":
+                out[f"wind_{f.name}"] = int(v)
+            else:
+                out[f"wind_{f.name}"] = float(v)
+        return out
+
+    @classmethod
+    def from_row(cls, row: dict) -> WindDraw:
+        """Inverse of :meth:`to_row`."""
+        kw = {}
+        for f in dataclasses.fields(cls):
+            if f.name.endswith("direction"):
+                kw[f.name] = tuple(float(row[f"wind_{f.name}_{k}"]) for k in "xyz")
+            elif f.name == "turbulence_seed":
+                kw[f.name] = int(row[f"wind_{f.name}"])
+            else:
+                kw[f.name] = float(row[f"wind_{f.name}"])
+        return cls(**kw)
+
+
+def _sphere(rng) -> tuple[float, float, float]:
+    v = rng.normal(size=3)
+    while not np.linalg.norm(v) > 1e-9:
+        v = rng.normal(size=3)
+    return _unit(v)
+
+
+def draw_random_wind(rng: np.random.Generator, bound: float, duration: float) -> WindDraw:
+    r"""Draw a wind inside D: a random share of ``bound`` split over the four profiles.
+
+    The total :math:`\sum_k a_k = s\,d_{max}` with :math:`s \sim U(0.3, 1)` is split by a
+    Dirichlet(0.5) draw (mostly one or two dominant profiles); directions are uniform on the
+    sphere (vertical pushes included); the gust starts anywhere in the flight and lasts 2–40 s;
+    sinusoid periods are 0.5–30 s; turbulence correlation times 0.2–5 s.
+    """
+    total = bound * rng.uniform(0.3, 1.0)
+    share = rng.dirichlet(np.full(4, 0.5)) * total
+    # Rounding must never let the sum exceed the bound.
+    share = np.minimum(share, np.maximum(bound - (share.sum() - share), 0.0))
+    g_len = rng.uniform(2.0, 40.0)
+    g_start = rng.uniform(0.0, max(duration - 1.0, 0.0))
+    g_rise = rng.uniform(0.1, min(5.0, g_len / 2.0))  # > 0: a scenario file needs rise > 0
+    return WindDraw(
+        turbulence_amplitude=float(share[0]),
+        turbulence_correlation_time=float(rng.uniform(0.2, 5.0)),
+        turbulence_seed=int(rng.integers(0, 2**31 - 1)),
+        gust_amplitude=float(share[1]),
+        gust_start=float(g_start), gust_end=float(g_start + g_len), gust_rise=float(g_rise),
+        gust_direction=_sphere(rng),
+        sinusoid_amplitude=float(share[2]),
+        sinusoid_direction=_sphere(rng),
+        sinusoid_period=float(rng.uniform(0.5, 30.0)),
+        sinusoid_phase=float(rng.uniform(0.0, 2.0 * math.pi)),
+        constant_amplitude=float(share[3]),
+        constant_direction=_sphere(rng),
+    )
+
+
+# ----------------------------------------------------------------------------- flights
+
+
+@dataclass(frozen=True)
+class Flight:
+    """Everything the runs of a campaign share: the controller, the model and what to measure.
+
+    Parameters
+    ----------
+    supervisor : AbstractSupervisor
+        The hybrid controller (``controllers.hybrid.HybridSupervisor``) or a schedule.
+    quad, barrier, gains : parameters of eq. (12), eq. (13)/(14) and the tracker
+    bound : float
+        d_max of D, N.
+    duration, dt : float
+        Flight time and integration step, s.
+    control_every, log_every : int
+        As in :func:`~barrierplan.simulation.simulate.simulate`; reductions are over the logged
+        samples (every ``log_every`` integration steps).
+    regions : RegionTable
+    obstacles : tuple of bool
+        Which regions count as obstacles (hits and clearance).
+    lambda_f, input_bounds, use_barrier : the safety filter's settings
+    max_events : int
+        Capacity of the observed-label word per run (an overflow is flagged, never silent).
+    """
+
+    supervisor: object
+    quad: QuadrotorParams
+    barrier: BarrierParams
+    gains: TrackerGains
+    bound: float
+    duration: float
+    dt: float
+    control_every: int
+    log_every: int
+    regions: RegionTable
+    obstacles: tuple
+    lambda_f: float = 1.0
+    input_bounds: InputBounds | None = None
+    use_barrier: bool = True
+    max_events: int = 4096
+
+    def __post_init__(self):
+        if len(self.obstacles) != len(self.regions.names):
+            raise ScenarioError(
+                f"Flight: obstacles has {len(self.obstacles)} flags for {len(self.regions.names)} regions")
+        if not (isinstance(self.max_events, int) and self.max_events >= 2):
+            raise ScenarioError(f"Flight: max_events must be an integer >= 2, got {self.max_events!r}")
+        if not (self.bound > 0 and math.isfinite(self.bound)):
+            raise ScenarioError(f"Flight: bound must be a positive number of N, got {self.bound!r}")
+        _sim._config(self.duration, self.dt, self.control_every, self.log_every, self.use_barrier, 0.0)
+
+    @property
+    def samples_per_run(self) -> int:
+        """Logged samples per run (t = 0, Δ, ..., duration with Δ = dt log_every)."""
+        return int(math.floor(self.duration / (self.dt * self.log_every) + 1e-9)) + 1
+
+    @property
+    def steps_per_run(self) -> int:
+        """Closed-loop integration steps per run."""
+        return self.samples_per_run * self.log_every
+
+    def initial_leg(self):
+        """The supervisor's leg at t = 0 from hover at its start (defines the initial barrier set)."""
+        carry = self.supervisor.init()
+        _, leg, _ = self.supervisor.step(carry, jnp.asarray(0.0), jnp.zeros(12))
+        r0 = np.asarray(reference(leg, 0.0))
+        # The supervisor labels x(t); at t = 0 from hover at r0 (the state the run starts near).
+        x = np.zeros(12)
+        x[:3] = r0
+        _, leg, _ = self.supervisor.step(carry, jnp.asarray(0.0), jnp.asarray(x))
+        return leg
+
+    def barrier_values(self, x0) -> tuple[float, float]:
+        """(h0, h1) at t = 0 in state x0 for the initial leg."""
+        leg = self.initial_leg()
+        x0 = jnp.asarray(x0, float)
+        h0 = float(h0_value(x0[0:3], x0[6:9], reference(leg, 0.0), self.barrier))
+        h1 = float(h1_lie_derivatives(0.0, x0, self.barrier, leg, self.quad).h)
+        return h0, h1
+
+    def fingerprint(self) -> str:
+        """A hash of every array and number of the flight (a resume must fly the same thing)."""
+        h = hashlib.sha256()
+        leaves = jax.tree_util.tree_leaves((self.supervisor, self.quad, self.barrier, self.gains,
+                                            self.input_bounds))
+        for leaf in leaves:
+            a = np.ascontiguousarray(np.asarray(leaf))
+            h.update(str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+        for v in (self.bound, self.duration, self.dt, self.control_every, self.log_every,
+                  self.lambda_f, self.use_barrier, self.max_events, self.obstacles,
+                  self.regions.names, self.regions.labels):
+            h.update(repr(v).encode())
+        for a in (self.regions.A, self.regions.b):
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()[:16]
+
+    def host(self) -> Flight:
+        """A copy whose arrays are NumPy (cheap to pickle to Dask workers)."""
+        to_np = lambda t: jax.tree_util.tree_map(np.asarray, t)  # noqa: E731
+        return dataclasses.replace(self, supervisor=to_np(self.supervisor))
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One drawn run: its index, family, initial state (12,) and wind."""
+
+    index: int
+    family: str
+    x0: tuple
+    wind: WindDraw
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    r"""How runs are drawn, and how they are grouped into chunks.
+
+    Parameters
+    ----------
+    runs : int
+        N.
+    seed : int
+        Run i is drawn from ``SeedSequence([seed, i])``.
+    wind : str
+        ``random``, ``worst-case`` or ``both`` (even runs random, odd runs worst case).
+    chunk : int
+        Runs per vmapped batch (K); the last chunk is padded.
+    position_radius : float
+        Initial position offsets are uniform in the ball of this radius times ε around the
+        initial leg's centre, m/m.
+    tilt : float
+        Initial roll, pitch and yaw uniform in ±tilt, rad. Velocity and rates are 0 (hover).
+        A draw outside :math:`\{h_0 \ge 0, h_1 \ge 0\}` (the initial set of the second-order
+        barrier) is drawn again.
+    """
+
+    runs: int
+    seed: int = 0
+    wind: str = "both"
+    chunk: int = 16
+    position_radius: float = 0.5
+    tilt: float = 0.05
+
+    def __post_init__(self):
+        for key in ("runs", "chunk"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise CampaignError(f"--{key} must be a positive integer, got {v!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise CampaignError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if self.wind not in WIND_CHOICES:
+            raise CampaignError(f"--wind must be one of {', '.join(WIND_CHOICES)}, got {self.wind!r}")
+        if not (0.0 <= self.position_radius < 1.0):
+            raise CampaignError(f"position_radius must be in [0, 1) (a fraction of epsilon), got {self.position_radius}")
+        if not (0.0 <= self.tilt < 0.5):
+            raise CampaignError(f"tilt must be in [0, 0.5) rad, got {self.tilt}")
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.runs // self.chunk)
+
+    def chunk_runs(self, k: int) -> range:
+        return range(k * self.chunk, min((k + 1) * self.chunk, self.runs))
+
+    def family(self, i: int) -> str:
+        match self.wind:
+            case "random":
+                return "random"
+            case "worst-case":
+                return "worst_case"
+            case "both":
+                return "random" if i % 2 == 0 else "worst_case"
+            case _:
+                raise CampaignError(f"unknown wind choice {self.wind!r}")
+
+
+def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpec:
+    """Draw run ``i`` (its own seed; independent of every other run)."""
+    rng = np.random.default_rng(np.random.SeedSequence([spec.seed, i]))
+    family = spec.family(i)
+    leg = flight.initial_leg() if _leg is None else _leg
+    r0 = np.asarray(reference(leg, 0.0))
+    eps = float(flight.barrier.epsilon)
+    for _ in range(1000):
+        v = rng.normal(size=3)
+        v = v / max(np.linalg.norm(v), 1e-12) * spec.position_radius * eps * rng.uniform() ** (1 / 3)
+        x0 = np.zeros(12)
+        x0[:3] = r0 + v
+        x0[6:9] = rng.uniform(-spec.tilt, spec.tilt, 3)
+        xj = jnp.asarray(x0)
+        h0 = float(h0_value(xj[0:3], xj[6:9], jnp.asarray(r0), flight.barrier))
+        h1 = float(h1_lie_derivatives(0.0, xj, flight.barrier, leg, flight.quad).h)
+        if h0 >= 0.0 and h1 >= 0.0:
+            break
+    else:
+        raise CampaignError(
+            "could not draw an initial state with h0 >= 0 and h1 >= 0 in 1000 tries; "
+            "lower position_radius or tilt")
+    match family:
+        case "random":
+            wind = draw_random_wind(rng, flight.bound, flight.duration)
+        case "worst_case":
+            wind = WindDraw(worst_case_amplitude=float(flight.bound))
+        case _:
+            raise CampaignError(f"unknown family {family!r}")
+    return RunSpec(index=i, family=family, x0=tuple(float(v) for v in x0), wind=wind)
+
+
+def draw_runs(spec: CampaignSpec, flight: Flight, indices: Sequence[int]) -> list[RunSpec]:
+    """Draw several runs (see :func:`draw_run`)."""
+    leg = flight.initial_leg()
+    return [draw_run(spec, flight, int(i), _leg=leg) for i in indices]
+
+
+# ----------------------------------------------------------------------------- reductions
+
+
+def _reduce_run(rec, tables):
+    """Per-run reductions of one run's records (time-first arrays), in JAX."""
+    A, b, lo, hi, is_box, props, obst, weights, max_events = tables
+    pos = rec["position"]
+    n = pos.shape[0]
+    h0, h1 = rec["h0"], rec["h1"]
+    k_min = jnp.argmin(h0)
+    e = pos - rec["reference"]
+    dev = jnp.sqrt(jnp.sum(weights * e * e, axis=1))
+    # Region membership per sample: A r <= b row-wise (boxes closed, as pipeline's checks).
+    inside = jnp.all(jnp.einsum("rfk,nk->nrf", A, pos) <= b[None], axis=2)  # (N, R)
+    R = inside.shape[1]
+    bits = jnp.sum(jnp.where(inside, jnp.left_shift(jnp.int64(1), jnp.arange(R, dtype=jnp.int64)), 0),
+                   axis=1) if R else jnp.zeros(n, jnp.int64)
+    in_prop = jnp.any(inside[:, :, None] & props[None], axis=1)  # (N, P)
+    entries = in_prop[0].astype(jnp.int32) + jnp.sum(in_prop[1:] & ~in_prop[:-1], axis=0)
+    # Clearance: Euclidean distance to each obstacle box (0 inside); for a polytope the
+    # largest half-space distance, a lower bound on the true distance.
+    gap = jnp.maximum(jnp.maximum(lo[None] - pos[:, None], pos[:, None] - hi[None]), 0.0)
+    d_box = jnp.sqrt(jnp.sum(gap * gap, axis=2))
+    an = jnp.maximum(jnp.linalg.norm(A, axis=2), 1e-300)
+    d_poly = jnp.maximum(jnp.max((jnp.einsum("rfk,nk->nrf", A, pos) - b[None]) / an[None], axis=2), 0.0)
+    d = jnp.where(is_box[None], d_box, d_poly)
+    clearance = jnp.min(jnp.where(obst[None], d, jnp.inf)) if R else jnp.asarray(jnp.inf)
+    status = rec["filter_status"]
+    counts = jnp.stack([jnp.sum(status == s) for s in range(N_STATUS)])
+    mode = rec["abstract_state"]
+    finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(rec[k])) for k in
+                                ("position", "velocity", "euler", "omega", "h0", "h1", "u",
+                                 "u_nominal", "disturbance", "slack")]))
+    # Observed-label word: the samples where (region set, abstract state) changes.
+    changed = jnp.concatenate([jnp.array([True]), (bits[1:] != bits[:-1]) | (mode[1:] != mode[:-1])])
+    slot = jnp.cumsum(changed) - 1
+    where = jnp.where(changed & (slot < max_events), slot, max_events)
+    k_idx = jnp.arange(n, dtype=jnp.int64)
+    ev_sample = jnp.full(max_events, -1, jnp.int64).at[where].set(k_idx, mode="drop")
+    ev_bits = jnp.full(max_events, -1, jnp.int64).at[where].set(bits, mode="drop")
+    ev_mode = jnp.full(max_events, -1, jnp.int32).at[where].set(mode, mode="drop")
+    u_changed = jnp.max(jnp.abs(rec["u"] - rec["u_nominal"]), axis=1) > 1e-9
+    return dict(
+        samples=jnp.asarray(n, jnp.int64),
+        min_h0=h0[k_min], t_min_h0=rec["t"][k_min], min_h1=jnp.min(h1),
+        final_h0=h0[-1],
+        max_deviation=jnp.max(dev),
+        region_samples=jnp.sum(inside, axis=0).astype(jnp.int64),
+        obstacle_samples=jnp.sum(jnp.where(obst[None], inside, False)).astype(jnp.int64),
+        entries=entries.astype(jnp.int64),
+        clearance=clearance,
+        status_counts=counts.astype(jnp.int64),
+        status_other=jnp.asarray(n, jnp.int64) - jnp.sum(counts),
+        max_slack=jnp.max(rec["slack"]),
+        faults=jnp.sum(mode < 0).astype(jnp.int64),
+        all_finite=finite,
+        max_disturbance=jnp.max(jnp.abs(rec["disturbance"])),
+        barrier_active_fraction=jnp.mean(u_changed),
+        n_events=jnp.sum(changed).astype(jnp.int64),
+        ev_sample=ev_sample, ev_bits=ev_bits, ev_mode=ev_mode,
+    )
+
+
+_TRACE_FIELDS = ("t", "position", "velocity", "euler", "omega", "reference", "h0", "h1",
+                 "u_nominal", "u", "disturbance", "abstract_state", "filter_status", "slack")
+_REDUCE_JIT: dict = {}
+
+
+def _reduce_fn(max_events):
+    fn = _REDUCE_JIT.get(max_events)
+    if fn is None:
+        fn = jax.jit(jax.vmap(lambda r, tables: _reduce_run(r, tables + (max_events,)),
+                              in_axes=(0, None)))
+        _REDUCE_JIT[max_events] = fn
+    return fn
+
+
+def _tables(flight: Flight):
+    reg = flight.regions
+    P = len(reg.propositions)
+    return (jnp.asarray(reg.A), jnp.asarray(reg.b), jnp.asarray(np.nan_to_num(reg.lower, nan=0.0)),
+            jnp.asarray(np.nan_to_num(reg.upper, nan=0.0)), jnp.asarray(reg.is_box),
+            jnp.asarray(reg.prop_matrix()).reshape(len(reg.names), P),
+            jnp.asarray(np.asarray(flight.obstacles, bool)).reshape(len(reg.names)),
+            jnp.asarray(flight.barrier.norm_weights, float))
+
+
+def fly_chunk(flight: Flight, runs: Sequence[RunSpec], pad_to: int | None = None) -> dict:
+    """Fly runs as one vmapped batch and return their reductions as columns (NumPy arrays).
+
+    ``pad_to`` pads the batch with copies of the last run (dropped from the result) so that
+    every chunk of a campaign is the same compiled computation.
+    """
+    runs = list(runs)
+    if not runs:
+        raise CampaignError("fly_chunk: no runs")
+    B = max(len(runs), pad_to or 0)
+    padded = runs + [runs[-1]] * (B - len(runs))
+    x0 = jnp.asarray(np.array([r.x0 for r in padded], float))
+    winds = _sim.stack([r.wind.model(flight.bound) for r in padded])
+    trace = _sim.simulate_batch(
+        x0, flight.supervisor, winds, quad=flight.quad, barrier=flight.barrier, gains=flight.gains,
+        duration=float(flight.duration), dt=float(flight.dt), control_every=int(flight.control_every),
+        log_every=int(flight.log_every), use_barrier=bool(flight.use_barrier),
+        lambda_f=float(flight.lambda_f), input_bounds=flight.input_bounds)
+    rec = {k: getattr(trace, k) for k in _TRACE_FIELDS}
+    del trace
+    out = _reduce_fn(int(flight.max_events))(rec, _tables(flight))
+    out = {k: np.asarray(v)[: len(runs)] for k, v in jax.device_get(out).items()}
+    cols: dict = {
+        "run": np.array([r.index for r in runs], np.int64),
+        "family": np.array([r.family for r in runs]),
+    }
+    x0a = np.array([r.x0 for r in runs], float)
+    for j in range(12):
+        cols[f"x0_{j}"] = x0a[:, j]
+    rows = [r.wind.to_row() for r in runs]
+    for k in rows[0]:
+        cols[k] = np.array([row[k] for row in rows])
+    cols["wind_peak"] = np.array([r.wind.peak for r in runs], float)
+    for k, v in out.items():
+        cols[k] = v
+    return cols
+
+
+# ----------------------------------------------------------------------------- storage
+
+
+def _has_pyarrow() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class RunStore:
+    """Finished chunks under ``DIR``: ``runs.parquet/chunk-NNNNN.parquet`` or ``runs.npz/chunk-NNNNN.npz``.
+
+    Files are written to a temporary name and renamed, so a file that exists is complete.
+    """
+
+    def __init__(self, out: str | os.PathLike, fmt: str | None = None):
+        self.out = Path(out)
+        if fmt is None:
+            existing = [f for f in ("parquet", "npz") if (self.out / f"runs.{f}").is_dir()]
+            fmt = existing[0] if existing else ("parquet" if _has_pyarrow() else "npz")
+        if fmt not in ("parquet", "npz"):
+            raise CampaignError(f"unknown run store format {fmt!r}; use parquet or npz")
+        if fmt == "parquet" and not _has_pyarrow():
+            raise CampaignError(f"{self.out}/runs.parquet needs pyarrow: pip install pyarrow")
+        self.fmt = fmt
+        self.dir = self.out / f"runs.{fmt}"
+
+    def path(self, k: int) -> Path:
+        return self.dir / f"chunk-{k:05d}.{self.fmt}"
+
+    def done(self) -> set[int]:
+        if not self.dir.is_dir():
+            return set()
+        out = set()
+        for p in self.dir.glob(f"chunk-*.{self.fmt}"):
+            try:
+                out.add(int(p.stem.split("-")[1]))
+            except (IndexError, ValueError):
+                continue
+        return out
+
+    def write(self, k: int, cols: dict) -> Path:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        final = self.path(k)
+        tmp = final.with_name(final.name + ".tmp")
+        if self.fmt == "parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            arrays = {}
+            for name, v in cols.items():
+                v = np.asarray(v)
+                if v.ndim == 1:
+                    arrays[name] = pa.array(v.tolist() if v.dtype.kind == "U" else v)
+                else:
+                    width = int(np.prod(v.shape[1:]))
+                    flat = pa.array(v.reshape(-1))
+                    arrays[name] = pa.FixedSizeListArray.from_arrays(flat, width)
+            pq.write_table(pa.table(arrays), tmp)
+        else:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **{k2: np.asarray(v) for k2, v in cols.items()})
+        os.replace(tmp, final)
+        return final
+
+    def read(self) -> dict:
+        """Every finished run's columns, sorted by run index."""
+        parts = []
+        for k in sorted(self.done()):
+            p = self.path(k)
+            if self.fmt == "parquet":
+                import pyarrow.parquet as pq
+
+                t = pq.read_table(p)
+                cols = {}
+                for name in t.column_names:
+                    col = t.column(name).combine_chunks()
+                    if hasattr(col.type, "list_size"):
+                        flat = col.flatten().to_numpy(zero_copy_only=False)
+                        cols[name] = flat.reshape(len(col), col.type.list_size)
+                    else:
+                        cols[name] = col.to_numpy(zero_copy_only=False)
+                parts.append(cols)
+            else:
+                with np.load(p) as data:
+                    parts.append({k2: data[k2] for k2 in data.files})
+        if not parts:
+            return {}
+        cols = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        if cols["family"].dtype == object:
+            cols["family"] = cols["family"].astype(str)
+        order = np.argsort(cols["run"], kind="stable")
+        return {k: v[order] for k, v in cols.items()}
+
+
+# ----------------------------------------------------------------------------- execution
+
+
+@dataclass(frozen=True)
+class CampaignRun:
+    """What :func:`run_campaign` did: the columns of every finished run and the timings."""
+
+    columns: dict
+    chunks_flown: int
+    chunks_resumed: int
+    wall_s: float
+    fly_s: float
+    executor: str
+    complete: bool
+
+
+def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float]:
+    t0 = time.perf_counter()
+    runs = draw_runs(spec, flight, spec.chunk_runs(k))
+    cols = fly_chunk(flight, runs, pad_to=spec.chunk)
+    return k, cols, time.perf_counter() - t0
+
+
+def _manifest(flight: Flight, spec: CampaignSpec) -> dict:
+    return {"flight": flight.fingerprint(), "runs": spec.runs, "seed": spec.seed, "wind": spec.wind,
+            "chunk": spec.chunk, "position_radius": spec.position_radius, "tilt": spec.tilt}
+
+
+def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
+                 executor: str = "local", scheduler: str | None = None, client=None,
+                 resume: bool = False, progress: Callable[[int, int], None] | None = None,
+                 stop_after: int | None = None, fmt: str | None = None) -> CampaignRun:
+    """Fly the campaign's chunks and stream each finished chunk to ``out``.
+
+    Parameters
+    ----------
+    flight : Flight
+    spec : CampaignSpec
+    out : path
+        The campaign folder; ``manifest.json`` records what is being flown.
+    executor : {"local", "dask"}
+        ``local`` flies chunks one after the other in this process; ``dask`` submits one task
+        per chunk to ``client``, or to ``dask.distributed.Client(scheduler)``, or (neither
+        given) to a LocalCluster with one single-threaded worker process per core.
+    resume : bool
+        Keep the finished chunks of an earlier, interrupted run of the same campaign (the
+        manifest must match) and fly only the missing ones. Without it, a folder holding
+        finished chunks is an error (never silently overwritten).
+    progress : callable(done_runs, total_runs), optional
+    stop_after : int, optional
+        Stop after this many chunks were flown in this call (simulates an interruption).
+
+    Returns
+    -------
+    CampaignRun
+
+    Raises
+    ------
+    CampaignError
+        The folder holds another campaign, or Dask is missing / unreachable.
+    """
+    t_start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = RunStore(out, fmt)
+    manifest = _manifest(flight, spec)
+    mpath = out / "manifest.json"
+    done = store.done()
+    if mpath.exists():
+        old = json.loads(mpath.read_text(encoding="utf-8"))
+        if done and old != manifest:
+            diff = sorted(k for k in manifest if old.get(k) != manifest[k])
+            raise CampaignError(
+                f"{out} holds another campaign (differs in {', '.join(diff)}); use another --out "
+                f"or delete {store.dir}")
+    if done and not resume:
+        raise CampaignError(
+            f"{out} already holds {len(done)} finished chunks; pass --resume to continue that "
+            f"campaign, or use another --out")
+    mpath.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    done &= set(range(spec.n_chunks))
+    todo = [k for k in range(spec.n_chunks) if k not in done]
+    total = spec.runs
+    finished = sum(len(spec.chunk_runs(k)) for k in done)
+    if progress:
+        progress(finished, total)
+    flown = 0
+    fly_s = 0.0
+    host = flight.host()
+    match executor:
+        case "local":
+            for k in todo:
+                if stop_after is not None and flown >= stop_after:
+                    break
+                _, cols, dt = _chunk_task(host, spec, k)
+                store.write(k, cols)
+                flown += 1
+                fly_s += dt
+                finished += len(spec.chunk_runs(k))
+                if progress:
+                    progress(finished, total)
+        case "dask":
+            own = None
+            try:
+                from dask.distributed import Client, LocalCluster, as_completed
+            except ImportError:
+                raise CampaignError(
+                    '--executor dask needs dask.distributed: pip install "dask[distributed]"') from None
+            if client is None:
+                if scheduler:
+                    try:
+                        client = Client(scheduler, timeout=30)
+                    except (OSError, TimeoutError) as exc:
+                        raise CampaignError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+                    own = client
+                else:
+                    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
+                                           processes=True, dashboard_address=None)
+                    client = Client(cluster)
+                    own = client
+            try:
+                fl = client.scatter(host, broadcast=True)
+                futures = [client.submit(_chunk_task, fl, spec, k, key=f"chunk-{manifest['flight']}-{k}",
+                                         pure=False) for k in todo]
+                for fut in as_completed(futures):
+                    k, cols, dt = fut.result()
+                    store.write(k, cols)
+                    flown += 1
+                    fly_s += dt
+                    finished += len(spec.chunk_runs(k))
+                    if progress:
+                        progress(finished, total)
+                    if stop_after is not None and flown >= stop_after:
+                        for f in futures:
+                            f.cancel()
+                        break
+            finally:
+                if own is not None:
+                    cluster = getattr(own, "cluster", None)
+                    own.close()
+                    if cluster is not None and not scheduler:
+                        cluster.close()
+        case _:
+            raise CampaignError(f"--executor must be local or dask, got {executor!r}")
+    cols = store.read()
+    complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
+    return CampaignRun(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
+                       wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
+                       complete=complete)
+
+
+def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
+    """Run ``i``'s observed-label word: (label sets, abstract states, sample indices) at each change."""
+    n = int(columns["n_events"][i])
+    m = min(n, columns["ev_sample"].shape[1])
+    bits = columns["ev_bits"][i][:m]
+    return ([regions.labels_of_bits(int(b)) for b in bits], np.asarray(columns["ev_mode"][i][:m]),
+            np.asarray(columns["ev_sample"][i][:m]))
