@@ -368,8 +368,8 @@ def plan(
     required : iterable of str, optional
         Propositions the mission certainly must visit (e.g. its GF targets). While one of them
         has no certain visit reachable from ξ_00, synthesis is skipped (except in the last
-        round) and sampling goes on. They (default: ``goals``) also choose the route
-        abstraction's visits and are the subjects of the diagnosis.
+        round) and sampling goes on. They (default: ``goals``) are the subjects of the
+        diagnosis.
     synthesize : callable (system_dict, formula) -> result, optional
         Default: ``barrierplan.discrete.synthesize.synthesize`` on
         ``TransitionSystem.from_dict(system_dict)`` (its UnusedPropositionWarning silenced:
@@ -381,9 +381,18 @@ def plan(
         Roadmap parameters (see :func:`build_roadmap`).
     budget : PlannerBudget
     skeleton : bool
-        Each round, first try the abstraction of :func:`skeleton_edges` (shortest certified
-        routes between the start and one visit per required proposition); only if it admits no
-        policy, the abstraction of the whole roadmap.
+        Each round, first try the route abstraction of :func:`skeleton_edges` (shortest
+        certified routes between the start and one visit per goal and required proposition);
+        only if it admits no policy although every goal is reachable, the abstraction of the
+        whole roadmap (certifying all its legs). False: the whole roadmap every round.
+
+    Notes
+    -----
+    Legs are certified lazily: a round certifies only the legs its route abstraction uses,
+    and the rest only when the whole roadmap is abstracted. What is not attempted: while some
+    (non-required) goal is unreachable, the whole roadmap is not tried, so a mission that
+    needs neither that goal nor anything beyond the routes' abstraction may be missed until
+    sampling reaches the goal.
 
     Returns
     -------
@@ -414,6 +423,7 @@ def plan(
     # but never stop synthesis (the mission may not need every goal, e.g. F t1 | F t2).
     strict = required is not None
     required = frozenset(roadmap.goals if required is None else required)
+    hubs = required | roadmap.goals
     legs: LegTable | None = None
     ab = result = None
     rounds = calls = 0
@@ -440,23 +450,28 @@ def plan(
         # Time every leg (cheap), certify lazily: first only the legs of the shortest routes
         # between the start and the visits, the rest only if the whole roadmap is needed.
         legs = certify_legs(roadmap, duration=duration, certify=None, previous=legs)
-        route, missing, legs = _certified_route(roadmap, legs, required, certify, duration)
+        route, missing, legs = _certified_route(roadmap, legs, hubs, certify, duration)
         times["legs"] += time.perf_counter() - t
-        hopeless = strict and bool(missing)
-        realizable = used_skeleton = False
-        if skeleton and not missing:
+        hopeless = strict and bool(missing & required)
+        realizable = attempted = used_skeleton = False
+        if skeleton and not hopeless:
             # A sparse sub-abstraction first: shortest certified routes between the start and
-            # one certain visit per required proposition. Sound (any sub-roadmap gives a valid
-            # abstraction) and much smaller, so synthesis and the policy stay small.
+            # one certain visit per goal. Sound (any sub-roadmap gives a valid abstraction),
+            # much smaller, and only its legs need certificates.
             ab, result = attempt(roadmap.with_edges(route))
             realizable = used_skeleton = is_realizable(result)
-        if not realizable and not hopeless:
+            attempted = True
+        if not realizable and not hopeless and (not missing or not skeleton):
+            # Every goal is reachable, yet the routes do not suffice: the whole roadmap (all
+            # its legs certified). While a goal is unreachable, sampling more is the better
+            # use of the certificate budget.
             t = time.perf_counter()
             legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
             times["legs"] += time.perf_counter() - t
             ab, result = attempt(roadmap)
             realizable = is_realizable(result)
-        elif hopeless and last_round:
+            attempted = True
+        if not attempted and last_round:
             # A required proposition has no reachable visit, so no sub-abstraction can win;
             # the small route abstraction still gets the synthesizer's own answer.
             ab, result = attempt(roadmap.with_edges(route))
