@@ -169,10 +169,16 @@ def relative_degree(h: Callable, system, t, x, theta, p, *, max_degree: int = 4,
     """
     fn = h
     for k in range(1, max_degree + 1):
-        L = lie_derivatives(fn, system, t, x, theta, p)
-        grad_scale = jnp.abs(jax.grad(lambda y, f=fn: f(t, y, theta))(x)).max()
-        scale = 1.0 + float(grad_scale)
-        if float(jnp.abs(L.lgu).max()) > tol * scale or float(jnp.abs(L.lgd).max()) > tol * scale:
+
+        @jax.jit
+        def sizes(t, x, theta, p, fn=fn):
+            L = lie_derivatives(fn, system, t, x, theta, p)
+            grad = jax.grad(lambda y: fn(t, y, theta))(x)
+            return jnp.abs(L.lgu).max(), jnp.abs(L.lgd).max(), jnp.abs(grad).max()
+
+        gu, gd, grad_scale = (float(v) for v in sizes(jnp.asarray(t, jnp.float64), x, theta, p))
+        scale = 1.0 + grad_scale
+        if gu > tol * scale or gd > tol * scale:
             return k
         fn = _as_h(drift_derivative(fn, system), p)
     return max_degree + 1

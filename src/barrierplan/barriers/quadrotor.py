@@ -10,7 +10,7 @@ r"""The quadrotor's reach / invariance barrier, eqs. (13)–(14) and Table I.
 :math:`a^T u \ge b` with :math:`a = L_{g_u}h_1` and
 :math:`b = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 - d_{max}\|L_{g_d}h_1\|_1)`.
 
-Since :math:`|a_1 \arctan(\cdot)| < \pi/2` when :math:`a_1 < 1`, the arctan term is greater than
+Since :math:`|a_1 \arctan(\cdot)| < \pi/2` when :math:`|a_1| \le 1`, the arctan term is greater than
 :math:`-\epsilon^2\beta`, so :math:`h_0 \ge 0 \Rightarrow \|r - r_0\|_W^2 < \epsilon^2` (7a, 9b).
 """
 
@@ -40,7 +40,10 @@ class BarrierParams:
     beta : float
         β in (0, 1): the share of ε² given to the attitude (arctan) term.
     a1 : float
-        a1 < 1 (so the arctan term cannot cancel ε²(1 − β) entirely).
+        :math:`|a_1| \le 1`. The paper states :math:`a_1 < 1`; that is not enough for
+        negative :math:`a_1`: the arctan term then reaches :math:`+\epsilon^2\beta|a_1|`, and
+        :math:`h_0 \ge 0` only gives :math:`\|r - r_0\|^2 < \epsilon^2(1 - \beta + \beta|a_1|)`,
+        which exceeds ε² when :math:`a_1 < -1` (found by a property test).
     a2, a3 : float
         Slope (1/m) and offset of the arctan argument.
     gamma1, gamma2 : float
@@ -83,8 +86,11 @@ class BarrierParams:
             raise ScenarioError(f"barrier.beta: must be in (0, 1), got {beta}; Table I uses 0.05")
         object.__setattr__(self, "beta", beta)
         a1 = finite_scalar("barrier.a1", self.a1)
-        if not a1 < 1.0:
-            raise ScenarioError(f"barrier.a1: must be < 1, got {a1}; Table I uses 0.25")
+        if not abs(a1) <= 1.0:
+            raise ScenarioError(
+                f"barrier.a1: must satisfy |a1| <= 1 (else h0 >= 0 no longer implies "
+                f"||r - r0|| <= epsilon), got {a1}; Table I uses 0.25"
+            )
         object.__setattr__(self, "a1", a1)
         w = finite_array("barrier.norm_weights", self.norm_weights, (3,))
         if not (w > 0).all():

@@ -154,8 +154,8 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
     return carry, res.u, lie.lgd, record
 
 
-def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds):
-    dt, control_every, updates_per_log, n_log, use_barrier, t0 = cfg
+def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, dt, t0):
+    control_every, updates_per_log, n_log, use_barrier = cfg
 
     def integrate(x, u, lgd, i):
         def one(j, x):
@@ -204,8 +204,7 @@ def _config(duration, dt, control_every, log_every, use_barrier, t0):
             f"simulate: log_every ({log_every}) must be a multiple of control_every ({control_every})"
         )
     n_log = int(math.floor(duration / (dt * log_every) + 1e-9)) + 1
-    return (float(dt), int(control_every), log_every // control_every, n_log, bool(use_barrier),
-            float(t0))
+    return (int(control_every), log_every // control_every, n_log, bool(use_barrier))
 
 
 def _check_inputs(x0, quad, barrier, gains, wind, bounds):
@@ -263,7 +262,8 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
     _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
     records = _run_jit(cfg, jnp.asarray(x0, jnp.float64), supervisor, wind, quad, barrier, gains,
-                       jnp.asarray(lambda_f, jnp.float64), input_bounds)
+                       jnp.asarray(lambda_f, jnp.float64), input_bounds, jnp.asarray(dt, jnp.float64),
+                       jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 
@@ -285,11 +285,11 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
     key = (cfg, batch_supervisor)
     fn = _run_batch_jit.get(key)
     if fn is None:
-        axes = (0, 0 if batch_supervisor else None, 0, None, None, None, None, None)
+        axes = (0, 0 if batch_supervisor else None, 0, None, None, None, None, None, None, None)
         fn = jax.jit(jax.vmap(lambda *a: _run(cfg, *a), in_axes=axes))
         _run_batch_jit[key] = fn
     records = fn(x0, supervisor, wind, quad, barrier, gains, jnp.asarray(lambda_f, jnp.float64),
-                 input_bounds)
+                 input_bounds, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 
