@@ -77,9 +77,11 @@ def bench_planner():
     sc, formula, forbidden, certify, which = _setup()
     print(f"built-in scenario {sc.name!r}: {sc.specification}; legs certified by {which}")
     rows = {}
+    # The whole-roadmap peer certifies every leg (~40-140 s per seed with certify_leg), so it
+    # runs on one seed only; the ratio compares that seed.
     for skeleton in (True, False):
         totals = []
-        for seed in SEEDS:
+        for seed in SEEDS if skeleton else SEEDS[2:3]:
             t = time.perf_counter()
             res = _plan(sc, formula, forbidden, certify, seed, skeleton)
             wall = time.perf_counter() - t
@@ -95,11 +97,13 @@ def bench_planner():
             if not res.realizable:
                 print(f"    diagnosis: {res.diagnosis}")
         rows[skeleton] = statistics.median(totals)
+        if skeleton:
+            rows["same_seed"] = totals[2]
     print(
         f"planning+abstraction+synthesis, median over seeds {SEEDS}: "
         f"{rows[True]:.3f} s (target {TARGET_S:.0f} s: {rows[True] / TARGET_S:.2f} of budget); "
-        f"whole-roadmap abstraction {rows[False]:.3f} s; ratio whole/route = "
-        f"{rows[False] / rows[True]:.2f}"
+        f"seed {SEEDS[2]}: route {rows['same_seed']:.3f} s vs whole-roadmap abstraction "
+        f"{rows[False]:.3f} s, ratio whole/route = {rows[False] / rows['same_seed']:.1f}"
     )
     return rows[True] <= TARGET_S
 
