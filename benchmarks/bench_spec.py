@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import resource
 import shutil
 import statistics
 import subprocess
@@ -51,10 +52,10 @@ def ours(text: str, repeats: int = 5):
     for _ in range(repeats):
         _simp.cache_clear()
         implies.cache_clear()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         f = parse(text)
         ex = prune(explore(translate(f)))
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times), ex
 
 
@@ -65,22 +66,23 @@ def ours_det(text: str, repeats: int = 5):
     for _ in range(repeats):
         _simp.cache_clear()
         implies.cache_clear()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         d = determinize(parse(text))
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times), d
 
 
 def spin(text: str, timeout: float):
     f = parse(text)
-    t0 = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
         out = subprocess.run(
             ["spin", "-f", to_spin(f)], capture_output=True, text=True, timeout=timeout, check=False
         )
     except subprocess.TimeoutExpired:
         return None, None
-    dt = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    dt = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return dt, NeverClaim(out.stdout, sorted(f.props)).num_states
 
 
@@ -94,7 +96,7 @@ def main() -> int:
         print("spin is not installed (apt-get install spin); SPIN columns will be empty")
 
     print("## 1. Benchmark formulas: ours (TGBA, explored) vs `spin -f`\n")
-    print("| set | # | formula | ours ms | ours states | det. states (acc) | spin ms | spin states | time ratio |")
+    print("| set | # | formula | ours CPU ms | ours states | det. states (acc) | spin CPU ms | spin states | time ratio |")
     print("|---|---|---|---:|---:|---:|---:|---:|---:|")
     rows = []
     for name in SETS:
@@ -107,7 +109,7 @@ def main() -> int:
             shown = text if len(text) <= 48 else text[:45] + "..."
             print(
                 f"| {name} | {i} | `{shown}` | {t * 1e3:.2f} | {ex.num_states} | {d.num_states} ({acc}) | "
-                + (f"{st * 1e3:.0f} | {ss} | {ratio} |" if st else "timeout | – | – |")
+                + (f"{st * 1e3:.1f} | {ss} | {ratio} |" if st is not None else "timeout | – | – |")
             )
             rows.append((name, text, t, ex.num_states, td, d.num_states, st, ss))
     times = [r[2] for r in rows]
@@ -116,7 +118,7 @@ def main() -> int:
     smaller = sum(1 for r in compared if r[3] < r[7])
     total_ours = sum(r[3] for r in compared)
     total_spin = sum(r[7] for r in compared)
-    ratios = [r[2] / r[6] for r in compared]
+    ratios = [r[2] / r[6] for r in compared if r[6] > 0]
     print()
     print(f"formulas: {len(rows)}; max translation time {max(times) * 1e3:.2f} ms "
           f"(target ≤ 50 ms: {'met' if max(times) <= 0.05 else 'MISSED'}); "
@@ -129,7 +131,7 @@ def main() -> int:
         print(f"time ratio ours/SPIN: median {statistics.median(ratios):.3f}, max {max(ratios):.3f}")
 
     print("\n## 2. `G !o & GF p1 & ... & GF pk`\n")
-    print("| k | ours ms | ours states | det. states | spin | spin states | time ratio |")
+    print("| k | ours CPU ms | ours states | det. states | spin CPU | spin states | time ratio |")
     print("|---:|---:|---:|---:|---:|---:|---:|")
     spin_dead = None
     worst = 0.0
@@ -145,7 +147,7 @@ def main() -> int:
         else:
             st, ss = None, None
         if st is not None:
-            cell = f"{st * 1e3:.0f} ms | {ss} | {t / st:.5f}"
+            cell = f"{st * 1e3:.1f} ms | {ss} | " + (f"{t / st:.5f}" if st > 0 else "–")
         elif spin_dead == k:
             cell = f"timeout (> {args.spin_timeout:g} s) | – | –"
         else:

@@ -161,11 +161,34 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
             ids[q] = len(order)
             order.append(q)
     edges: list[dict] = []
+    # a lazy automaton may offer all letters at once (indexed by bit mask over aps)
+    table_of = getattr(aut, "successors_table", None) if letters is None else None
     k = 0
     while k < len(order):
         q = order[k]
         k += 1
         row = {}
+        if table_of is not None:
+            converted: dict = {}
+            for letter, es in zip(alphabet, table_of(q), strict=True):
+                out = converted.get(es)
+                if out is None:
+                    conv = []
+                    for e in es:
+                        t = ids.get(e.target)
+                        if t is None:
+                            t = ids[e.target] = len(order)
+                            order.append(e.target)
+                            if len(order) > max_states:
+                                raise SpecError(
+                                    f"the automaton has more than {max_states} states; simplify "
+                                    "the formula or restrict the letters"
+                                )
+                        conv.append(Edge(t, e.marks))
+                    out = converted[es] = tuple(sorted(set(conv)))
+                row[letter] = out
+            edges.append(row)
+            continue
         for letter in alphabet:
             out = []
             for e in aut.successors(q, letter):

@@ -398,7 +398,7 @@ def determinize(
         alphabet = tuple(dict.fromkeys(frozenset(x) & apset for x in letters))
         if not alphabet:
             raise SpecError("determinize() needs at least one letter")
-    explicit = prune(explore(tgba, alphabet, max_states=max_states))
+    explicit = prune(explore(tgba, None if letters is None else alphabet, max_states=max_states))
     if is_deterministic_tgba(explicit):
         return minimize(_complete(explicit))
     if explicit.acceptance.count == 0:

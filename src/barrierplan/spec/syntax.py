@@ -155,8 +155,22 @@ def _cached_hash(self) -> int:
 
 
 def _node(cls):
-    """Make ``cls`` a frozen slotted dataclass whose hash is computed once."""
+    """Make ``cls`` a frozen slotted dataclass whose hash is computed once.
+
+    Equality stays structural; comparing the cached hashes first makes unequal formulas
+    cheap to tell apart (dictionaries and sets of formulas are everywhere in the tableau).
+    """
     cls = dataclass(frozen=True, slots=True)(cls)
+    structural_eq = cls.__eq__
+
+    def __eq__(self, other):
+        if self is other:
+            return True
+        if type(other) is not type(self) or self._hash != other._hash:
+            return False if isinstance(other, Formula) else NotImplemented
+        return structural_eq(self, other)
+
+    cls.__eq__ = __eq__
     cls.__hash__ = _cached_hash
     return cls
 

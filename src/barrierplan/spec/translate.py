@@ -132,6 +132,8 @@ class TableauAutomaton(AbstractAutomaton):
         self._expand_cache: dict = {}
         self._succ_cache: dict = {}
         self._members: dict = {}
+        self._post_cache: dict = {}
+        self._table_cache: dict = {}
         self._reduce_cache: dict = {}
         self._imp: list[int | None] = [None] * len(closure)
         self._impby: list[int | None] = [None] * len(closure)
@@ -193,7 +195,9 @@ class TableauAutomaton(AbstractAutomaton):
             g = self._closure[i]
             got = 0
             for j, h in enumerate(self._closure):
-                if j != i and implies(g, h):
+                # pairs without a common proposition are skipped: a missed implication only
+                # costs a reduction, never correctness
+                if j != i and g.props & h.props and implies(g, h):
                     got |= 1 << j
             self._imp[i] = got
         return got
@@ -215,7 +219,7 @@ class TableauAutomaton(AbstractAutomaton):
             g = self._closure[i]
             got = 0
             for j, h in enumerate(self._closure):
-                if implies(g, self._negation(h)):
+                if g.props & h.props and implies(g, self._negation(h)):
                     got |= 1 << j
             self._contra[i] = got
         return got
@@ -333,6 +337,15 @@ class TableauAutomaton(AbstractAutomaton):
             alts = _product(alts, r)
             if not alts:
                 break
+        out = self._edges_of(alts)
+        self._succ_cache[key] = out
+        return out
+
+    def _edges_of(self, alts) -> tuple[Edge, ...]:
+        """Turn one letter's alternatives into edges (reduce, merge, drop dominated)."""
+        got = self._post_cache.get(alts)
+        if got is not None:
+            return got
         promised: dict[int, int] = {}
         for n, p in alts:
             t = self._reduce(n)
@@ -358,8 +371,47 @@ class TableauAutomaton(AbstractAutomaton):
             edges.append(Edge(self._state_id(t), frozenset(_bits(marks))))
         edges.sort()
         out = tuple(edges)
-        self._succ_cache[key] = out
+        self._post_cache[alts] = out
         return out
+
+    def successors_table(self, state: int) -> list[tuple[Edge, ...]]:
+        """The edges of ``state`` for every letter, indexed by the letter's bit mask.
+
+        The one-step unfoldings are combined formula by formula, splitting the alphabet
+        only on the propositions seen so far, so each product is computed once per class
+        of letters that the formulas read alike (not once per letter).
+        """
+        got = self._table_cache.get(state)
+        if got is not None:
+            return got
+        members = self._members.get(state)
+        if members is None:
+            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
+        cache = self._expand_cache
+        classes: dict[int, tuple] = {0: _NOTHING}
+        cum = 0
+        for f, fm in members:
+            new = fm & ~cum
+            subs = [0]
+            for b in _bits(new):
+                subs += [x | (1 << b) for x in subs]
+            refined: dict[int, tuple] = {}
+            for c, alts in classes.items():
+                for sub in subs:
+                    mm = c | sub
+                    if not alts:
+                        refined[mm] = ()
+                        continue
+                    r = cache.get((f, mm & fm))
+                    if r is None:
+                        r = self._expand(f, mm)
+                    refined[mm] = _product(alts, r)
+            classes = refined
+            cum |= fm
+        post = self._edges_of
+        table = [post(classes[m & cum]) for m in range(1 << len(self.aps))]
+        self._table_cache[state] = table
+        return table
 
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
         if not 0 <= state < len(self._states):
