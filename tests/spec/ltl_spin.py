@@ -8,7 +8,9 @@ formulas in SPIN's syntax (``[]``, ``<>``, ``U``, ``V``, ``&&``, ``||``, ``!``, 
 
 from __future__ import annotations
 
+import math
 import re
+import resource
 import shutil
 import subprocess
 import time
@@ -76,16 +78,35 @@ def to_spin(f) -> str:
             raise TypeError(f"not a formula: {f!r}")
 
 
+def _cpu_limit(seconds: int):
+    def apply():
+        resource.setrlimit(resource.RLIMIT_CPU, (seconds, seconds + 1))
+
+    return apply
+
+
 def run_spin(formula_text: str, timeout: float = 10.0) -> tuple[str | None, float]:
-    """Run ``spin -f``; return (never claim or None on timeout, seconds)."""
+    """Run ``spin -f`` with a CPU-time limit; return (never claim or None if over, seconds).
+
+    The limit is on CPU time (``RLIMIT_CPU``), not wall-clock time, so that a busy machine
+    does not turn a formula SPIN can do into a skipped one; a generous wall-clock limit
+    backs it up.
+    """
     t0 = time.perf_counter()
     try:
         out = subprocess.run(
-            [SPIN, "-f", formula_text], capture_output=True, text=True, timeout=timeout, check=False
+            [SPIN, "-f", formula_text],
+            capture_output=True,
+            text=True,
+            timeout=10 * timeout + 10,
+            check=False,
+            preexec_fn=_cpu_limit(max(1, math.ceil(timeout))),
         )
     except subprocess.TimeoutExpired:
         return None, time.perf_counter() - t0
     dt = time.perf_counter() - t0
+    if out.returncode < 0:  # killed by SIGXCPU / SIGKILL at the CPU limit
+        return None, dt
     if out.returncode != 0 or "never" not in out.stdout:
         raise RuntimeError(f"spin failed on {formula_text!r}: {out.stdout}{out.stderr}")
     return out.stdout, dt
