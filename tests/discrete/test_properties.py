@@ -145,3 +145,26 @@ def _enabled_names(ts):
         for s in range(ts.n_states)
         if ts.enabled[s].any()
     }
+
+
+@SETTINGS
+@given(st.integers(0, 10**9), st.booleans())
+def test_search_attractor_equals_counter_attractor(seed, deterministic):
+    rng = np.random.default_rng(seed)
+    ts = random_system(rng, int(rng.integers(2, 8)), int(rng.integers(1, 4)), p_group=0.0,
+                       p_second=0.0 if deterministic else 0.3, p_nondet_label=0.2)
+    f = parse("G !o & GF p & GF q")
+    game = build_game(ts, determinize(f, letters=[L & {"o", "p", "q"} for h in ts.labels for L in h]))
+    good = rng.random(game.n_edges) < 0.3
+    allowed = rng.random(game.n_vertices) < 0.9
+    target = rng.random(game.n_vertices) < 0.1
+    a = attractor(game, allowed, good, target)
+    b = attractor(game, allowed, good, target, method="counters")
+    assert np.array_equal(a.inside, b.inside)
+    assert np.array_equal(a.rank, b.rank)
+    for p in np.flatnonzero(a.inside & ~(target & allowed)):
+        c = a.choice[p]
+        assert game.choice_owner[c] == p
+        for e in range(game.edge_ptr[c], game.edge_ptr[c + 1]):
+            t = game.edge_target[e]
+            assert good[e] or (a.inside[t] and a.rank[t] < a.rank[p])

@@ -286,6 +286,28 @@ class ProductGame:
             bits |= 1 << mk
         return q2, bits
 
+    def choice_min_max(self, values: np.ndarray, fill_min, fill_max) -> tuple[np.ndarray, np.ndarray]:
+        """Per choice, min and max of per-edge ``values`` (edges grouped by choice).
+
+        Single-edge choices are read directly; ``reduceat`` (slow per segment) only runs on
+        the choices with several outcomes.
+        """
+        lo = values[self.edge_ptr[:-1]].copy()
+        hi = lo.copy()
+        multi = self.multi_edge_choices
+        if multi.size:
+            pos, _ = ragged_gather(self.edge_ptr, multi)
+            counts = self.edge_ptr[multi + 1] - self.edge_ptr[multi]
+            seg = np.cumsum(counts) - counts
+            lo[multi] = np.minimum.reduceat(values[pos], seg)
+            hi[multi] = np.maximum.reduceat(values[pos], seg)
+        return lo, hi
+
+    @cached_property
+    def multi_edge_choices(self) -> np.ndarray:
+        """Choices with more than one outcome edge."""
+        return np.flatnonzero(np.diff(self.edge_ptr) > 1)
+
     @cached_property
     def choice_duration(self) -> np.ndarray:
         """Seconds per choice (ones when the system has no durations)."""

@@ -265,46 +265,59 @@ def _timed_choice_dijkstra(game, ok, good, dur, fallback):
     is a shortest-path problem towards the good edges: Dijkstra (SciPy, compiled) on the
     reversed graph from a super-source. Returns ``None`` when the condition fails.
     """
-    C, P = game.n_choices, game.n_vertices
+    P = game.n_vertices
     ng = ~good
-    big = np.iinfo(np.int64).max
-    t_min = np.full(C, big)
-    t_max = np.full(C, -1)
-    e_ng = np.flatnonzero(ng)
-    np.minimum.at(t_min, game.edge_choice[e_ng], game.edge_target[e_ng])
-    np.maximum.at(t_max, game.edge_choice[e_ng], game.edge_target[e_ng])
+    t_min, _ = game.choice_min_max(np.where(ng, game.edge_target, P + 1), 0, 0)
+    _, t_max = game.choice_min_max(np.where(ng, game.edge_target, -1), 0, 0)
     has_ng = t_max >= 0
     if (has_ng & (t_min != t_max)).any():
         return None
     owner = game.choice_owner
     live = ok[owner]
     # reversed edges target -> owner (weight: duration); super-source P -> owner for all-good choices
-    step = live & has_ng
-    step &= ok[np.where(has_ng, t_max, 0)]
-    src = np.concatenate([t_max[step], np.full(int((live & ~has_ng).sum()), P)])
-    dst = np.concatenate([owner[step], owner[live & ~has_ng]])
-    w = np.concatenate([dur[step], dur[live & ~has_ng]])
-    if src.size == 0:
+    tgt = np.where(has_ng, t_max, P)
+    step = live & ok[np.minimum(tgt, P - 1)] & has_ng | (live & ~has_ng)
+    if not step.any():
         return fallback
-    order = np.lexsort((w, dst, src))
-    src, dst, w = src[order], dst[order], w[order]
-    first = np.concatenate(([True], (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])))
-    graph = sp.csr_array((w[first], (src[first], dst[first])), shape=(P + 1, P + 1))
+    # rows by owner (choices are grouped by owner, so no sort), columns the targets
+    own_s, tgt_s, w = owner[step], tgt[step], dur[step]
+    # one super-source edge per owner: the quickest of its all-good choices
+    direct = tgt_s == P
+    if direct.any():
+        od, wd = own_s[direct], w[direct]
+        runs = np.flatnonzero(np.concatenate(([True], od[1:] != od[:-1])))
+        wd = np.minimum.reduceat(wd, runs)
+        keep = ~direct
+        keep[np.flatnonzero(direct)[runs]] = True
+        w = w.copy()
+        w[np.flatnonzero(direct)[runs]] = wd
+        own_s, tgt_s, w = own_s[keep], tgt_s[keep], w[keep]
+    indptr = np.zeros(P + 2, dtype=np.int64)
+    np.cumsum(np.bincount(own_s, minlength=P + 1), out=indptr[1:])
+    fwd = sp.csr_array((w, tgt_s, indptr), shape=(P + 1, P + 1))
+    fwd.sort_indices()
+    ind = fwd.indices
+    row_of = np.repeat(np.arange(P + 1), np.diff(fwd.indptr))
+    if ((ind[1:] == ind[:-1]) & (row_of[1:] == row_of[:-1])).any():
+        # parallel choices to the same target: keep the shortest (SciPy would add them)
+        key = tgt_s * (P + 1) + own_s
+        order = np.argsort(key)
+        key, w = key[order], w[order]
+        first = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
+        wmin = np.minimum.reduceat(w, first)
+        key = key[first]
+        graph = sp.csr_array((wmin, (key // (P + 1), key % (P + 1))), shape=(P + 1, P + 1))
+    else:
+        graph = fwd.T.tocsr()
     V = dijkstra(graph, directed=True, indices=P)[:P]
     cv = np.where(has_ng, V[np.where(has_ng, t_max, 0)], 0.0) + dur
     cv[~live] = np.inf
     best = fallback.copy()
-    fin = np.isfinite(cv)
-    idx = np.flatnonzero(fin)
-    o = owner[idx]
-    seg = np.flatnonzero(np.concatenate(([True], o[1:] != o[:-1]))) if idx.size else idx
-    if idx.size:
-        segmin = np.minimum.reduceat(cv[idx], seg)
-        seg_len = np.diff(np.append(seg, idx.size))
-        hit = np.flatnonzero(cv[idx] == np.repeat(segmin, seg_len))
-        sid = np.repeat(np.arange(seg.size), seg_len)[hit]
-        pick = idx[hit[np.concatenate(([True], sid[1:] != sid[:-1]))]]
-        best[owner[pick]] = pick
+    # V(p) is the least choice value (Bellman); take the first optimal choice of each owner
+    hit = np.flatnonzero(np.isfinite(cv) & (cv == V[owner]))
+    o = owner[hit]
+    first = np.concatenate(([True], o[1:] != o[:-1])) if o.size else np.zeros(0, bool)
+    best[o[first]] = hit[first]
     return best
 
 

@@ -28,6 +28,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
 from barrierplan.errors import SolverError
 
@@ -165,6 +167,7 @@ def attractor(
     target: np.ndarray | None = None,
     *,
     fair: bool = True,
+    method: str = "auto",
 ) -> AttractorResult:
     r"""The system's (fair) attractor inside ``allowed``.
 
@@ -182,12 +185,25 @@ def attractor(
         Vertices that are goals themselves (rank 0, no choice needed).
     fair : bool
         Apply the progress-group fairness of the system (default ``True``).
+    method : {"auto", "counters"}
+        ``"auto"`` uses a compiled breadth-first search when no choice has two distinct
+        targets outside the goal and fairness is off or there are no progress groups;
+        ``"counters"`` always runs the general counter-based loop.
 
     Returns
     -------
     AttractorResult
     """
     P, C = game.n_vertices, game.n_choices
+    match method:
+        case "auto" | "counters":
+            pass
+        case _:
+            raise SolverError(f"unknown attractor method {method!r}; use 'auto' or 'counters'")
+    if method == "auto" and not (fair and game.choice_fair.shape[0]) and C:
+        fast = _attractor_single_target(game, allowed, good, target)
+        if fast is not None:
+            return fast
     inY = np.zeros(P, dtype=bool)
     rank = np.full(P, -1, dtype=np.int64)
     choice = np.full(P, -1, dtype=np.int64)
@@ -243,6 +259,57 @@ def attractor(
                 break
         if not added:
             break
+    for arr in (inY, rank, choice, group):
+        arr.flags.writeable = False
+    return AttractorResult(inside=inY, rank=rank, choice=choice, group=group)
+
+
+def _attractor_single_target(game: ProductGame, allowed, good, target):
+    """Attractor when no choice has two distinct targets outside the goal (else ``None``).
+
+    Then a choice is decided by one vertex, the attractor is backward reachability from the
+    goal, and SciPy's compiled breadth-first search computes it in one call; ranks (the
+    breadth-first depth) come from the search tree by pointer jumping. Same result as the
+    counter-based loop (which handles the general case and fairness).
+    """
+    P = game.n_vertices
+    ng = ~good
+    t_min, _ = game.choice_min_max(np.where(ng, game.edge_target, P + 1), 0, 0)
+    _, t_max = game.choice_min_max(np.where(ng, game.edge_target, -1), 0, 0)
+    has_ng = t_max >= 0
+    if (has_ng & (t_min != t_max)).any():
+        return None
+    owner = game.choice_owner
+    live = allowed[owner]
+    tgt = np.where(has_ng, t_max, P)  # P is the super-source (the goal)
+    use = live & (~has_ng | allowed[np.minimum(tgt, P - 1)])
+    src = tgt[use]
+    dst = owner[use]
+    if target is not None:
+        t = np.flatnonzero(target & allowed)
+        src = np.concatenate([src, np.full(t.size, P)])
+        dst = np.concatenate([dst, t])
+    graph = sp.csr_array((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(P + 1, P + 1))
+    order, pred = breadth_first_order(graph, P, directed=True, return_predecessors=True)
+    inY = np.zeros(P, dtype=bool)
+    inY[order[order < P]] = True
+    # depth by pointer jumping over the search tree (the super-source has depth 0)
+    par = np.append(np.where(inY, pred[:P], P), P)
+    depth = np.append(inY.astype(np.int64), 0)  # invariant: depth[v] = hops from v to par[v]
+    while (par != P).any():
+        depth = depth + depth[par]
+        par = par[par]
+    rank = np.where(inY, depth[:P] - 1, -1)
+    choice = np.full(P, -1, dtype=np.int64)
+    tmask = np.zeros(P, dtype=bool) if target is None else (target & allowed)
+    cand = np.flatnonzero(use & inY[owner] & ~tmask[owner])
+    pp = pred[owner[cand]]
+    match = np.where(has_ng[cand], tgt[cand] == pp, pp == P)
+    cand = cand[match]  # sorted, hence grouped by owner: keep the first of each run
+    o = owner[cand]
+    first = np.concatenate(([True], o[1:] != o[:-1])) if o.size else np.zeros(0, bool)
+    choice[o[first]] = cand[first]
+    group = np.full(P, -1, dtype=np.int64)
     for arr in (inY, rank, choice, group):
         arr.flags.writeable = False
     return AttractorResult(inside=inY, rank=rank, choice=choice, group=group)
