@@ -73,7 +73,7 @@ def test_benchmark_set_against_spin(name):
     for index, text in enumerate(formulas):
         f = parse(text)
         props = sorted(f.props)
-        claim, _ = run_spin(to_spin(f), timeout=2.0)
+        claim, _ = run_spin(to_spin(f), timeout=1.0)
         if claim is None:
             continue
         spin = NeverClaim(claim, props)

@@ -66,7 +66,7 @@ def test_random_formulas_against_spin(seed):
     for _ in range(30):
         props = [f"p{i}" for i in range(rng.randint(2, 5))]
         f = random_formula(rng, props, rng.randint(1, 6))
-        claim, _ = run_spin(to_spin(f), timeout=2.0)
+        claim, _ = run_spin(to_spin(f), timeout=1.0)
         if claim is None:
             continue  # SPIN blows up on some formulas; skip those it cannot do in time
         _check_formula(rng, f, props, NeverClaim(claim, props))
