@@ -1,14 +1,87 @@
-"""`barrierplan campaign` (CONTRACTS.md). Under construction: registered so the CLI assembles."""
+"""``barrierplan campaign``: Monte-Carlo and worst-case flights of the synthesized controller."""
 
 from __future__ import annotations
 
-from barrierplan.errors import Error
+import sys
+from pathlib import Path
 
 
 def register(sub) -> None:
-    p = sub.add_parser("campaign", help="(not implemented yet)")
+    p = sub.add_parser(
+        "campaign",
+        help="fly N runs of the synthesized controller under drawn and worst-case winds (local or Dask)",
+        description=(
+            "Plan and synthesize the scenario's mission once, then fly N runs of the hybrid "
+            "controller with winds drawn inside the disturbance set D (random: turbulence, gust, "
+            "sinusoid, constant; worst-case: the adversary of the robust barrier condition) and "
+            "initial states drawn inside the initial barrier set, plus a CMA-ES falsification "
+            "whose worst case is replayed as a normal run. Results stream to DIR/runs.parquet "
+            "per chunk (--resume continues an interrupted campaign); DIR/campaign.json and "
+            "DIR/figures/campaign.png summarize. Exit 0: every run is safe and satisfies the "
+            "mission on its observed trace; 2: otherwise, or the campaign is incomplete."
+        ),
+    )
+    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
+    p.add_argument("--runs", type=int, required=True, metavar="N", help="number of Monte-Carlo runs")
+    p.add_argument("--out", metavar="DIR", help="campaign folder (default: out/<name>-campaign)")
+    p.add_argument("--wind", choices=("random", "worst-case", "both"), default="both",
+                   help="wind family (both: even runs random, odd runs worst case; default both)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local: chunks in this process; dask: chunks as tasks on a cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler address (with --executor dask; default: a LocalCluster, one worker per core)")
+    p.add_argument("--resume", action="store_true", help="continue the interrupted campaign in DIR")
+    p.add_argument("--duration", type=float, metavar="S", help="seconds per flight (default: the scenario's)")
+    p.add_argument("--chunk", type=int, default=16, metavar="K", help="runs per vmapped batch (default 16)")
+    p.add_argument("--seed", type=int, metavar="N", help="campaign seed (default: the scenario's)")
+    p.add_argument("--falsify", type=int, metavar="FLIGHTS",
+                   help="flights for the CMA-ES falsification (worst-case/both; default 16; 0: off)")
+    p.add_argument("--time-limit", type=float, metavar="S",
+                   help="stop launching chunks after S seconds (partial, resumable; exit 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(handler=_handle)
 
 
 def _handle(args) -> int:
-    raise Error("'barrierplan campaign' is not implemented yet")
+    from barrierplan import evidence
+    from barrierplan import scenario as scenario_mod
+
+    if args.runs < 1:
+        print("barrierplan: error: --runs must be >= 1", file=sys.stderr)
+        return 2
+    if args.chunk < 1:
+        print("barrierplan: error: --chunk must be >= 1", file=sys.stderr)
+        return 2
+    if args.scheduler and args.executor != "dask":
+        print("barrierplan: error: --scheduler needs --executor dask", file=sys.stderr)
+        return 2
+    if args.seed is not None and args.seed < 0:
+        print("barrierplan: error: --seed must be >= 0", file=sys.stderr)
+        return 2
+    sc = scenario_mod.load(args.scenario) if args.scenario else scenario_mod.builtin()
+    out = Path(args.out or f"out/{sc.name}-campaign")
+    bar = None if args.no_progress else evidence._progress_bar(sys.stderr)
+    res = evidence.campaign(
+        sc, runs=args.runs, out=out, wind=args.wind, executor=args.executor,
+        scheduler=args.scheduler, resume=args.resume, duration=args.duration, chunk=args.chunk,
+        seed=args.seed, falsify_budget=args.falsify, progress=bar, time_limit=args.time_limit,
+    )
+    s = res.summary
+    t = s.get("timing", {})
+    rate = t.get("closed_loop_steps_per_s")
+    line = f"{s['runs']}/{s['runs_requested']} runs of {s['duration_s']:g} s"
+    if "min_h0" in s:
+        line += (f": min h0 {s['min_h0']['value']:.4g} (run {s['min_h0']['run']}), obstacle hits "
+                 f"{s['obstacle_hits']['runs']}, mission violations {s['mission']['violations']}, "
+                 f"QP infeasible samples {s['qp']['infeasible_samples']}")
+    if rate:
+        line += (f"; {t['flights_per_s']:.3g} flights/s, {rate:.3g} closed-loop steps/s "
+                 f"(1000 x 300 s would take {t['projected_wall_s_1000_runs_300s'] / 60:.0f} min here)")
+    print(line + f" -> {out / 'campaign.json'}")
+    if "falsification" in s:
+        f = s["falsification"]
+        print(f"falsification ({f['method']}, {f['evaluations']} flights): worst min h0 {f['min_h0']:.4g}"
+              + (f"; replayed -> {f['replay']['out']}" if "replay" in f else ""))
+    for m in res.messages:
+        print(f"barrierplan: {m}", file=sys.stderr)
+    return res.exit_code

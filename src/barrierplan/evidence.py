@@ -1,0 +1,509 @@
+r"""Evidence at scale: Monte-Carlo and worst-case campaigns, falsification, a second simulator.
+
+``campaign`` plans the scenario's mission once (:func:`barrierplan.pipeline.plan`), refines the
+policy into the hybrid controller of Theorem 1 and flies N runs of it
+(:mod:`barrierplan.simulation.campaign`) under winds drawn inside the disturbance set D and
+initial states drawn inside the initial barrier set :math:`\{h_0 \ge 0, h_1 \ge 0\}`, locally
+or on Dask. Every verdict is re-derived from what was observed, independently of the
+controller: obstacle samples from the positions and the scenario's regions, the mission from
+the observed-label word with the pipeline's lasso check (:func:`barrierplan.pipeline.spec_on_trace`,
+exact LTL\X semantics on the policy's cycle plus the three-valued monitor on the prefix).
+
+The min h0 of a sampled, discretized flight can dip below 0 by an integration and
+sample-and-hold error although the continuous-time condition holds; the campaign quantifies it
+by re-flying the worst run with dt/2 and dt/4 (same sampling grid) and reports the
+first-order (Richardson) error bound :math:`2\,|h(\Delta t) - h(\Delta t/2)|`.
+
+``falsify`` searches winds inside D for the lowest min h0 (CMA-ES) and replays the worst case
+as a normal ``run``. ``run_on_rotorpy`` flies the same controller on RotorPy's ``Multirotor``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from barrierplan import pipeline
+from barrierplan import scenario as scenario_mod
+from barrierplan.errors import ScenarioError
+from barrierplan.scenario import Scenario
+
+#: A min h0 this far below 0 (beyond the quantified integration error) counts as unsafe.
+H0_TOLERANCE = 1e-9
+STATUS_NAMES = ("inactive", "active", "infeasible", "degenerate")
+
+
+# ----------------------------------------------------------------------------- flight set-up
+
+
+def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: float | None = None,
+               log_every: int | None = None, max_events: int = 4096):
+    """The campaign :class:`~barrierplan.simulation.campaign.Flight` of a planned scenario.
+
+    Returns ``(flight, index)``, index as from :func:`barrierplan.pipeline.hybrid_supervisor`.
+    """
+    from barrierplan.simulation.campaign import Flight, RegionTable
+
+    supervisor, index = pipeline.hybrid_supervisor(sc, planned)
+    s = sc.simulation
+    dt = s.dt if dt is None else dt
+    scale = max(1, int(round(s.dt / dt)))
+    flight = Flight(
+        supervisor=supervisor, quad=pipeline.quad_params(sc), barrier=pipeline.barrier_params(sc),
+        gains=pipeline.tracker_gains(sc), bound=sc.disturbance.bound,
+        duration=float(sc.duration if duration is None else duration), dt=float(dt),
+        control_every=s.control_every * scale,
+        log_every=(s.log_every * scale) if log_every is None else log_every,
+        regions=RegionTable.from_regions(sc.regions),
+        obstacles=tuple("obstacle" in r.labels for r in sc.regions),
+        lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc), max_events=max_events,
+    )
+    return flight, index
+
+
+def wind_specs(profiles: list[dict]) -> tuple:
+    """Scenario :class:`~barrierplan.scenario.WindSpec` values from campaign profile tables."""
+    out = []
+    for p in profiles:
+        kw = dict(p)
+        if "direction" in kw:
+            kw["direction"] = tuple(float(v) for v in kw["direction"])
+        out.append(scenario_mod.WindSpec(**kw))
+    return tuple(out)
+
+
+def with_wind(sc: Scenario, profiles: list[dict]) -> Scenario:
+    """The scenario with its applied wind replaced by ``profiles`` (D unchanged)."""
+    return replace(sc, disturbance=replace(sc.disturbance, wind=wind_specs(profiles)))
+
+
+# ----------------------------------------------------------------------------- verdicts
+
+
+def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
+    """Per run: the mission on its observed-label word (``holds``, ``monitor``, ``detail``)."""
+    from barrierplan.simulation.campaign import observed_word
+
+    out = []
+    states = index["states"]
+    for i in range(len(columns["run"])):
+        n_ev, cap = int(columns["n_events"][i]), columns["ev_sample"].shape[1]
+        if n_ev > cap:
+            out.append({"holds": False, "monitor": "n/a", "undecided": True,
+                        "detail": f"observed-label word overflowed ({n_ev} > {cap} changes)"})
+            continue
+        if int(columns["faults"][i]):
+            out.append({"holds": False, "monitor": "n/a", "undecided": False,
+                        "detail": f"{int(columns['faults'][i])} samples where the controller faulted"})
+            continue
+        letters, modes, _ = observed_word(columns, i, flight.regions)
+        try:
+            v = pipeline.spec_on_trace(planned.formula, letters, modes, planned.policy, states)
+        except ScenarioError as exc:
+            v = {"holds": False, "monitor": "n/a", "detail": str(exc)}
+        v["undecided"] = (not v["holds"]) and v.get("monitor") != "VIOLATED" and "cycle" in v["detail"] \
+            and "too short" in v["detail"]
+        out.append(v)
+    return out
+
+
+def integration_error(flight, run_spec, t_min: float) -> dict:
+    """Re-fly a run with dt/2 and dt/4 up to shortly after its min h0; the first-order error bound."""
+    from barrierplan.simulation.campaign import fly_chunk
+
+    horizon = min(float(flight.duration), float(t_min) + 5.0)
+    values = []
+    for k in (1, 2, 4):
+        f = replace(flight, duration=horizon, dt=flight.dt / k, control_every=flight.control_every * k,
+                    log_every=flight.log_every * k)
+        values.append(float(fly_chunk(f, [run_spec])["min_h0"][0]))
+    bound = 2.0 * abs(values[0] - values[1])
+    return {"run": int(run_spec.index), "horizon_s": horizon,
+            "min_h0_dt": values[0], "min_h0_dt_half": values[1], "min_h0_dt_quarter": values[2],
+            "dt_s": flight.dt, "error_bound": bound,
+            "richardson_limit": 2.0 * values[1] - values[0],
+            "shrinks_with_dt": bool(abs(min(values[2], 0.0)) <= abs(min(values[0], 0.0)) + 1e-15)}
+
+
+# ----------------------------------------------------------------------------- the campaign
+
+
+@dataclass(frozen=True)
+class CampaignOutcome:
+    exit_code: int
+    summary: dict
+    out: Path
+    messages: tuple
+
+
+def _progress_bar(stream=None):
+    stream = sys.stderr if stream is None else stream
+    t0 = time.perf_counter()
+    state = {"first": None}
+
+    def show(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if state["first"] is None:
+            state["first"] = (done, now)
+        d0, t1 = state["first"]
+        rate = (done - d0) / (now - t1) if now > t1 and done > d0 else 0.0
+        eta = f"{(total - done) / rate:6.0f} s left" if rate > 0 else "   (compiling)" if done < total else ""
+        width = 30
+        fill = int(width * done / max(total, 1))
+        stream.write(f"\rcampaign [{'#' * fill}{'.' * (width - fill)}] {done}/{total} runs "
+                     f"{now - t0:6.0f} s {eta}   ")
+        if done >= total:
+            stream.write("\n")
+        stream.flush()
+
+    return show
+
+
+def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str = "local",
+             scheduler: str | None = None, client=None, resume: bool = False,
+             duration: float | None = None, chunk: int = 16, seed: int | None = None,
+             falsify_budget: int | None = None, progress=None, stop_after: int | None = None,
+             time_limit: float | None = None, planned=None, replay: bool = True) -> CampaignOutcome:
+    """Plan once, fly ``runs`` flights, falsify, and write ``out/campaign.json`` and the figure.
+
+    Parameters
+    ----------
+    sc : Scenario
+    runs : int
+        Monte-Carlo runs N (``wind = "both"``: even runs random, odd runs worst case).
+    out : path
+        Campaign folder (``runs.parquet/`` or ``runs.npz/``, ``manifest.json``, ``campaign.json``,
+        ``figures/campaign.png``; ``worst_case/`` holds the replayed falsification).
+    wind : {"random", "worst-case", "both"}
+    executor, scheduler, client, resume, stop_after
+        See :func:`barrierplan.simulation.campaign.run_campaign`.
+    duration : float, optional
+        Seconds per flight (default: the scenario's).
+    chunk : int
+        Runs per vmapped batch.
+    seed : int, optional
+        Campaign seed (default: the scenario's).
+    falsify_budget : int, optional
+        Flights for the CMA-ES search (with ``wind`` worst-case / both); 0 disables it.
+        Default: 16.
+    time_limit : float, optional
+        Stop launching chunks after this many seconds (an honest partial campaign that
+        ``resume`` continues; the exit code says it is incomplete).
+    planned : PlanOutcome, optional
+        Reuse a plan (tests).
+    replay : bool
+        Replay the falsification's worst case as a normal ``run`` into ``out/worst_case``.
+
+    Returns
+    -------
+    CampaignOutcome
+        ``exit_code`` 0 when every run is safe and satisfies the mission on its observed trace,
+        2 otherwise (``messages`` say why).
+    """
+    from barrierplan.simulation import campaign as camp
+
+    t_wall = time.perf_counter()
+    out = Path(out)
+    seed = sc.seed if seed is None else int(seed)
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
+    if time_limit is not None and not time_limit > 0:
+        raise ScenarioError(f"--time-limit must be > 0 s, got {time_limit}")
+    spec = camp.CampaignSpec(runs=int(runs), seed=seed, wind=wind, chunk=int(chunk))
+    t0 = time.perf_counter()
+    if planned is None:
+        planned = pipeline.plan(sc)
+    plan_s = time.perf_counter() - t0
+    if not planned.result.realizable:
+        raise ScenarioError(f"the mission is unrealizable on the abstraction; nothing to fly "
+                            f"({planned.result.diagnosis})")
+    flight, index = flight_for(sc, planned, duration=duration)
+
+    limit_stop = None
+    if time_limit is not None:
+        deadline = time.perf_counter() + time_limit
+        shown = progress
+
+        def progress(done, total, _show=shown):  # noqa: F811 - wraps the bar with the deadline
+            if _show:
+                _show(done, total)
+            if time.perf_counter() > deadline:
+                raise _TimeLimit()
+
+    try:
+        result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,
+                                   client=client, resume=resume, progress=progress,
+                                   stop_after=stop_after)
+    except _TimeLimit:
+        limit_stop = True
+        store = camp.RunStore(out)
+        result = camp.CampaignRun(columns=store.read(), chunks_flown=-1, chunks_resumed=-1,
+                                  wall_s=time.perf_counter() - t0, fly_s=float("nan"),
+                                  executor=executor, complete=False)
+    cols = result.columns
+    n = len(cols.get("run", []))
+    summary: dict = {
+        "command": "campaign", "scenario": sc.name, "specification": sc.specification,
+        "runs_requested": spec.runs, "runs": n, "complete": bool(result.complete),
+        "wind": wind, "seed": seed, "chunk": spec.chunk, "executor": executor,
+        "duration_s": flight.duration, "dt_s": flight.dt, "log_every": flight.log_every,
+        "disturbance_bound_n": flight.bound, "abstract_states": int(planned.result.abstraction.n_states),
+    }
+    messages: list[str] = []
+    checks: dict = {}
+    if n:
+        summary.update(_statistics(cols, flight, planned, index, spec))
+        verdicts = mission_verdicts(cols, flight, planned, index)
+        holds = np.array([v["holds"] for v in verdicts])
+        undecided = np.array([bool(v.get("undecided")) for v in verdicts])
+        summary["mission"] = {
+            "holds": int(holds.sum()), "violations": int((~holds & ~undecided).sum()),
+            "undecided_too_short": int(undecided.sum()),
+            "violating_runs": [int(cols["run"][i]) for i in np.nonzero(~holds & ~undecided)[0][:20]],
+            "example_detail": next((v["detail"] for v in verdicts if not v["holds"]), None),
+        }
+        worst_i = int(np.argmin(cols["min_h0"]))
+        run_spec = camp.RunSpec(index=int(cols["run"][worst_i]), family=str(cols["family"][worst_i]),
+                                x0=tuple(float(cols[f"x0_{j}"][worst_i]) for j in range(12)),
+                                wind=camp.WindDraw.from_row({k: cols[k][worst_i] for k in cols
+                                                             if k.startswith("wind_")}))
+        ie = integration_error(flight, run_spec, float(cols["t_min_h0"][worst_i]))
+        summary["integration_error"] = ie
+        checks = _checks(summary, flight)
+    fams = ("worst-case", "both")
+    budget = 16 if falsify_budget is None else int(falsify_budget)
+    if wind in fams and budget > 0 and not limit_stop:
+        summary["falsification"] = _falsify(sc, flight, planned, budget, seed, out, replay)
+        f = summary["falsification"]
+        checks["falsification_worst_case_safe"] = {
+            "ok": f["min_h0"] >= -(f["integration_error"]["error_bound"] + H0_TOLERANCE)
+            and f.get("replay", {}).get("obstacle_samples", 0) == 0,
+            "detail": f"worst min h0 found {f['min_h0']:.4g} after {f['evaluations']} flights ({f['method']})",
+        }
+        if "replay" in f:
+            checks["falsification_replay_mission"] = {
+                "ok": bool(f["replay"]["spec_holds_on_trace"]),
+                "detail": f"replayed as `barrierplan run` -> {f['replay']['out']}",
+            }
+    fly_s = result.fly_s
+    steps = n * flight.steps_per_run
+    summary["timing"] = {
+        "plan_s": plan_s, "wall_s": time.perf_counter() - t_wall, "campaign_wall_s": result.wall_s,
+        "chunk_compute_s": fly_s, "chunks_flown_now": result.chunks_flown,
+        "chunks_resumed": result.chunks_resumed,
+        "flights_per_s": (result.chunks_flown * spec.chunk) / result.wall_s
+        if result.chunks_flown > 0 and result.wall_s > 0 else None,
+        "closed_loop_steps_per_s": (result.chunks_flown * spec.chunk * flight.steps_per_run)
+        / result.wall_s if result.chunks_flown > 0 and result.wall_s > 0 else None,
+        "steps_per_run": flight.steps_per_run, "steps_total": steps,
+        "cpu_count": os.cpu_count(),
+    }
+    rate = summary["timing"]["closed_loop_steps_per_s"]
+    if rate:
+        full = 1000 * 300_000
+        summary["timing"]["projected_wall_s_1000_runs_300s"] = full / rate
+    summary["checks"] = checks
+    if limit_stop or not result.complete:
+        messages.append(f"campaign incomplete: {n} of {spec.runs} runs finished"
+                        + (f" within --time-limit {time_limit:g} s" if limit_stop else "")
+                        + "; rerun with --resume to continue")
+    for name, c in checks.items():
+        if not c["ok"]:
+            messages.append(f"check failed: {name}: {c['detail']}")
+    ok = n == spec.runs and bool(result.complete) and all(c["ok"] for c in checks.values())
+    summary["ok"] = ok
+    if n:
+        from barrierplan.report.campaign import plot_campaign
+
+        plot_campaign(out / "figures" / "campaign.png", cols["min_h0"], cols["clearance"],
+                      cols["family"], title=f"{sc.name}: {n} runs, wind {wind}")
+        summary["figure"] = str(out / "figures" / "campaign.png")
+    pipeline.write_json(out / "campaign.json", _finite(summary))
+    return CampaignOutcome(exit_code=0 if ok else 2, summary=summary, out=out, messages=tuple(messages))
+
+
+class _TimeLimit(Exception):
+    pass
+
+
+def _finite(o):
+    """JSON has no inf/NaN: write them as strings (campaign.json stays strict JSON)."""
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, (float, np.floating)) and not math.isfinite(float(o)):
+        return str(float(o))
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    return o
+
+
+def _statistics(cols: dict, flight, planned, index, spec) -> dict:
+    from barrierplan.simulation.campaign import N_STATUS
+
+    k = int(np.argmin(cols["min_h0"]))
+    obst = np.asarray(cols["obstacle_samples"])
+    counts = np.asarray(cols["status_counts"]).reshape(len(cols["run"]), N_STATUS)
+    total = counts.sum(axis=0)
+    samples = int(np.asarray(cols["samples"]).sum())
+    fams = {f: int(np.sum(cols["family"] == f)) for f in sorted(set(cols["family"].tolist()))}
+    per_family = {}
+    for f in fams:
+        m = cols["family"] == f
+        per_family[f] = {"runs": fams[f], "min_h0": float(np.min(cols["min_h0"][m])),
+                         "min_clearance_m": float(np.min(cols["clearance"][m])),
+                         "max_deviation_m": float(np.max(cols["max_deviation"][m]))}
+    props = flight.regions.propositions
+    targets = pipeline.mission_targets(planned.formula)
+    entries = np.asarray(cols["entries"]).reshape(len(cols["run"]), len(props))
+    return {
+        "families": fams,
+        "per_family": per_family,
+        "min_h0": {"value": float(cols["min_h0"][k]), "run": int(cols["run"][k]),
+                   "family": str(cols["family"][k]), "t_s": float(cols["t_min_h0"][k])},
+        "min_h1": float(np.min(cols["min_h1"])),
+        "max_deviation_m": float(np.max(cols["max_deviation"])),
+        "epsilon": float(flight.barrier.epsilon),
+        "min_clearance_m": float(np.min(cols["clearance"])),
+        "obstacle_hits": {"runs": int(np.sum(obst > 0)), "samples": int(obst.sum()),
+                          "runs_list": [int(r) for r in cols["run"][obst > 0][:20]]},
+        "min_target_entries": {p: int(entries[:, props.index(p)].min()) for p in targets if p in props},
+        "qp": {
+            "samples": samples,
+            "status_counts": {name: int(total[i]) for i, name in enumerate(STATUS_NAMES)},
+            "status_other": int(np.asarray(cols["status_other"]).sum()),
+            "accounted": bool(int(total.sum()) == samples and int(np.asarray(cols["status_other"]).sum()) == 0),
+            "infeasible_samples": int(total[2] + total[3]),
+            "runs_with_infeasible": int(np.sum((counts[:, 2] + counts[:, 3]) > 0)),
+            "max_slack": float(np.max(cols["max_slack"])),
+            "note": "statuses of the logged filter calls (one every log_every integration steps)",
+        },
+        "nonfinite_runs": int(np.sum(~np.asarray(cols["all_finite"], bool))),
+        "controller_faults": int(np.asarray(cols["faults"]).sum()),
+        "max_disturbance_n": float(np.max(cols["max_disturbance"])),
+        "max_drawn_peak_n": float(np.max(cols["wind_peak"])),
+        "event_overflows": int(np.sum(np.asarray(cols["n_events"]) > cols["ev_sample"].shape[1])),
+        "barrier_active_fraction_mean": float(np.mean(cols["barrier_active_fraction"])),
+    }
+
+
+def _checks(s: dict, flight) -> dict:
+    ie = s["integration_error"]
+    tol = ie["error_bound"] + H0_TOLERANCE
+    m = s["mission"]
+    return {
+        "no_obstacle_hits": {"ok": s["obstacle_hits"]["samples"] == 0,
+                             "detail": f"{s['obstacle_hits']['runs']} runs, {s['obstacle_hits']['samples']} samples inside obstacles"},
+        "min_h0_nonnegative": {
+            "ok": s["min_h0"]["value"] >= -tol,
+            "detail": (f"min h0 {s['min_h0']['value']:.3g} (run {s['min_h0']['run']}, "
+                       f"{s['min_h0']['family']}, t = {s['min_h0']['t_s']:.2f} s); integration error "
+                       f"bound {ie['error_bound']:.2g} (dt/2: {ie['min_h0_dt_half']:.3g}, dt/4: "
+                       f"{ie['min_h0_dt_quarter']:.3g})")},
+        "no_nan": {"ok": s["nonfinite_runs"] == 0, "detail": f"{s['nonfinite_runs']} runs with non-finite values"},
+        "qp_status_accounted": {"ok": s["qp"]["accounted"],
+                                "detail": f"{s['qp']['status_counts']}, other {s['qp']['status_other']}"},
+        "no_controller_faults": {"ok": s["controller_faults"] == 0,
+                                 "detail": f"{s['controller_faults']} faulted samples"},
+        "disturbance_within_bound": {"ok": s["max_disturbance_n"] <= flight.bound + 1e-9
+                                     and s["max_drawn_peak_n"] <= flight.bound + 1e-9,
+                                     "detail": f"max |d_i| {s['max_disturbance_n']:.2f} N, bound {flight.bound:g} N"},
+        "mission_on_observed_labels": {
+            "ok": m["violations"] == 0 and m["undecided_too_short"] == 0,
+            "detail": (f"{m['holds']} hold, {m['violations']} violated, {m['undecided_too_short']} "
+                       f"too short to close the policy's cycle (raise --duration)")},
+    }
+
+
+def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool) -> dict:
+    from barrierplan.simulation import campaign as camp
+    from barrierplan.simulation.falsify import falsify
+
+    try:
+        import cma  # noqa: F401
+        method = "cma"
+    except ImportError:
+        method = "random"
+    popsize = 8 if budget >= 16 else max(2, budget // 2)
+    res = falsify(flight, budget=budget, popsize=popsize, seed=seed, method=method)
+    d = res.to_dict()
+    leg = flight.initial_leg()
+    from barrierplan.barriers.reference import reference
+
+    x0 = np.zeros(12)
+    x0[:3] = np.asarray(reference(leg, 0.0))
+    spec = camp.RunSpec(index=-1, family="falsify", x0=tuple(x0), wind=res.wind)
+    d["integration_error"] = integration_error(flight, spec, res.t_min_h0)
+    if replay:
+        sc_w = replace(with_wind(sc, res.wind.profiles()), duration=float(flight.duration),
+                       name=f"{sc.name}-worst-case")
+        outcome = pipeline.run(sc_w, compare=False)
+        folder = out / "worst_case"
+        pipeline.write_outputs(folder, sc_w, outcome)
+        s = outcome.summary
+        d["replay"] = {"out": str(folder), "exit_code": outcome.exit_code,
+                       "min_h0": s.get("min_h0"), "obstacle_samples": s.get("obstacle_samples"),
+                       "spec_holds_on_trace": bool(s.get("spec_holds_on_trace")),
+                       "failed_checks": [k for k, c in s.get("checks", {}).items() if not c["ok"]]}
+    return d
+
+
+# ----------------------------------------------------------------------------- RotorPy
+
+
+def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
+                   motor_time_constant: float = 0.005, aero: bool = False) -> dict:
+    """Fly the planned hybrid controller on RotorPy's ``Multirotor`` and check it like ``run``.
+
+    Returns a dict with ``summary`` (the fields of summary.json that apply, plus ``plant`` and
+    ``model_differences``) and ``trace`` (a :class:`~barrierplan.simulation.trace.Trace`).
+    For ``barrierplan run --plant rotorpy``.
+
+    Raises
+    ------
+    barrierplan.errors.Error
+        RotorPy is not installed (with the pip command), or the plan is unrealizable.
+    """
+    from barrierplan.simulation.rotorpy_plant import MODEL_DIFFERENCES, fly_rotorpy
+
+    if not planned.result.realizable:
+        raise ScenarioError("the mission is unrealizable on the abstraction; nothing to fly")
+    duration = float(sc.duration if duration is None else duration)
+    supervisor, index = pipeline.hybrid_supervisor(sc, planned)
+    t0 = time.perf_counter()
+    trace, info = fly_rotorpy(
+        supervisor, pipeline.wind_model(sc), quad=pipeline.quad_params(sc),
+        barrier=pipeline.barrier_params(sc), gains=pipeline.tracker_gains(sc),
+        x0=pipeline.hover_state(sc.start.position), duration=duration, dt=sc.simulation.dt,
+        control_every=sc.simulation.control_every, log_every=sc.simulation.log_every,
+        lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc),
+        motor_time_constant=motor_time_constant, aero=aero)
+    wall = time.perf_counter() - t0
+    metrics = pipeline.flight_metrics(sc, trace, planned.formula)
+    faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
+    if faults:
+        spec = {"holds": False, "monitor": "n/a", "detail": f"{faults} controller faults"}
+    else:
+        letters = pipeline.observed_labels(sc, np.asarray(trace.position))
+        spec = pipeline.spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state),
+                                      planned.policy, index["states"])
+    summary = dict(metrics)
+    summary.update({
+        "plant": "rotorpy", "rotorpy": info, "wall_s": wall,
+        "spec_holds_on_trace": bool(spec["holds"]), "spec_on_trace": spec,
+        "controller_faults": faults, "model_differences": MODEL_DIFFERENCES,
+        "safe": bool(metrics["obstacle_samples"] == 0 and metrics["min_h0"] >= -1e-3
+                     and metrics["all_finite"]),
+    })
+    return {"summary": summary, "trace": trace}
