@@ -220,3 +220,19 @@ def test_cli_batch(tmp_path, capsys, monkeypatch):
     assert verify(corridor(), MISSION, Policy.from_dict(out[0]["policy"], corridor())).ok
     assert "error" in out[1] and "error" in out[2] and "error" in out[3]
     assert out[4] == {"realizable": False, "winning_initial": [], "policy": None}
+
+
+def test_cli_synth_does_not_import_jax(tmp_path):
+    import subprocess
+    import sys
+
+    sysf = tmp_path / "sys.json"
+    sysf.write_text(corridor().to_json())
+    code = (
+        "import sys; from barrierplan.cli import main; "
+        f"rc = main(['synth', {str(sysf)!r}, '--formula', 'GF t1']); "
+        "assert 'jax' not in sys.modules, 'synth imported JAX'; sys.exit(rc)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0] == "REALIZABLE"

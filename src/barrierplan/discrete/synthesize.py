@@ -192,24 +192,28 @@ def _diagnose(system: TransitionSystem, f, losing: tuple[str, ...], can_split: b
         return [system.states[s] for s, w in zip(system.initial, win, strict=True) if not w]
 
     found = False
+    culprits = []
     if parts:
         for g in parts:
             bad = losers(g)
             if bad:
                 found = True
+                culprits.append(g)
                 lines.append(f"{spec.to_string(g)} cannot be satisfied from {', '.join(bad)} (even alone)")
         if not found:
             for g, h in itertools.combinations(parts, 2):
                 bad = losers(spec.And((g, h)))
                 if bad:
                     found = True
+                    culprits.append(h)
                     lines.append(
                         f"{spec.to_string(h)} cannot be satisfied from {', '.join(bad)} while "
                         f"{spec.to_string(g)} holds (each alone is satisfiable)"
                     )
         if not found:
             lines.append("every conjunct and every pair of conjuncts is satisfiable alone; only the whole mission fails")
-    for p in sorted(spec.propositions(f)):
+    suspects = set().union(*(spec.propositions(g) for g in culprits)) if culprits else spec.propositions(f)
+    for p in sorted(suspects):
         shown = any(p in L for L in system.label_sets)
         if shown and not _certainly_visible(system, p):
             lines.append(
