@@ -42,6 +42,8 @@ from barrierplan.systems._validate import finite_array, is_concrete
 DEFAULT_LAMBDA_F = 1.0
 #: |L_gu h1| below this (per unit of the W^{-1} metric) counts as degenerate (footnote 3).
 DEGENERATE_TOL = 1e-9
+#: Relative deficit below which a degenerate point counts as satisfied (rounding level).
+FEASIBILITY_TOL = 1e-12
 
 
 class FilterStatus(enum.IntEnum):
@@ -160,8 +162,9 @@ def _project_halfspace(u_nom, a, c, w, tol):
     winv_a = a / w
     q = jnp.sum(a * winv_a)
     deficit = c - jnp.sum(a * u_nom)
-    violated = deficit > 0.0
     degenerate = q <= tol * tol
+    # at a degenerate point a deficit at rounding level (relative FEASIBILITY_TOL) is no violation
+    violated = deficit > jnp.where(degenerate, FEASIBILITY_TOL * (1.0 + jnp.abs(c)), 0.0)
     lam = jnp.where(violated & ~degenerate, deficit / jnp.where(degenerate, 1.0, q), 0.0)
     u = u_nom + lam * winv_a
     status = jnp.where(
@@ -194,7 +197,7 @@ def _project_halfspace_box(u_nom, a, c, w, lo, hi, tol):
     span = phi_hi - phi_lo
     frac = jnp.where(span > 0.0, (target - phi_lo) / jnp.where(span > 0.0, span, 1.0), 1.0)
     lam = jnp.where(lam_hi < big, lam_lo + jnp.clip(frac, 0.0, 1.0) * (lam_hi - lam_lo), lam_lo)
-    violated = deficit0 > 0.0
+    violated = deficit0 > jnp.where(degenerate, FEASIBILITY_TOL * (1.0 + jnp.abs(c)), 0.0)
     solve = violated & ~degenerate
     lam = jnp.where(solve, lam, 0.0)
     u = jnp.where(solve, jnp.clip(u_nom + lam * d, lo, hi), u0)
@@ -313,7 +316,12 @@ def solve_qp(u_nom, weights, A, c, lower=None, upper=None, *, max_iter: int | No
     viol = jnp.maximum(b - N @ u, 0.0)
     slack = jnp.max(viol)
     any_active = jnp.any(active)
-    status = jnp.where(st == 0, jnp.where(any_active, FilterStatus.ACTIVE, FilterStatus.INACTIVE),
+    # Certify the answer independently of the iteration: an infeasible problem can end with
+    # rounding-level steps that look like convergence; a point that violates a row is never
+    # reported as optimal.
+    feasible = jnp.all(viol <= 1e-9 * scale)
+    status = jnp.where((st == 0) & feasible,
+                       jnp.where(any_active, FilterStatus.ACTIVE, FilterStatus.INACTIVE),
                        FilterStatus.INFEASIBLE).astype(jnp.int32)
     slack = jnp.where(status == FilterStatus.INFEASIBLE, slack, 0.0)
     return FilterResult(u=u, status=status, slack=slack, multiplier=2.0 * lam)
