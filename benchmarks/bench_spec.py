@@ -89,14 +89,18 @@ def spin(text: str, timeout: float):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spin-timeout", type=float, default=20.0)
-    ap.add_argument("--set-timeout", type=float, default=5.0, help="SPIN timeout for the benchmark sets")
+    ap.add_argument(
+        "--set-timeout", type=float, default=5.0, help="SPIN timeout for the benchmark sets"
+    )
     ap.add_argument("--max-k", type=int, default=8)
     args = ap.parse_args()
     if shutil.which("spin") is None:
         print("spin is not installed (apt-get install spin); SPIN columns will be empty")
 
     print("## 1. Benchmark formulas: ours (TGBA, explored) vs `spin -f`\n")
-    print("| set | # | formula | ours CPU ms | ours states | det. states (acc) | spin CPU ms | spin states | time ratio |")
+    print(
+        "| set | # | formula | ours CPU ms | ours states | det. states (acc) | spin CPU ms | spin states | time ratio |"
+    )
     print("|---|---|---|---:|---:|---:|---:|---:|---:|")
     rows = []
     for name in SETS:
@@ -104,7 +108,11 @@ def main() -> int:
             t, ex = ours(text)
             td, d = ours_det(text)
             st, ss = spin(text, args.set_timeout) if shutil.which("spin") else (None, None)
-            acc = "GBA" if d.acceptance.kind.name.startswith("GEN") else f"parity {d.acceptance.count}"
+            acc = (
+                "GBA"
+                if d.acceptance.kind.name.startswith("GEN")
+                else f"parity {d.acceptance.count}"
+            )
             ratio = f"{t / st:.3f}" if st else "–"
             shown = text if len(text) <= 48 else text[:45] + "..."
             print(
@@ -120,15 +128,21 @@ def main() -> int:
     total_spin = sum(r[7] for r in compared)
     ratios = [r[2] / r[6] for r in compared if r[6] > 0]
     print()
-    print(f"formulas: {len(rows)}; max translation time {max(times) * 1e3:.2f} ms "
-          f"(target ≤ 50 ms: {'met' if max(times) <= 0.05 else 'MISSED'}); "
-          f"median {statistics.median(times) * 1e3:.2f} ms; max determinization "
-          f"{max(r[4] for r in rows) * 1e3:.1f} ms")
-    print(f"SPIN finished {len(compared)}/{len(rows)} within {args.set_timeout:g} s; on those, ours has "
-          f"≤ states on {not_larger}/{len(compared)} ({100 * not_larger / max(1, len(compared)):.0f} %, "
-          f"target ≥ 95 %), strictly fewer on {smaller}; total states ours {total_ours} vs SPIN {total_spin}")
+    print(
+        f"formulas: {len(rows)}; max translation time {max(times) * 1e3:.2f} ms "
+        f"(target ≤ 50 ms: {'met' if max(times) <= 0.05 else 'MISSED'}); "
+        f"median {statistics.median(times) * 1e3:.2f} ms; max determinization "
+        f"{max(r[4] for r in rows) * 1e3:.1f} ms"
+    )
+    print(
+        f"SPIN finished {len(compared)}/{len(rows)} within {args.set_timeout:g} s; on those, ours has "
+        f"≤ states on {not_larger}/{len(compared)} ({100 * not_larger / max(1, len(compared)):.0f} %, "
+        f"target ≥ 95 %), strictly fewer on {smaller}; total states ours {total_ours} vs SPIN {total_spin}"
+    )
     if ratios:
-        print(f"time ratio ours/SPIN: median {statistics.median(ratios):.3f}, max {max(ratios):.3f}")
+        print(
+            f"time ratio ours/SPIN: median {statistics.median(ratios):.3f}, max {max(ratios):.3f}"
+        )
 
     print("\n## 2. `G !o & GF p1 & ... & GF pk`\n")
     print("| k | ours CPU ms | ours states | det. states | spin CPU | spin states | time ratio |")
@@ -152,8 +166,12 @@ def main() -> int:
             cell = f"timeout (> {args.spin_timeout:g} s) | – | –"
         else:
             cell = f"not run (timed out at k = {spin_dead}) | – | –"
-        print(f"| {k} | {t * 1e3:.2f} (det. {td * 1e3:.2f}) | {ex.num_states} | {d.num_states} | {cell} |")
-    print(f"\nworst family time {worst * 1e3:.2f} ms (target ≤ 20 ms: {'met' if worst <= 0.02 else 'MISSED'})")
+        print(
+            f"| {k} | {t * 1e3:.2f} (det. {td * 1e3:.2f}) | {ex.num_states} | {d.num_states} | {cell} |"
+        )
+    print(
+        f"\nworst family time {worst * 1e3:.2f} ms (target ≤ 20 ms: {'met' if worst <= 0.02 else 'MISSED'})"
+    )
     return 0
 
 

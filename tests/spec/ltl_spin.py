@@ -154,7 +154,9 @@ class NeverClaim(AbstractAutomaton):
         body = text[text.index("{") + 1 : text.rindex("}")]
         body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
         lines = [ln.strip() for ln in body.splitlines() if ln.strip()]
-        states: list[dict] = []  # {"labels": [...], "options": [(guard_text, target or ACCEPT_ALL)], "skip": bool}
+        states: list[
+            dict
+        ] = []  # {"labels": [...], "options": [(guard_text, target or ACCEPT_ALL)], "skip": bool}
         current = None
         for ln in lines:
             m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*):", ln)
@@ -194,7 +196,9 @@ class NeverClaim(AbstractAutomaton):
             if st["skip"]:
                 opts.append((lambda letter: True, accept_all))
             for guard, target in st["options"]:
-                opts.append((_compile_guard(guard), accept_all if target is None else index[target]))
+                opts.append(
+                    (_compile_guard(guard), accept_all if target is None else index[target])
+                )
             self._options.append(opts)
         self._options.append([(lambda letter: True, accept_all)])
         self.initial = (0,)
@@ -202,6 +206,4 @@ class NeverClaim(AbstractAutomaton):
 
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
         marks = frozenset({0}) if self._accepting[state] else frozenset()
-        return tuple(
-            sorted({Edge(t, marks) for guard, t in self._options[state] if guard(letter)})
-        )
+        return tuple(sorted({Edge(t, marks) for guard, t in self._options[state] if guard(letter)}))

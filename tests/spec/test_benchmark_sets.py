@@ -35,7 +35,9 @@ def _random_lasso(rng, props):
     def letter():
         return frozenset(p for p in props if rng.random() < 0.5)
 
-    return [letter() for _ in range(rng.randint(0, 4))], [letter() for _ in range(rng.randint(1, 4))]
+    return [letter() for _ in range(rng.randint(0, 4))], [
+        letter() for _ in range(rng.randint(1, 4))
+    ]
 
 
 def test_sets_are_complete():

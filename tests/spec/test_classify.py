@@ -42,7 +42,13 @@ CASES = [
 @pytest.mark.parametrize("text, s, g, o, r, p, cls", CASES)
 def test_syntactic_classes(text, s, g, o, r, p, cls):
     f = parse(text)
-    assert (is_safety(f), is_guarantee(f), is_obligation(f), is_recurrence(f), is_persistence(f)) == (
+    assert (
+        is_safety(f),
+        is_guarantee(f),
+        is_obligation(f),
+        is_recurrence(f),
+        is_persistence(f),
+    ) == (
         bool(s),
         bool(g),
         bool(o),

@@ -30,7 +30,9 @@ def _check_formula(rng, f, props, spin_claim=None):
     a = translate(f)
     d = determinize(f)
     assert d.is_deterministic, to_string(f)
-    assert product_is_empty(a, translate(Not(f), aps=a.aps)), f"A_f x A_!f non-empty: {to_string(f)}"
+    assert product_is_empty(a, translate(Not(f), aps=a.aps)), (
+        f"A_f x A_!f non-empty: {to_string(f)}"
+    )
     for _ in range(LASSOS):
         prefix, loop = random_lasso(rng, props)
         expected = evaluate(f, prefix, loop)

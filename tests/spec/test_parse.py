@@ -169,3 +169,27 @@ def test_bad_input_shows_caret(text, position, fragment):
 def test_non_string_is_a_type_error():
     with pytest.raises(TypeError):
         parse(42)
+
+
+def test_formulas_pickle_across_processes():
+    import pickle
+    import subprocess
+    import sys
+
+    f = parse('G !obstacle & GF "t 1" & (a U b)')
+    assert pickle.loads(pickle.dumps(f)) == f
+    # another interpreter has another string-hash seed: the cached hash must be rebuilt
+    code = (
+        "import pickle, sys; from barrierplan.spec import parse; "
+        "g = pickle.loads(sys.stdin.buffer.read()); "
+        "f = parse('G !obstacle & GF \"t 1\" & (a U b)'); "
+        "assert g == f and hash(g) == hash(f) and {f: 1}[g] == 1"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        input=pickle.dumps(f),
+        capture_output=True,
+        check=False,
+        env={"PYTHONHASHSEED": "12345", "PATH": ""},
+    )
+    assert proc.returncode == 0, proc.stderr.decode()

@@ -47,7 +47,10 @@ def _formulas(leaves):
             st.builds(Globally, children),
             st.builds(lambda xs: And(tuple(xs)), st.lists(children, min_size=2, max_size=3)),
             st.builds(lambda xs: Or(tuple(xs)), st.lists(children, min_size=2, max_size=3)),
-            *(st.builds(op, children, children) for op in (Implies, Equiv, Xor, Until, WeakUntil, Release, StrongRelease)),
+            *(
+                st.builds(op, children, children)
+                for op in (Implies, Equiv, Xor, Until, WeakUntil, Release, StrongRelease)
+            ),
         )
 
     return st.recursive(leaves, extend, max_leaves=8)

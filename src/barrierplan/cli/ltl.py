@@ -25,8 +25,12 @@ def register(sub) -> None:
 
     c = lsub.add_parser("check", help="does a lasso word satisfy a formula? (true/false)")
     c.add_argument("formula", nargs="?", help="the formula, in Spot's syntax")
-    c.add_argument("--word", metavar="WORD.json", help='{"prefix": [[...], ...], "loop": [[...], ...]}')
-    c.add_argument("--batch", metavar="FILE", help="JSON lines {formula, prefix, loop}; '-' for stdin")
+    c.add_argument(
+        "--word", metavar="WORD.json", help='{"prefix": [[...], ...], "loop": [[...], ...]}'
+    )
+    c.add_argument(
+        "--batch", metavar="FILE", help="JSON lines {formula, prefix, loop}; '-' for stdin"
+    )
     c.set_defaults(handler=_check)
 
     t = lsub.add_parser("translate", help="print the automaton of a formula")
@@ -47,7 +51,9 @@ def _load_word(path: str):
     except OSError as exc:
         raise WordError(f"cannot read word file {path!r}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
-        raise WordError(f"word file {path!r} is not valid JSON: {exc.msg} (line {exc.lineno})") from None
+        raise WordError(
+            f"word file {path!r} is not valid JSON: {exc.msg} (line {exc.lineno})"
+        ) from None
     return _word_of(data, f"word file {path!r}")
 
 
@@ -102,7 +108,9 @@ def _check_batch(path: str) -> int:
                 except json.JSONDecodeError as exc:
                     raise WordError(f"line {lineno}: not valid JSON ({exc.msg})") from None
                 if not isinstance(data, dict) or not isinstance(data.get("formula"), str):
-                    raise WordError(f'line {lineno}: expected {{"formula": "...", "prefix": [...], "loop": [...]}}')
+                    raise WordError(
+                        f'line {lineno}: expected {{"formula": "...", "prefix": [...], "loop": [...]}}'
+                    )
                 text = data["formula"]
                 f = cache.get(text)
                 if f is None:

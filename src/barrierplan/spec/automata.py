@@ -107,9 +107,11 @@ class ExplicitAutomaton(AbstractAutomaton):
         self.letters = tuple(letters)
         self.names = names
         self._apset = frozenset(self.aps)
-        self.is_deterministic = len(self.initial) == 1 and all(
-            len(es) == 1 for row in edges for es in row.values()
-        ) and all(len(row) == len(self.letters) for row in edges)
+        self.is_deterministic = (
+            len(self.initial) == 1
+            and all(len(es) == 1 for row in edges for es in row.values())
+            and all(len(row) == len(self.letters) for row in edges)
+        )
 
     @property
     def num_states(self) -> int:
@@ -208,7 +210,9 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     label = getattr(aut, "state_label", None)
     if label is not None:
         names = [label(q) for q in order]
-    return ExplicitAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, alphabet, names)
+    return ExplicitAutomaton(
+        aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, alphabet, names
+    )
 
 
 def _sccs(nodes, succ):
@@ -375,7 +379,9 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
             for letter in alphabet:
                 for e in a.successors(p, letter):
                     for f in b.successors(q, letter):
-                        got.append(((e.target, f.target), e.marks | frozenset(ka + i for i in f.marks)))
+                        got.append(
+                            ((e.target, f.target), e.marks | frozenset(ka + i for i in f.marks))
+                        )
             cache[v] = got
         return got
 
@@ -447,4 +453,6 @@ def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
             row[letter] = tuple(Edge(ids[e.target], e.marks) for e in es if e.target in live)
         edges.append(row)
     names = [aut.names[q] for q in order] if aut.names else None
-    return ExplicitAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, aut.letters, names)
+    return ExplicitAutomaton(
+        aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, aut.letters, names
+    )

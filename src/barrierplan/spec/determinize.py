@@ -57,7 +57,9 @@ def _complete(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     missing = any(len(es) == 0 for row in aut.edges for es in row.values())
     k = aut.acceptance.count
     if not missing:
-        return ExplicitAutomaton(aut.aps, aut.initial, aut.acceptance, aut.edges, aut.letters, aut.names)
+        return ExplicitAutomaton(
+            aut.aps, aut.initial, aut.acceptance, aut.edges, aut.letters, aut.names
+        )
     edges = [dict(row) for row in aut.edges]
     acceptance = aut.acceptance
     if k == 0:
@@ -264,7 +266,9 @@ def _tree_name(tree) -> str:
     )
 
 
-def _powerset(aut: ExplicitAutomaton, accepting_state: int | None, max_states: int) -> ExplicitAutomaton:
+def _powerset(
+    aut: ExplicitAutomaton, accepting_state: int | None, max_states: int
+) -> ExplicitAutomaton:
     """Subset construction for a TGBA whose acceptance needs no run-level bookkeeping.
 
     ``accepting_state`` is None for an automaton with no acceptance set (a safety formula:
@@ -348,7 +352,10 @@ def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
                     ids[block[e.target]] = len(order)
                     order.append(block[e.target])
     edges = [
-        {x: tuple(Edge(ids[block[e.target]], e.marks) for e in aut.edges[rep[b]][x]) for x in letters}
+        {
+            x: tuple(Edge(ids[block[e.target]], e.marks) for e in aut.edges[rep[b]][x])
+            for x in letters
+        }
         for b in order
     ]
     names = [aut.names[rep[b]] for b in order] if aut.names else None
@@ -411,4 +418,6 @@ def determinize(
             return minimize(_powerset(explicit, true_states[0], max_states))
     succ, init, order = _degeneralize(explicit)
     dpa = _safra(succ, init, alphabet, len(order), max_states)
-    return minimize(ExplicitAutomaton(aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names))
+    return minimize(
+        ExplicitAutomaton(aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names)
+    )

@@ -229,7 +229,9 @@ def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> di
         edges = []
         for t, marks, minterms in _grouped_edges(ex, q):
             label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
-            edges.append({"label": "true" if label == "t" else label, "target": t, "marks": list(marks)})
+            edges.append(
+                {"label": "true" if label == "t" else label, "target": t, "marks": list(marks)}
+            )
         states.append({"id": q, "name": ex.names[q] if ex.names else str(q), "edges": edges})
     return {
         "name": name,

@@ -53,7 +53,7 @@ __all__ = ["parse"]
 _NO_NEXT = (
     "the next operator X is not allowed: missions are LTL without next (paper, Section II-B), "
     "because a plan runs in continuous time where there is no 'next' step; "
-    "rewrite the property with F, G, U, W, R or M (or quote \"X...\" if it is a proposition)"
+    'rewrite the property with F, G, U, W, R or M (or quote "X..." if it is a proposition)'
 )
 
 _SYMBOLS = [

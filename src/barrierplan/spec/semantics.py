@@ -135,11 +135,20 @@ def _values(f: Formula, lasso: Lasso, memo: dict) -> list[bool]:
             for o in ops:
                 v = [a or b for a, b in zip(v, _values(o, lasso, memo), strict=True)]
         case Implies(a, b):
-            v = [(not x) or y for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)]
+            v = [
+                (not x) or y
+                for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)
+            ]
         case Equiv(a, b):
-            v = [x == y for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)]
+            v = [
+                x == y
+                for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)
+            ]
         case Xor(a, b):
-            v = [x != y for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)]
+            v = [
+                x != y
+                for x, y in zip(_values(a, lasso, memo), _values(b, lasso, memo), strict=True)
+            ]
         case Until(a, b):
             v = _lfp(lasso, _values(b, lasso, memo), _values(a, lasso, memo))
         case Finally(o):

@@ -94,7 +94,11 @@ def implies(f: Formula, g: Formula) -> bool:
                 return True
             if isinstance(f, Globally) and implies(f.operand, b):
                 return True
-            if isinstance(f, (Release, StrongRelease)) and implies(f.left, a) and implies(f.right, b):
+            if (
+                isinstance(f, (Release, StrongRelease))
+                and implies(f.left, a)
+                and implies(f.right, b)
+            ):
                 return True
         case StrongRelease(a, b):
             if implies(f, a) and implies(f, b):

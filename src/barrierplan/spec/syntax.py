@@ -19,7 +19,7 @@ Examples
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 __all__ = [
     "Formula",
@@ -170,8 +170,15 @@ def _node(cls):
             return False if isinstance(other, Formula) else NotImplemented
         return structural_eq(self, other)
 
+    init_fields = tuple(f.name for f in fields(cls) if f.init)
+
+    def __reduce__(self):
+        # rebuild from the operands: the cached hash depends on the process's string hashing
+        return (type(self), tuple(getattr(self, name) for name in init_fields))
+
     cls.__eq__ = __eq__
     cls.__hash__ = _cached_hash
+    cls.__reduce__ = __reduce__
     return cls
 
 

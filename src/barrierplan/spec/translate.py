@@ -50,6 +50,7 @@ from .syntax import (
 
 __all__ = ["translate", "TableauAutomaton"]
 
+
 def _antichain(alts):
     """Keep the alternatives not dominated by another (subset obligations and promises).
 
@@ -123,7 +124,9 @@ class TableauAutomaton(AbstractAutomaton):
         self.acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, len(ev))
         # the closure: every obligation a next state can hold is one of these
         closure = [
-            g for g in subs if isinstance(g, (Until, Finally, StrongRelease, Release, Globally, WeakUntil))
+            g
+            for g in subs
+            if isinstance(g, (Until, Finally, StrongRelease, Release, Globally, WeakUntil))
         ]
         self._closure = tuple(closure)
         self._cbit = {g: 1 << i for i, g in enumerate(closure)}
@@ -288,7 +291,9 @@ class TableauAutomaton(AbstractAutomaton):
                 r = _antichain([alt for o in ops for alt in self._expand(o, m)])
             case Until(a, b):
                 bit, me = self._ev_bit[f], self._cbit[f]
-                r = _antichain(list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)])
+                r = _antichain(
+                    list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)]
+                )
             case Finally(b):
                 r = _antichain(list(self._expand(b, m)) + [(self._cbit[f], self._ev_bit[f])])
             case StrongRelease(a, b):
@@ -302,7 +307,9 @@ class TableauAutomaton(AbstractAutomaton):
                 r = _product(self._expand(b, m), ((self._cbit[f], 0),))
             case WeakUntil(a, b):
                 me = self._cbit[f]
-                r = _antichain(list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)])
+                r = _antichain(
+                    list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)]
+                )
             case _:
                 raise TypeError(f"not a formula in negation normal form: {f!r}")
         r = tuple(r)
@@ -354,7 +361,9 @@ class TableauAutomaton(AbstractAutomaton):
             # parallel edges to one state merge: their marks unite (promises intersect)
             promised[t] = promised[t] & p if t in promised else p
         if len(promised) > 1:
-            targets = sorted(promised.items(), key=lambda kv: (kv[0].bit_count(), kv[1].bit_count()))
+            targets = sorted(
+                promised.items(), key=lambda kv: (kv[0].bit_count(), kv[1].bit_count())
+            )
             kept: list = []
             for t, p in targets:
                 for t2, p2 in kept:
