@@ -114,7 +114,7 @@ def main() -> int:
                 else f"parity {d.acceptance.count}"
             )
             ratio = f"{t / st:.3f}" if st else "–"
-            shown = text if len(text) <= 48 else text[:45] + "..."
+            shown = (text if len(text) <= 48 else text[:45] + "...").replace("|", "\\|")
             print(
                 f"| {name} | {i} | `{shown}` | {t * 1e3:.2f} | {ex.num_states} | {d.num_states} ({acc}) | "
                 + (f"{st * 1e3:.1f} | {ss} | {ratio} |" if st is not None else "timeout | – | – |")
