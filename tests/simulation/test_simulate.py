@@ -1,0 +1,118 @@
+"""The jitted closed loop: the paper's behaviour in a short flight, certificates from raw arrays."""
+
+import numpy as np
+import pytest
+
+from barrierplan._jax import jnp
+from barrierplan.barriers.quadrotor import BarrierParams, h0_numpy
+from barrierplan.barriers.reference import Leg, reference
+from barrierplan.controllers.geometric import TrackerGains
+from barrierplan.controllers.safety_filter import FilterStatus
+from barrierplan.errors import ScenarioError
+from barrierplan.simulation.simulate import ScheduleSupervisor, simulate, simulate_batch, stack
+from barrierplan.simulation.trace import Trace
+from barrierplan.systems.disturbances import ConstantWind, Gust, WindModel, WorstCase
+from barrierplan.systems.quadrotor import QuadrotorParams, make_state
+
+Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
+GUST = Gust(start=8.0, end=18.0, direction=(-1.0, 0.0, 0.0), amplitude=30.0, rise=1.0)
+SUP = ScheduleSupervisor.from_waypoints([(5, 5, 5), (15, 8, 6)], max_speed=1.0, max_acceleration=0.5)
+KW = dict(quad=Q, barrier=B, gains=G, duration=30.0)
+
+
+@pytest.fixture(scope="module")
+def flights():
+    wind = WindModel(profiles=(GUST,), bound=30.0)
+    x0 = make_state((5.0, 5.0, 5.0))
+    return simulate(x0, SUP, wind, **KW), simulate(x0, SUP, wind, use_barrier=False, **KW)
+
+
+def test_trace_shapes_and_times(flights):
+    tr, _ = flights
+    assert len(tr) == 3001 and tr.t[0] == 0.0 and tr.t[-1] == pytest.approx(30.0)
+    np.testing.assert_allclose(np.diff(tr.t), 0.01, atol=1e-12)
+    assert tr.position.shape == (3001, 3) and tr.u.shape == (3001, 4)
+    assert set(np.unique(tr.abstract_state)) == {0, 1}  # the leg, then the hold
+
+
+def test_logged_h0_is_eq_13_of_the_logged_arrays(flights):
+    for tr in flights:
+        recomputed = h0_numpy(tr.position, tr.euler, tr.reference, B)
+        assert np.abs(recomputed - tr.h0).max() < 1e-9
+
+
+def test_logged_reference_is_the_schedule(flights):
+    tr, _ = flights
+    for i in (0, 700, 1500, 2900):
+        k = int(tr.abstract_state[i])
+        leg = SUP.hold if k == 1 else Leg(*(np.asarray(v)[0] for v in (SUP.legs.r_from, SUP.legs.r_to, SUP.legs.t_start, SUP.legs.duration)))
+        np.testing.assert_allclose(tr.reference[i], np.asarray(reference(leg, tr.t[i])), atol=1e-12)
+
+
+def test_barrier_keeps_the_tube_and_acts_only_when_needed(flights):
+    tr, _ = flights
+    assert tr.h0.min() >= 0.0 and tr.deviation().max() <= B.epsilon
+    assert np.abs(tr.disturbance).max() <= 30.0 + 1e-12
+    du = np.abs(tr.u - tr.u_nominal).max(axis=1)
+    calm = tr.t < 8.0
+    assert du[calm].max() == 0.0 and np.all(tr.filter_status[calm] == FilterStatus.INACTIVE)
+    gust = (tr.t >= 8.0) & (tr.t <= 18.0)
+    assert du[gust].max() > 0.1 and np.any(tr.filter_status[gust] == FilterStatus.ACTIVE)
+    # control is handed back once the wind has stopped
+    late = tr.t >= 23.0
+    assert du[late].max() == 0.0 and np.all(tr.slack == 0.0)
+
+
+def test_nominal_tracker_alone_deviates_further(flights):
+    tr, nominal = flights
+    assert np.all(nominal.filter_status == FilterStatus.INACTIVE)
+    np.testing.assert_array_equal(nominal.u, nominal.u_nominal)
+    assert nominal.deviation().max() > tr.deviation().max() + 0.3
+    # without wind the nominal tracker is adequate (paper, Section IV)
+    calm = nominal.t < 8.0
+    assert nominal.deviation()[calm].max() < 0.05
+    # the 30 N gust pushes the nominal tracker out of the eps = 2 m tube
+    assert nominal.deviation().max() > B.epsilon and nominal.h0.min() < 0
+
+
+def test_npz_round_trip(flights, tmp_path):
+    tr, _ = flights
+    tr.to_npz(tmp_path / "trace.npz")
+    back = Trace.from_npz(tmp_path / "trace.npz")
+    for name in ("t", "position", "h0", "u", "abstract_state", "filter_status"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(tr, name))
+    assert back.abstract_state.dtype == np.int32
+
+
+def test_worst_case_wind_keeps_h0_up_to_integration_error():
+    wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
+    x0 = make_state((0.5, -0.3, 5.2), velocity=(0.4, 0.2, 0.0))
+    tr = simulate(x0, ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0),
+                  wind, quad=Q, barrier=B, gains=G, duration=12.0)
+    assert np.abs(tr.disturbance).max() == pytest.approx(30.0)
+    assert tr.h0.min() > -1e-3 and tr.h1.min() > -1e-2
+    assert np.mean(tr.filter_status == FilterStatus.ACTIVE) > 0.5
+
+
+def test_batch_equals_single_runs():
+    winds = [WindModel(profiles=(ConstantWind((1.0, 0.5, 0.0), a),), bound=30.0) for a in (0.0, 10.0, 25.0)]
+    x0s = jnp.stack([make_state((0.2 * i, 0.0, 5.0)) for i in range(3)])
+    sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (4, 0, 5)], max_speed=1.0, max_acceleration=1.0)
+    batch = simulate_batch(x0s, sup, stack(winds), quad=Q, barrier=B, gains=G, duration=3.0)
+    assert batch.is_batched and batch.position.shape == (3, 301, 3)
+    for i in (0, 2):
+        one = simulate(x0s[i], sup, winds[i], quad=Q, barrier=B, gains=G, duration=3.0)
+        np.testing.assert_allclose(batch.select(i).position, one.position, atol=1e-10)
+        np.testing.assert_array_equal(batch.select(i).filter_status, one.filter_status)
+
+
+@pytest.mark.parametrize("kwargs,key", [
+    (dict(dt=0.0), "dt"),
+    (dict(log_every=10, control_every=3), "log_every"),
+    (dict(control_every=0), "control_every"),
+    (dict(duration=float("nan")), "duration"),
+])
+def test_bad_configuration(kwargs, key):
+    base = dict(quad=Q, barrier=B, gains=G, duration=1.0) | kwargs
+    with pytest.raises(ScenarioError, match=key):
+        simulate(make_state((0, 0, 5)), SUP, WindModel.calm(30.0), **base)
