@@ -113,22 +113,29 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
     return out
 
 
-def integration_error(flight, run_spec, t_min: float) -> dict:
-    """Re-fly a run with dt/2 and dt/4 up to shortly after its min h0; the first-order error bound."""
+def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = None) -> dict:
+    r"""Re-fly a run with dt/2 up to shortly after its min h0; the first-order error bound.
+
+    Halving dt (and the control period with it, on the same sampling grid) changes min h0 by
+    about half the error of the dt flight (first-order sample-and-hold of u and of the
+    worst-case wind), so :math:`2\,|h(\Delta t) - h(\Delta t/2)|` bounds the error at dt.
+    ``min_h0_dt`` reuses the campaign's value at dt (the same flight; saves a compilation).
+    """
     from barrierplan.simulation.campaign import fly_chunk
 
     horizon = min(float(flight.duration), float(t_min) + 5.0)
     values = []
-    for k in (1, 2, 4):
+    for k in (1, 2):
+        if k == 1 and min_h0_dt is not None:
+            values.append(float(min_h0_dt))
+            continue
         f = replace(flight, duration=horizon, dt=flight.dt / k, control_every=flight.control_every * k,
                     log_every=flight.log_every * k)
         values.append(float(fly_chunk(f, [run_spec])["min_h0"][0]))
     bound = 2.0 * abs(values[0] - values[1])
     return {"run": int(run_spec.index), "horizon_s": horizon,
-            "min_h0_dt": values[0], "min_h0_dt_half": values[1], "min_h0_dt_quarter": values[2],
-            "dt_s": flight.dt, "error_bound": bound,
-            "richardson_limit": 2.0 * values[1] - values[0],
-            "shrinks_with_dt": bool(abs(min(values[2], 0.0)) <= abs(min(values[0], 0.0)) + 1e-15)}
+            "min_h0_dt": values[0], "min_h0_dt_half": values[1], "dt_s": flight.dt,
+            "error_bound": bound, "richardson_limit": 2.0 * values[1] - values[0]}
 
 
 # ----------------------------------------------------------------------------- the campaign
@@ -273,7 +280,8 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
                                 x0=tuple(float(cols[f"x0_{j}"][worst_i]) for j in range(12)),
                                 wind=camp.WindDraw.from_row({k: cols[k][worst_i] for k in cols
                                                              if k.startswith("wind_")}))
-        ie = integration_error(flight, run_spec, float(cols["t_min_h0"][worst_i]))
+        ie = integration_error(flight, run_spec, float(cols["t_min_h0"][worst_i]),
+                               min_h0_dt=float(cols["min_h0"][worst_i]))
         summary["integration_error"] = ie
         checks = _checks(summary, flight)
     fams = ("worst-case", "both")
@@ -293,14 +301,17 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
             }
     fly_s = result.fly_s
     steps = n * flight.steps_per_run
+    flown_runs = sum(r for _, r in result.finished_at)
     summary["timing"] = {
         "plan_s": plan_s, "wall_s": time.perf_counter() - t_wall, "campaign_wall_s": result.wall_s,
         "chunk_compute_s": fly_s, "chunks_flown_now": result.chunks_flown,
         "chunks_resumed": result.chunks_resumed,
-        "flights_per_s": (result.chunks_flown * spec.chunk) / result.wall_s
-        if result.chunks_flown > 0 and result.wall_s > 0 else None,
-        "closed_loop_steps_per_s": (result.chunks_flown * spec.chunk * flight.steps_per_run)
-        / result.wall_s if result.chunks_flown > 0 and result.wall_s > 0 else None,
+        # Including the first chunk's compilation, and steady state (after the first chunk).
+        "flights_per_s_with_compile": flown_runs / result.wall_s
+        if flown_runs > 0 and result.wall_s > 0 else None,
+        "flights_per_s": result.steady_runs_per_s,
+        "closed_loop_steps_per_s": result.steady_runs_per_s * flight.steps_per_run
+        if result.steady_runs_per_s else None,
         "steps_per_run": flight.steps_per_run, "steps_total": steps,
         "cpu_count": os.cpu_count(),
     }
@@ -409,8 +420,7 @@ def _checks(s: dict, flight) -> dict:
             "ok": s["min_h0"]["value"] >= -tol,
             "detail": (f"min h0 {s['min_h0']['value']:.3g} (run {s['min_h0']['run']}, "
                        f"{s['min_h0']['family']}, t = {s['min_h0']['t_s']:.2f} s); integration error "
-                       f"bound {ie['error_bound']:.2g} (dt/2: {ie['min_h0_dt_half']:.3g}, dt/4: "
-                       f"{ie['min_h0_dt_quarter']:.3g})")},
+                       f"bound {ie['error_bound']:.2g} (min h0 at dt/2: {ie['min_h0_dt_half']:.3g})")},
         "no_nan": {"ok": s["nonfinite_runs"] == 0, "detail": f"{s['nonfinite_runs']} runs with non-finite values"},
         "qp_status_accounted": {"ok": s["qp"]["accounted"],
                                 "detail": f"{s['qp']['status_counts']}, other {s['qp']['status_other']}"},
@@ -444,7 +454,7 @@ def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool) -> dict
     x0 = np.zeros(12)
     x0[:3] = np.asarray(reference(leg, 0.0))
     spec = camp.RunSpec(index=-1, family="falsify", x0=tuple(x0), wind=res.wind)
-    d["integration_error"] = integration_error(flight, spec, res.t_min_h0)
+    d["integration_error"] = integration_error(flight, spec, res.t_min_h0, min_h0_dt=res.min_h0)
     if replay:
         sc_w = replace(with_wind(sc, res.wind.profiles()), duration=float(flight.duration),
                        name=f"{sc.name}-worst-case")

@@ -740,6 +740,19 @@ class CampaignRun:
     fly_s: float
     executor: str
     complete: bool
+    finished_at: tuple = ()
+
+    @property
+    def steady_runs_per_s(self) -> float | None:
+        """Runs per second between the first and the last chunk finished in this call.
+
+        Excludes the first chunk (which pays the compilation); None with fewer than 2 chunks.
+        """
+        if len(self.finished_at) < 2:
+            return None
+        (t_first, _), (t_last, _) = self.finished_at[0], self.finished_at[-1]
+        runs = sum(n for _, n in self.finished_at[1:])
+        return runs / (t_last - t_first) if t_last > t_first else None
 
 
 def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float]:
@@ -814,6 +827,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
         progress(finished, total)
     flown = 0
     fly_s = 0.0
+    stamps: list = []
     host = flight.host()
     match executor:
         case "local":
@@ -822,6 +836,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                     break
                 _, cols, dt = _chunk_task(host, spec, k)
                 store.write(k, cols)
+                stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
                 flown += 1
                 fly_s += dt
                 finished += len(spec.chunk_runs(k))
@@ -853,6 +868,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                 for fut in as_completed(futures):
                     k, cols, dt = fut.result()
                     store.write(k, cols)
+                    stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
                     flown += 1
                     fly_s += dt
                     finished += len(spec.chunk_runs(k))
@@ -874,7 +890,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
     return CampaignRun(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
                        wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
-                       complete=complete)
+                       complete=complete, finished_at=tuple(stamps))
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
