@@ -14,7 +14,9 @@ The environment then picks
 The set of possible ``(q', acc)`` outcomes of one step is a finite closure over pairs,
 computed once per ``(q, h(\xi))`` (a stutter loop inside :math:`h(\xi)` may be repeated any
 finite number of times; the pair set is finite, so the closure terminates). Missing
-automaton edges go to an explicit rejecting sink.
+automaton edges go to an explicit rejecting sink. Without progress groups, vertices whose
+automaton state is a rejecting sink are not expanded (they get no choices, hence lose);
+with progress groups they are, since a run stuck in a group wins even there.
 
 The game is built over reachable vertices only, vectorized with NumPy: vertices ``P``,
 *choices* (vertex, input) ``C`` and *outcome edges* (choice, target vertex, acc) ``E``.

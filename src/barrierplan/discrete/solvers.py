@@ -14,7 +14,10 @@ adds, besides the usual controllable predecessors, every set :math:`X \subseteq 
 the system can stay in :math:`X` using inputs of :math:`U_g` until it reaches :math:`Y`
 (staying forever would violate the progress group). Attractors run breadth-first over
 frontiers with per-choice counters, vectorized with NumPy: every edge is touched once, so
-time is linear in the number of edges (plus a constant per layer).
+time is linear in the number of edges (plus a constant per layer). When no choice has two
+distinct targets outside the goal (deterministic transitions, as in gridworlds and barrier
+abstractions) and no fairness applies, the attractor is plain backward reachability and
+runs as one compiled SciPy breadth-first search.
 
 Generalized Büchi with transition-based marks is the direct nested fixpoint
 :math:`\nu Z.\, \bigcap_i \mu Y.\, \mathrm{CPre}(\{e: i \in \mathrm{marks}(e), e \to Z\} \cup Y)`
