@@ -365,10 +365,9 @@ class Flight:
     def barrier_values(self, x0) -> tuple[float, float]:
         """(h0, h1) at t = 0 in state x0 for the initial leg."""
         leg = self.initial_leg()
-        x0 = jnp.asarray(x0, float)
-        h0 = float(h0_value(x0[0:3], x0[6:9], reference(leg, 0.0), self.barrier))
-        h1 = float(h1_lie_derivatives(0.0, x0, self.barrier, leg, self.quad).h)
-        return h0, h1
+        h0, h1 = _initial_barriers(jnp.asarray(x0, float), reference(leg, 0.0), leg, self.barrier,
+                                   self.quad)
+        return float(h0), float(h1)
 
     def fingerprint(self) -> str:
         """A hash of every array and number of the flight (a resume must fly the same thing)."""
@@ -465,6 +464,13 @@ class CampaignSpec:
                 raise CampaignError(f"unknown wind choice {self.wind!r}")
 
 
+@jax.jit
+def _initial_barriers(x, r0, leg, barrier, quad):
+    """(h0, h1) at t = 0 (eqs. 13, 14), jitted: draws check every candidate initial state."""
+    return (h0_value(x[0:3], x[6:9], r0, barrier),
+            h1_lie_derivatives(jnp.asarray(0.0), x, barrier, leg, quad).h)
+
+
 def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpec:
     """Draw run ``i`` (its own seed; independent of every other run)."""
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, i]))
@@ -478,9 +484,8 @@ def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpe
         x0 = np.zeros(12)
         x0[:3] = r0 + v
         x0[6:9] = rng.uniform(-spec.tilt, spec.tilt, 3)
-        xj = jnp.asarray(x0)
-        h0 = float(h0_value(xj[0:3], xj[6:9], jnp.asarray(r0), flight.barrier))
-        h1 = float(h1_lie_derivatives(0.0, xj, flight.barrier, leg, flight.quad).h)
+        h0, h1 = (float(v) for v in _initial_barriers(jnp.asarray(x0), jnp.asarray(r0), leg,
+                                                       flight.barrier, flight.quad))
         if h0 >= 0.0 and h1 >= 0.0:
             break
     else:

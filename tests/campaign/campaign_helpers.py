@@ -1,0 +1,50 @@
+"""A small campaign flight shared by the campaign tests (one compiled batch shape for all)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from barrierplan.barriers.quadrotor import BarrierParams
+from barrierplan.controllers.geometric import TrackerGains
+from barrierplan.scenario import RegionSpec
+from barrierplan.simulation.campaign import CampaignSpec, Flight, RegionTable
+from barrierplan.simulation.simulate import ScheduleSupervisor
+from barrierplan.systems.quadrotor import QuadrotorParams
+
+#: Every test flies chunks of this size and this flight, so JAX compiles the batch once.
+CHUNK = 4
+DURATION = 1.0
+REGIONS = (
+    RegionSpec(name="o1", kind="box", labels=("obstacle",), lower=(6.4, 4.0, 0.0), upper=(9.0, 6.0, 15.0)),
+    RegionSpec(name="t1", kind="box", labels=("t1",), lower=(4.0, 4.0, 4.0), upper=(5.2, 6.0, 6.0)),
+    RegionSpec(name="t2", kind="polytope", labels=("t2", "zone"),
+               A=((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0),
+                  (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)),
+               b=(6.0, -5.3, 6.0, -4.0, 6.0, -4.0)),
+)
+
+
+def flight(duration: float = DURATION) -> Flight:
+    sup = ScheduleSupervisor.from_waypoints([(5.0, 5.0, 5.0), (9.0, 5.0, 5.0)], max_speed=2.5,
+                                            max_acceleration=1.0)
+    return Flight(
+        supervisor=sup, quad=QuadrotorParams.paper(), barrier=BarrierParams.paper(),
+        gains=TrackerGains(kx=4.0, kv=4.0, kR=0.3, kOmega=0.05), bound=30.0,
+        duration=duration, dt=1e-3, control_every=1, log_every=10,
+        regions=RegionTable.from_regions(REGIONS), obstacles=(True, False, False),
+    )
+
+
+def spec(runs: int = 2 * CHUNK + 1, seed: int = 7, wind: str = "both") -> CampaignSpec:
+    return CampaignSpec(runs=runs, seed=seed, wind=wind, chunk=CHUNK)
+
+
+def assert_same_columns(a: dict, b: dict) -> None:
+    assert set(a) == set(b)
+    for k in a:
+        x, y = np.asarray(a[k]), np.asarray(b[k])
+        assert x.shape == y.shape, k
+        if x.dtype.kind == "f":
+            assert np.array_equal(x, y, equal_nan=True), k
+        else:
+            assert np.array_equal(x, y), k

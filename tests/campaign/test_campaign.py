@@ -1,0 +1,133 @@
+"""Chunks, reductions, streaming, resume, reproducibility, and Dask against local."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from campaign_helpers import CHUNK, REGIONS, assert_same_columns, flight, spec
+
+from barrierplan.barriers.quadrotor import h0_numpy
+from barrierplan.simulation import campaign as C
+from barrierplan.simulation.simulate import simulate_batch, stack
+
+
+@pytest.fixture(scope="module")
+def fl():
+    return flight()
+
+
+@pytest.fixture(scope="module")
+def local_run(fl, tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return C.run_campaign(fl, spec(), out), out
+
+
+def _inside(pos, r):
+    if r.kind == "box":
+        return np.all((pos >= np.asarray(r.lower)) & (pos <= np.asarray(r.upper)), axis=-1)
+    return np.all(pos @ np.asarray(r.A).T <= np.asarray(r.b), axis=-1)
+
+
+def test_reductions_agree_with_the_full_traces(fl):
+    """Every per-run number is recomputed from the raw batched trace in NumPy."""
+    runs = C.draw_runs(spec(), fl, range(CHUNK))
+    cols = C.fly_chunk(fl, runs, pad_to=CHUNK)
+    tr = simulate_batch(np.array([r.x0 for r in runs]), fl.supervisor,
+                        stack([r.wind.model(fl.bound) for r in runs]), quad=fl.quad,
+                        barrier=fl.barrier, gains=fl.gains, duration=fl.duration, dt=fl.dt,
+                        control_every=fl.control_every, log_every=fl.log_every)
+    for i in range(CHUNK):
+        pos = tr.position[i]
+        h0 = h0_numpy(pos, tr.euler[i], tr.reference[i], fl.barrier)
+        np.testing.assert_allclose(h0, tr.h0[i], atol=1e-12)  # the logged h0 is eq. (13)
+        assert cols["min_h0"][i] == tr.h0[i].min()
+        assert cols["t_min_h0"][i] == tr.t[i][np.argmin(tr.h0[i])]
+        assert cols["min_h1"][i] == tr.h1[i].min()
+        np.testing.assert_allclose(cols["max_deviation"][i],
+                                   np.linalg.norm(pos - tr.reference[i], axis=1).max(), rtol=1e-14)
+        masks = np.array([_inside(pos, r) for r in REGIONS])  # (R, N)
+        assert cols["region_samples"][i].tolist() == masks.sum(axis=1).tolist()
+        assert cols["obstacle_samples"][i] == masks[0].sum()
+        for p, name in enumerate(fl.regions.propositions):
+            m = np.any([masks[k] for k, r in enumerate(REGIONS) if name in r.labels], axis=0)
+            assert cols["entries"][i][p] == int(m[0] + np.sum(np.diff(m.astype(int)) == 1)), name
+        gap = np.maximum(np.maximum(np.asarray(REGIONS[0].lower) - pos, pos - np.asarray(REGIONS[0].upper)), 0)
+        np.testing.assert_allclose(cols["clearance"][i], np.linalg.norm(gap, axis=1).min(), rtol=1e-12)
+        st = tr.filter_status[i]
+        assert cols["status_counts"][i].tolist() == [int(np.sum(st == s)) for s in range(4)]
+        assert cols["status_other"][i] == 0 and cols["status_counts"][i].sum() == len(st)
+        assert cols["max_slack"][i] == tr.slack[i].max()
+        assert cols["max_disturbance"][i] == np.abs(tr.disturbance[i]).max()
+        assert bool(cols["all_finite"][i])
+        # The observed-label word: every change of (label set, mode), nothing else.
+        letters = [frozenset(lab for k, r in enumerate(REGIONS) if masks[k, n] for lab in r.labels)
+                   for n in range(len(pos))]
+        mode = tr.abstract_state[i]
+        change = [0] + [n for n in range(1, len(pos)) if letters[n] != letters[n - 1] or mode[n] != mode[n - 1]]
+        word, modes, samples = C.observed_word(cols, i, fl.regions)
+        assert samples.tolist() == change
+        assert word == [letters[n] for n in change]
+        assert modes.tolist() == [int(mode[n]) for n in change]
+    # The draws really exercise the regions: some run visits t1 or the polytope t2.
+    assert cols["region_samples"][:, 1:].sum() > 0
+
+
+def test_chunks_are_streamed_and_reproducible_bit_for_bit(fl, local_run, tmp_path):
+    first, out = local_run
+    assert first.complete and first.chunks_flown == 3
+    assert sorted(p.name for p in (out / "runs.parquet").iterdir()) == [
+        "chunk-00000.parquet", "chunk-00001.parquet", "chunk-00002.parquet"]
+    assert first.columns["run"].tolist() == list(range(2 * CHUNK + 1))
+    again = C.run_campaign(fl, spec(), tmp_path)
+    assert_same_columns(first.columns, again.columns)
+    other = C.run_campaign(fl, spec(seed=8, runs=CHUNK), tmp_path / "other")
+    assert not np.array_equal(other.columns["min_h0"], first.columns["min_h0"][:CHUNK])
+
+
+def test_an_interrupted_campaign_resumes_without_losing_a_run(fl, local_run, tmp_path):
+    first, _ = local_run
+    part = C.run_campaign(fl, spec(), tmp_path, stop_after=1)
+    assert not part.complete and part.chunks_flown == 1 and len(part.columns["run"]) == CHUNK
+    with pytest.raises(C.CampaignError, match="--resume"):
+        C.run_campaign(fl, spec(), tmp_path)
+    with pytest.raises(C.CampaignError, match="another campaign.*seed"):
+        C.run_campaign(fl, spec(seed=99), tmp_path, resume=True)
+    # A chunk that was being written when the process died leaves only a .tmp file: ignored.
+    (tmp_path / "runs.parquet" / "chunk-00001.parquet.tmp").write_bytes(b"partial")
+    rest = C.run_campaign(fl, spec(), tmp_path, resume=True)
+    assert rest.complete and rest.chunks_resumed == 1 and rest.chunks_flown == 2
+    assert_same_columns(first.columns, rest.columns)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["runs"] == 2 * CHUNK + 1 and manifest["flight"] == fl.fingerprint()
+
+
+def test_npz_store_holds_the_same_columns_as_parquet(fl, local_run, tmp_path):
+    first, _ = local_run
+    store = C.RunStore(tmp_path, fmt="npz")
+    sub = {k: v[:CHUNK] for k, v in first.columns.items()}
+    store.write(0, sub)
+    assert store.done() == {0} and (tmp_path / "runs.npz" / "chunk-00000.npz").exists()
+    assert_same_columns(sub, store.read())
+    assert C.RunStore(tmp_path).fmt == "npz"  # an existing folder keeps its format
+    with pytest.raises(C.CampaignError, match="unknown run store format"):
+        C.RunStore(tmp_path, fmt="csv")
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    first, _ = local_run
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        res = C.run_campaign(fl, spec(), tmp_path, executor="dask", client=client)
+        assert res.complete and res.chunks_flown == 3 and res.executor == "dask"
+        assert len(set(client.run(os.getpid).values())) == 2  # two worker processes
+    assert_same_columns(first.columns, res.columns)
+
+
+def test_unknown_executor_is_rejected(fl, tmp_path):
+    with pytest.raises(C.CampaignError, match="--executor"):
+        C.run_campaign(fl, spec(runs=1), tmp_path, executor="spark")
