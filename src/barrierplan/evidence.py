@@ -175,7 +175,8 @@ def _progress_bar(stream=None):
 def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str = "local",
              scheduler: str | None = None, client=None, resume: bool = False,
              duration: float | None = None, chunk: int = 16, seed: int | None = None,
-             falsify_budget: int | None = None, progress=None, stop_after: int | None = None,
+             falsify_budget: int | None = None, falsify_horizon: float | None = None,
+             progress=None, stop_after: int | None = None,
              time_limit: float | None = None, planned=None, replay: bool = True) -> CampaignOutcome:
     """Plan once, fly ``runs`` flights, falsify, and write ``out/campaign.json`` and the figure.
 
@@ -199,6 +200,9 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     falsify_budget : int, optional
         Flights for the CMA-ES search (with ``wind`` worst-case / both); 0 disables it.
         Default: 16.
+    falsify_horizon : float, optional
+        Seconds of flight each falsification candidate flies (default: min(duration, 60 s));
+        the worst case is then replayed over the whole duration.
     time_limit : float, optional
         Stop launching chunks after this many seconds (an honest partial campaign that
         ``resume`` continues; the exit code says it is incomplete).
@@ -287,7 +291,11 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     fams = ("worst-case", "both")
     budget = 16 if falsify_budget is None else int(falsify_budget)
     if wind in fams and budget > 0 and not limit_stop:
-        summary["falsification"] = _falsify(sc, flight, planned, budget, seed, out, replay)
+        horizon = min(flight.duration, 60.0) if falsify_horizon is None else float(falsify_horizon)
+        if not (horizon > 0 and math.isfinite(horizon)):
+            raise ScenarioError(f"--falsify-horizon must be a positive number of seconds, got {horizon}")
+        summary["falsification"] = _falsify(sc, flight, planned, budget, seed, out, replay,
+                                            min(horizon, flight.duration))
         f = summary["falsification"]
         checks["falsification_worst_case_safe"] = {
             "ok": f["min_h0"] >= -(f["integration_error"]["error_bound"] + H0_TOLERANCE)
@@ -436,7 +444,7 @@ def _checks(s: dict, flight) -> dict:
     }
 
 
-def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool) -> dict:
+def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool, horizon: float) -> dict:
     from barrierplan.simulation import campaign as camp
     from barrierplan.simulation.falsify import falsify
 
@@ -446,15 +454,17 @@ def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool) -> dict
     except ImportError:
         method = "random"
     popsize = 8 if budget >= 16 else max(2, budget // 2)
-    res = falsify(flight, budget=budget, popsize=popsize, seed=seed, method=method)
+    search = replace(flight, duration=horizon)
+    res = falsify(search, budget=budget, popsize=popsize, seed=seed, method=method)
     d = res.to_dict()
+    d["horizon_s"] = horizon
     leg = flight.initial_leg()
     from barrierplan.barriers.reference import reference
 
     x0 = np.zeros(12)
     x0[:3] = np.asarray(reference(leg, 0.0))
     spec = camp.RunSpec(index=-1, family="falsify", x0=tuple(x0), wind=res.wind)
-    d["integration_error"] = integration_error(flight, spec, res.t_min_h0, min_h0_dt=res.min_h0)
+    d["integration_error"] = integration_error(search, spec, res.t_min_h0, min_h0_dt=res.min_h0)
     if replay:
         sc_w = replace(with_wind(sc, res.wind.profiles()), duration=float(flight.duration),
                        name=f"{sc.name}-worst-case")

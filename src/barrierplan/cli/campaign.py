@@ -36,6 +36,8 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, metavar="N", help="campaign seed (default: the scenario's)")
     p.add_argument("--falsify", type=int, metavar="FLIGHTS",
                    help="flights for the CMA-ES falsification (worst-case/both; default 16; 0: off)")
+    p.add_argument("--falsify-horizon", type=float, metavar="S",
+                   help="seconds each falsification candidate flies (default: min(duration, 60))")
     p.add_argument("--time-limit", type=float, metavar="S",
                    help="stop launching chunks after S seconds (partial, resumable; exit 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -64,7 +66,7 @@ def _handle(args) -> int:
     res = evidence.campaign(
         sc, runs=args.runs, out=out, wind=args.wind, executor=args.executor,
         scheduler=args.scheduler, resume=args.resume, duration=args.duration, chunk=args.chunk,
-        seed=args.seed, falsify_budget=args.falsify, progress=bar, time_limit=args.time_limit,
+        seed=args.seed, falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon, progress=bar, time_limit=args.time_limit,
     )
     s = res.summary
     t = s.get("timing", {})
