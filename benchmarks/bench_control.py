@@ -111,8 +111,9 @@ def bench_rotorpy(n_steps):
 
 
 def bench_filter(n):
-    import daqp
     from ctypes import c_int
+
+    import daqp
 
     rng = np.random.default_rng(0)
     U = rng.normal(size=(n, 4)) * 2 + np.array([49.0, 0, 0, 0])

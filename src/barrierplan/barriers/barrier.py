@@ -65,8 +65,8 @@ class LieDerivatives:
 def lie_derivatives(h: Callable, system, t, x, theta, p) -> LieDerivatives:
     r"""Return h and :math:`\partial_t h, L_f h, L_{g_u} h, L_{g_d} h` at (t, x) by forward-mode autodiff.
 
-    One linearisation of h at (t, x), evaluated on the 2 + m + q tangents
-    (1, 0), (0, f), (0, g_u e_k), (0, g_d e_k).
+    Forward mode on the 2 + m + q tangents (1, 0), (0, f), (0, g_u e_k), (0, g_d e_k),
+    batched with ``jax.vmap``.
 
     Parameters
     ----------
@@ -101,11 +101,11 @@ def lie_derivatives(h: Callable, system, t, x, theta, p) -> LieDerivatives:
     gu = system.input_matrix(x, p)
     gd = system.disturbance_matrix(x, p)
     m, q = gu.shape[1], gd.shape[1]
-    val, lin = jax.linearize(lambda s, y: h(s, y, theta), t, x)
     dts = jnp.zeros(2 + m + q).at[0].set(1.0)
     dxs = jnp.concatenate([jnp.zeros((1, x.shape[0])), f[None, :], gu.T, gd.T], axis=0)
-    out = jax.vmap(lin)(dts, dxs)
-    return LieDerivatives(h=val, dh_dt=out[0], lf=out[1], lgu=out[2 : 2 + m], lgd=out[2 + m :])
+    # vmap of jvp (not jax.linearize): XLA fuses it into fewer, cheaper kernels
+    vals, out = jax.vmap(lambda a, v: jax.jvp(lambda s, y: h(s, y, theta), (t, x), (a, v)))(dts, dxs)
+    return LieDerivatives(h=vals[0], dh_dt=out[0], lf=out[1], lgu=out[2 : 2 + m], lgd=out[2 + m :])
 
 
 def drift_derivative(h: Callable, system) -> Callable:

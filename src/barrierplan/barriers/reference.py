@@ -89,6 +89,34 @@ class Leg:
         return self.t_start + self.duration
 
 
+@pytree_dataclass
+class LocalReference:
+    r"""The second-order Taylor polynomial of a leg's centre about ``t0``.
+
+    :math:`r_0(t_0) + \dot r_0(t_0)(t - t_0) + \tfrac12 \ddot r_0(t_0)(t - t_0)^2`: its value and
+    first two time derivatives at ``t0`` are exactly those of the leg, which is all that h1
+    (eq. 14, with ṙ0) and its Lie derivative (with r̈0) need at the current time. The
+    simulator hands this to the barrier at each control update: the piecewise (clipped)
+    phase is differentiated once per step instead of inside every autodiff pass.
+    """
+
+    t0: object
+    r0: object
+    v0: object
+    a0: object
+
+    @classmethod
+    def of(cls, leg: Leg, t) -> LocalReference:
+        """Expand ``leg`` about time t."""
+        r0, v0, a0 = reference_derivatives(leg, t)
+        return cls(t0=jnp.asarray(t, jnp.float64), r0=r0, v0=v0, a0=a0)
+
+    def position(self, t):
+        """Return the polynomial at t, m, shape (3,)."""
+        dt = t - self.t0
+        return self.r0 + dt * (self.v0 + (0.5 * dt) * self.a0)
+
+
 def phase(leg: Leg, t):
     r"""Return :math:`t_p(t) \in [0, 1]`, the septic smoothstep of the clipped normalised time."""
     T = jnp.maximum(leg.duration, 1e-12)
@@ -98,13 +126,15 @@ def phase(leg: Leg, t):
     return s4 * (35.0 + s * (-84.0 + s * (70.0 - 20.0 * s)))
 
 
-def reference(leg: Leg, t):
-    r"""Return the barrier centre :math:`r_0(t)`, m, shape (3,) (C³ in t)."""
+def reference(leg: Leg | LocalReference, t):
+    r"""Return the barrier centre :math:`r_0(t)`, m, shape (3,) (C³ in t); also for a :class:`LocalReference`."""
+    if isinstance(leg, LocalReference):
+        return leg.position(t)
     tp = phase(leg, t)
     return jnp.asarray(leg.r_from) * (1.0 - tp) + tp * jnp.asarray(leg.r_to)
 
 
-def reference_derivatives(leg: Leg, t):
+def reference_derivatives(leg: Leg | LocalReference, t):
     r"""Return :math:`(r_0, \dot r_0, \ddot r_0)` at t by forward-mode autodiff, each shape (3,)."""
     t = jnp.asarray(t, dtype=jnp.float64)
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from barrierplan._jax import jax, jnp
 from barrierplan.barriers.quadrotor import BarrierParams, barrier_constraint, h0_value
-from barrierplan.barriers.reference import Leg, leg_duration, reference
+from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
 from barrierplan.controllers.geometric import TrackerGains, track
 from barrierplan.controllers.safety_filter import (
     DEFAULT_LAMBDA_F,
@@ -136,16 +136,22 @@ def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
 
 def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier):
     carry, leg, mode = supervisor.step(carry, t, x)
-    u_nom = track(t, x, leg, gains, quad)
-    a, c, lie = barrier_constraint(t, x, barrier, leg, quad, wind.bound)
+    # The clipped phase is differentiated once; tracker and barrier use its exact local
+    # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
+    local = LocalReference.of(leg, t)
+    u_nom = track(t, x, local, gains, quad)
+    # Keep XLA from fusing the tracker's and the barrier's shared subexpressions into each
+    # other's kernels (measured: without this the step is ~2x slower).
+    xb, local_b, u_nom = jax.lax.optimization_barrier((x, local, u_nom))
+    a, c, lie = barrier_constraint(t, xb, barrier, local_b, quad, wind.bound)
     if use_barrier:
         res = filter_input(u_nom, a, c, lambda_f=lambda_f, bounds=bounds)
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
-    r0 = reference(leg, t)
-    h0 = h0_value(x[0:3], x[6:9], r0, barrier)
+    r0 = local.r0
+    h0 = h0_value(xb[0:3], xb[6:9], r0, barrier)
     record = dict(
         t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
         h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lie.lgd),

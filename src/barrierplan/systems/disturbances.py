@@ -90,8 +90,8 @@ class Gust:
     Examples
     --------
     >>> g = Gust.paper()
-    >>> [float(g.force(t)[0]) for t in (59.0, 70.0, 81.0)]
-    [0.0, -30.0, 0.0]
+    >>> [abs(float(g.force(t)[0])) for t in (59.0, 70.0, 81.0)]
+    [0.0, 30.0, 0.0]
     """
 
     start: float

@@ -1,0 +1,40 @@
+"""The integration error of the barrier guarantee under the worst-case wind, as a function of dt.
+
+The guarantee h0 >= 0 holds in continuous time; the sampled loop holds u and the adversary's
+d for one step, so h0 can dip below zero by an amount that shrinks with dt. This measures it.
+"""
+
+import numpy as np
+import pytest
+
+from barrierplan.barriers.quadrotor import BarrierParams
+from barrierplan.controllers.geometric import TrackerGains
+from barrierplan.simulation.simulate import ScheduleSupervisor, simulate
+from barrierplan.systems.disturbances import WindModel, WorstCase
+from barrierplan.systems.quadrotor import QuadrotorParams, make_state
+
+Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
+
+
+def min_h0_under_worst_case(dt, duration=12.0):
+    """Return min h0 of a leg flown against the worst-case 30 N adversary, logging every step."""
+    sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (6, 2, 6)], max_speed=1.0, max_acceleration=0.5)
+    wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
+    x0 = make_state((0.8, -0.5, 5.3), velocity=(0.5, 0.3, 0.0))
+    tr = simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration, dt=dt, log_every=1)
+    return float(tr.h0.min()), float(np.mean(tr.filter_status == 1))
+
+
+@pytest.mark.slow
+def test_worst_case_error_shrinks_with_dt(capsys):
+    rows = [(dt, *min_h0_under_worst_case(dt)) for dt in (4e-3, 2e-3, 1e-3, 5e-4)]
+    with capsys.disabled():
+        print("\n  dt [ms]   min h0        filter active")
+        for dt, m, act in rows:
+            print(f"  {dt * 1e3:6.1f}   {m: .3e}   {act:.2f}")
+    mins = [m for _, m, _ in rows]
+    # small, and shrinking with dt (first order: the input is held for one step)
+    assert all(m > -0.05 for m in mins)
+    errs = [max(0.0, -m) for m in mins]
+    assert errs[-1] <= errs[0]
+    assert mins[2] > -1e-3  # dt = 1 ms: within the 1e-3 the flight check allows
