@@ -615,7 +615,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     eps = sc.barrier.epsilon
     checks["min_h0_nonnegative"] = {"ok": metrics["min_h0"] >= -1e-3, "detail": f"min h0 = {metrics['min_h0']:.4g}"}
     checks["deviation_within_epsilon"] = {"ok": metrics["max_deviation_m"] <= eps * (1 + 1e-3),
-                                          "detail": f"max |r - r0| = {metrics['max_deviation_m']:.3f} m, epsilon = {eps}"}
+                                          "detail": f"max |r - r0| = {metrics['max_deviation_m']:.4g} m, epsilon = {eps}"}
     checks["no_obstacle_samples"] = {"ok": metrics["obstacle_samples"] == 0,
                                      "detail": f"{metrics['obstacle_samples']} samples inside obstacles"}
     checks["targets_visited"] = {"ok": all(v >= 1 for v in metrics["target_visits"].values()),

@@ -47,8 +47,8 @@ def _handle(args) -> int:
     print("REALIZABLE")
     print(
         f"{s['abstract_states']} abstract states, {s['abstract_transitions']} transitions; flew "
-        f"{s['simulated_time_s']:.0f} s: min h0 {s['min_h0']:.4f}, max |r - r0| "
-        f"{s['max_deviation_m']:.3f} m, obstacle samples {s['obstacle_samples']}, visits "
+        f"{s['simulated_time_s']:.0f} s: min h0 {s['min_h0']:.4g}, max |r - r0| "
+        f"{s['max_deviation_m']:.4g} m, obstacle samples {s['obstacle_samples']}, visits "
         f"{s['target_visits']}, mission on observed labels: {s['spec_holds_on_trace']} -> {out}"
     )
     failed = [k for k, c in s.get("checks", {}).items() if not c["ok"]]
