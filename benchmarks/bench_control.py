@@ -57,12 +57,15 @@ def _median_time(fn, repeats=3):
     return float(np.median(times))
 
 
-def compile_only():
-    """Child process: time the first call (compile from the warm persistent cache + 1 s run)."""
+def compile_only(duration):
+    """Child process: time the first call minus a second one (= compile with the warm persistent cache)."""
     x0, sup, wind = _scenario()
     t0 = time.perf_counter()
-    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=1.0)
-    print(f"{time.perf_counter() - t0:.3f}")
+    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
+    print(f"{first - (time.perf_counter() - t0):.3f}")
 
 
 def bench_closed_loop(duration):
@@ -157,23 +160,23 @@ def bench_filter(n):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter runs (CI smoke)")
-    ap.add_argument("--compile-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--compile-only", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
-    if args.compile_only:
-        compile_only()
+    if args.compile_only is not None:
+        compile_only(args.compile_only)
         return 0
     duration = 30.0 if args.quick else 300.0
     print(f"jax {jax.__version__}, devices {jax.devices()}, persistent cache {os.environ['BARRIERPLAN_JAX_CACHE']}")
     compile_cold, run, us_step, us_nominal = bench_closed_loop(duration)
-    warm = subprocess.run([sys.executable, __file__, "--compile-only"], capture_output=True, text=True,
-                          env=os.environ.copy())
+    warm = subprocess.run([sys.executable, __file__, "--compile-only", str(duration)],
+                          capture_output=True, text=True, env=os.environ.copy())
     compile_warm = float(warm.stdout.strip().splitlines()[-1]) if warm.returncode == 0 else float("nan")
-    print(f"compile (cold cache): {compile_cold:.2f} s; first call with the warm persistent cache "
-          f"(new process, 1 s flight): {compile_warm:.2f} s")
+    print(f"compile (cold cache): {compile_cold:.2f} s; with the warm persistent cache "
+          f"(new process): {compile_warm:.2f} s")
     print(f"closed loop with barrier: {duration:.0f} s at 1 kHz in {run:.3f} s wall = {us_step:.2f} us/step "
           f"(target <= 5 us, 300 s in <= 1.5 s)")
     print(f"closed loop, nominal tracker only: {us_nominal:.2f} us/step")
-    n_runs = 64 if args.quick else 256
+    n_runs = 32 if args.quick else 64
     rate = bench_batch(n_runs, 2.0 if args.quick else 5.0)
     print(f"batched ({n_runs} runs, vmap): {rate / 1e6:.2f} M closed-loop steps/s (target >= 1 M/s)")
     rp = bench_rotorpy(300 if args.quick else 2000)

@@ -150,14 +150,17 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+    # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
+    # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
+    res, lgd = jax.lax.optimization_barrier((res, lie.lgd))
     r0 = local.r0
     h0 = h0_value(xb[0:3], xb[6:9], r0, barrier)
     record = dict(
         t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
-        h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lie.lgd),
+        h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lgd),
         abstract_state=mode, filter_status=res.status, slack=res.slack,
     )
-    return carry, res.u, lie.lgd, record
+    return carry, res.u, lgd, record
 
 
 def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, dt, t0):
@@ -190,8 +193,36 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, dt, 
     return records
 
 
-_run_jit = jax.jit(_run, static_argnums=0)
-_run_batch_jit = {}
+_COMPILED: dict = {}
+
+
+def _leaf_key(tree):
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    return treedef, tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)
+
+
+def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bounds):
+    """Return the jitted loop with the vehicle, barrier, gains, λ_f and bounds baked in as constants.
+
+    Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
+    step is about 2x cheaper than with traced parameters. One compilation per distinct
+    parameter set (and per configuration, pytree structure and shapes); the persistent cache
+    keeps them between processes.
+    """
+    key = (cfg, batched, batch_supervisor,
+           _leaf_key((quad, barrier, gains, float(lambda_f), bounds)))
+    fn = _COMPILED.get(key)
+    if fn is None:
+        lam = float(lambda_f)
+
+        def run(x0, supervisor, wind, dt, t0):
+            return _run(cfg, x0, supervisor, wind, quad, barrier, gains, lam, bounds, dt, t0)
+
+        if batched:
+            run = jax.vmap(run, in_axes=(0, 0 if batch_supervisor else None, 0, None, None))
+        fn = jax.jit(run)
+        _COMPILED[key] = fn
+    return fn
 
 
 def _config(duration, dt, control_every, log_every, use_barrier, t0):
@@ -222,6 +253,12 @@ def _check_inputs(x0, quad, barrier, gains, wind, bounds):
         raise ScenarioError(f"simulate: input_bounds must be an InputBounds, got {type(bounds).__name__}")
     if not np.isfinite(np.asarray(x0)).all():
         raise ScenarioError("simulate: x0 must be finite")
+
+
+def _check_lambda(lambda_f):
+    if isinstance(lambda_f, bool) or not (isinstance(lambda_f, int | float | np.floating)
+                                          and math.isfinite(lambda_f) and lambda_f > 0):
+        raise ScenarioError(f"simulate: lambda_f must be a finite number > 0, got {lambda_f!r}")
 
 
 def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier: BarrierParams,
@@ -267,9 +304,10 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
     """
     _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
-    records = _run_jit(cfg, jnp.asarray(x0, jnp.float64), supervisor, wind, quad, barrier, gains,
-                       jnp.asarray(lambda_f, jnp.float64), input_bounds, jnp.asarray(dt, jnp.float64),
-                       jnp.asarray(t0, jnp.float64))
+    _check_lambda(lambda_f)
+    fn = _compiled(cfg, False, False, quad, barrier, gains, lambda_f, input_bounds)
+    records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind, jnp.asarray(dt, jnp.float64),
+                 jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 
@@ -288,14 +326,10 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
     if x0.ndim != 2 or x0.shape[1] != 12:
         raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
-    key = (cfg, batch_supervisor)
-    fn = _run_batch_jit.get(key)
-    if fn is None:
-        axes = (0, 0 if batch_supervisor else None, 0, None, None, None, None, None, None, None)
-        fn = jax.jit(jax.vmap(lambda *a: _run(cfg, *a), in_axes=axes))
-        _run_batch_jit[key] = fn
-    records = fn(x0, supervisor, wind, quad, barrier, gains, jnp.asarray(lambda_f, jnp.float64),
-                 input_bounds, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+    _check_inputs(x0[0], quad, barrier, gains, wind, input_bounds)
+    _check_lambda(lambda_f)
+    fn = _compiled(cfg, True, batch_supervisor, quad, barrier, gains, lambda_f, input_bounds)
+    records = fn(x0, supervisor, wind, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 
