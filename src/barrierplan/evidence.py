@@ -114,28 +114,40 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
 
 
 def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = None) -> dict:
-    r"""Re-fly a run with dt/2 up to shortly after its min h0; the first-order error bound.
+    r"""Re-fly a run up to shortly after its min h0 to separate numerical error from real dips.
 
-    Halving dt (and the control period with it, on the same sampling grid) changes min h0 by
-    about half the error of the dt flight (first-order sample-and-hold of u and of the
-    worst-case wind), so :math:`2\,|h(\Delta t) - h(\Delta t/2)|` bounds the error at dt.
+    Two refinements on the same sampling grid:
+
+    * dt/2 with the same control period: only the RK4 integration is refined. For a
+      convergent integrator the change bounds the integration error at dt by
+      :math:`2\,|h(\Delta t) - h(\Delta t/2)|` (first-order Richardson, conservative for RK4).
+    * dt/2 with the control period halved as well: the controller is a sampled-data (zero-order
+      hold) implementation of the continuous-time QP, and the worst-case adversary switches at
+      the control rate. A dip that shrinks here but not above is the sampled-data gap of the
+      controller, not a numerical error: a finding about the controller, never excused.
+
     ``min_h0_dt`` reuses the campaign's value at dt (the same flight; saves a compilation).
     """
     from barrierplan.simulation.campaign import fly_chunk
 
     horizon = min(float(flight.duration), float(t_min) + 5.0)
-    values = []
-    for k in (1, 2):
-        if k == 1 and min_h0_dt is not None:
-            values.append(float(min_h0_dt))
-            continue
-        f = replace(flight, duration=horizon, dt=flight.dt / k, control_every=flight.control_every * k,
-                    log_every=flight.log_every * k)
-        values.append(float(fly_chunk(f, [run_spec])["min_h0"][0]))
-    bound = 2.0 * abs(values[0] - values[1])
-    return {"run": int(run_spec.index), "horizon_s": horizon,
-            "min_h0_dt": values[0], "min_h0_dt_half": values[1], "dt_s": flight.dt,
-            "error_bound": bound, "richardson_limit": 2.0 * values[1] - values[0]}
+
+    def fly(dt_div, ctrl_div):
+        f = replace(flight, duration=horizon, dt=flight.dt / dt_div,
+                    control_every=max(1, flight.control_every * dt_div // ctrl_div),
+                    log_every=flight.log_every * dt_div)
+        return float(fly_chunk(f, [run_spec])["min_h0"][0])
+
+    h_dt = float(min_h0_dt) if min_h0_dt is not None else fly(1, 1)
+    h_half = fly(2, 1)
+    h_fast = fly(2, 2)
+    bound = 2.0 * abs(h_dt - h_half)
+    return {"run": int(run_spec.index), "horizon_s": horizon, "dt_s": flight.dt,
+            "control_period_s": flight.dt * flight.control_every,
+            "min_h0_dt": h_dt, "min_h0_dt_half": h_half, "error_bound": bound,
+            "richardson_limit": 2.0 * h_half - h_dt,
+            "min_h0_control_period_half": h_fast,
+            "sampled_data_effect": h_fast - h_half}
 
 
 # ----------------------------------------------------------------------------- the campaign
@@ -297,8 +309,11 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         summary["falsification"] = _falsify(sc, flight, planned, budget, seed, out, replay,
                                             min(horizon, flight.duration))
         f = summary["falsification"]
+        fe = f["integration_error"]
+        f_tol = fe["error_bound"] if (fe["error_bound"] <= 0.01 * float(flight.barrier.epsilon) ** 2
+                                      and fe["min_h0_dt_half"] >= fe["min_h0_dt"] - 1e-12) else 0.0
         checks["falsification_worst_case_safe"] = {
-            "ok": f["min_h0"] >= -(f["integration_error"]["error_bound"] + H0_TOLERANCE)
+            "ok": f["min_h0"] >= -(f_tol + H0_TOLERANCE)
             and f.get("replay", {}).get("obstacle_samples", 0) == 0,
             "detail": f"worst min h0 found {f['min_h0']:.4g} after {f['evaluations']} flights ({f['method']})",
         }
@@ -310,16 +325,20 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     fly_s = result.fly_s
     steps = n * flight.steps_per_run
     flown_runs = sum(r for _, r in result.finished_at)
+    overall = flown_runs / result.wall_s if flown_runs > 0 and result.wall_s > 0 else None
+    rate_runs = result.steady_runs_per_s or overall
     summary["timing"] = {
         "plan_s": plan_s, "wall_s": time.perf_counter() - t_wall, "campaign_wall_s": result.wall_s,
         "chunk_compute_s": fly_s, "chunks_flown_now": result.chunks_flown,
         "chunks_resumed": result.chunks_resumed,
-        # Including the first chunk's compilation, and steady state (after the first chunk).
-        "flights_per_s_with_compile": flown_runs / result.wall_s
-        if flown_runs > 0 and result.wall_s > 0 else None,
-        "flights_per_s": result.steady_runs_per_s,
-        "closed_loop_steps_per_s": result.steady_runs_per_s * flight.steps_per_run
-        if result.steady_runs_per_s else None,
+        # Over the campaign's wall time (compilation included), and in steady state (each
+        # process's later chunks; None when no process flew two chunks).
+        "flights_per_s_with_compile": overall,
+        "closed_loop_steps_per_s_with_compile": overall * flight.steps_per_run if overall else None,
+        "flights_per_s_steady": result.steady_runs_per_s,
+        "flights_per_s": rate_runs,
+        "closed_loop_steps_per_s": rate_runs * flight.steps_per_run if rate_runs else None,
+        "rate_basis": "steady state" if result.steady_runs_per_s else "including compilation",
         "steps_per_run": flight.steps_per_run, "steps_total": steps,
         "cpu_count": os.cpu_count(),
     }
@@ -409,6 +428,9 @@ def _statistics(cols: dict, flight, planned, index, spec) -> dict:
             "note": "statuses of the logged filter calls (one every log_every integration steps)",
         },
         "nonfinite_runs": int(np.sum(~np.asarray(cols["all_finite"], bool))),
+        "diverged_runs": int(np.sum(~(np.asarray(cols["max_deviation"]) <= 10 * flight.barrier.epsilon))),
+        "diverged_runs_list": [int(r) for r in
+                               cols["run"][~(np.asarray(cols["max_deviation"]) <= 10 * flight.barrier.epsilon)][:20]],
         "controller_faults": int(np.asarray(cols["faults"]).sum()),
         "max_disturbance_n": float(np.max(cols["max_disturbance"])),
         "max_drawn_peak_n": float(np.max(cols["wind_peak"])),
@@ -419,16 +441,30 @@ def _statistics(cols: dict, flight, planned, index, spec) -> dict:
 
 def _checks(s: dict, flight) -> dict:
     ie = s["integration_error"]
-    tol = ie["error_bound"] + H0_TOLERANCE
+    eps2 = float(flight.barrier.epsilon) ** 2
+    # The error bound excuses a dip below 0 only when it is a credible numerical error: small
+    # (at most 1 % of h0's range eps^2) and the dip not deeper at dt/2 than at dt.
+    credible = (ie["error_bound"] <= 0.01 * eps2
+                and ie["min_h0_dt_half"] >= ie["min_h0_dt"] - 1e-12)
+    tol = (ie["error_bound"] if credible else 0.0) + H0_TOLERANCE
     m = s["mission"]
+    eps = float(flight.barrier.epsilon)
     return {
+        "deviation_within_epsilon": {
+            "ok": s["max_deviation_m"] <= eps * (1 + 1e-3),
+            "detail": (f"max |r - r0| = {s['max_deviation_m']:.4g} m, epsilon = {eps:g}; "
+                       f"{s['diverged_runs']} runs diverged (|r - r0| > 10 epsilon)")},
         "no_obstacle_hits": {"ok": s["obstacle_hits"]["samples"] == 0,
                              "detail": f"{s['obstacle_hits']['runs']} runs, {s['obstacle_hits']['samples']} samples inside obstacles"},
         "min_h0_nonnegative": {
             "ok": s["min_h0"]["value"] >= -tol,
             "detail": (f"min h0 {s['min_h0']['value']:.3g} (run {s['min_h0']['run']}, "
                        f"{s['min_h0']['family']}, t = {s['min_h0']['t_s']:.2f} s); integration error "
-                       f"bound {ie['error_bound']:.2g} (min h0 at dt/2: {ie['min_h0_dt_half']:.3g})")},
+                       f"bound {ie['error_bound']:.2g} (min h0 at dt/2: {ie['min_h0_dt_half']:.3g})"
+                       + ("" if credible else "; not a credible numerical error, not excused")
+                       + (f"; with the control period halved min h0 is {ie['min_h0_control_period_half']:.3g} "
+                          "(a dip that shrinks there is the sampled-data gap of the controller)"
+                          if s["min_h0"]["value"] < -tol else ""))},
         "no_nan": {"ok": s["nonfinite_runs"] == 0, "detail": f"{s['nonfinite_runs']} runs with non-finite values"},
         "qp_status_accounted": {"ok": s["qp"]["accounted"],
                                 "detail": f"{s['qp']['status_counts']}, other {s['qp']['status_other']}"},

@@ -746,25 +746,32 @@ class CampaignRun:
     executor: str
     complete: bool
     finished_at: tuple = ()
+    chunk_times: tuple = ()
 
     @property
     def steady_runs_per_s(self) -> float | None:
-        """Runs per second between the first and the last chunk finished in this call.
+        """Steady-state runs per second of the whole executor, without compilation.
 
-        Excludes the first chunk (which pays the compilation); None with fewer than 2 chunks.
+        Each process compiles the batch on its first chunk; the rate is the median over the
+        other chunks of (runs / seconds in the chunk), times the number of processes that
+        flew chunks. None when no process flew a second chunk.
         """
-        if len(self.finished_at) < 2:
+        seen: set = set()
+        rates = []
+        for pid, runs, seconds in self.chunk_times:
+            if pid in seen and seconds > 0:
+                rates.append(runs / seconds)
+            seen.add(pid)
+        if not rates:
             return None
-        (t_first, _), (t_last, _) = self.finished_at[0], self.finished_at[-1]
-        runs = sum(n for _, n in self.finished_at[1:])
-        return runs / (t_last - t_first) if t_last > t_first else None
+        return float(np.median(rates)) * len(seen)
 
 
-def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float]:
+def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float, int]:
     t0 = time.perf_counter()
     runs = draw_runs(spec, flight, spec.chunk_runs(k))
     cols = fly_chunk(flight, runs, pad_to=spec.chunk)
-    return k, cols, time.perf_counter() - t0
+    return k, cols, time.perf_counter() - t0, os.getpid()
 
 
 def _manifest(flight: Flight, spec: CampaignSpec) -> dict:
@@ -775,7 +782,8 @@ def _manifest(flight: Flight, spec: CampaignSpec) -> dict:
 def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                  executor: str = "local", scheduler: str | None = None, client=None,
                  resume: bool = False, progress: Callable[[int, int], None] | None = None,
-                 stop_after: int | None = None, fmt: str | None = None) -> CampaignRun:
+                 stop_after: int | None = None, fmt: str | None = None,
+                 connect_timeout: float = 30.0) -> CampaignRun:
     """Fly the campaign's chunks and stream each finished chunk to ``out``.
 
     Parameters
@@ -795,6 +803,10 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     progress : callable(done_runs, total_runs), optional
     stop_after : int, optional
         Stop after this many chunks were flown in this call (simulates an interruption).
+    fmt : {"parquet", "npz"}, optional
+        The store's format (default: the folder's, else parquet when pyarrow is installed).
+    connect_timeout : float
+        Seconds to wait for the Dask scheduler at ``scheduler``.
 
     Returns
     -------
@@ -833,15 +845,17 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     flown = 0
     fly_s = 0.0
     stamps: list = []
+    times: list = []
     host = flight.host()
     match executor:
         case "local":
             for k in todo:
                 if stop_after is not None and flown >= stop_after:
                     break
-                _, cols, dt = _chunk_task(host, spec, k)
+                _, cols, dt, pid = _chunk_task(host, spec, k)
                 store.write(k, cols)
                 stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
+                times.append((pid, len(spec.chunk_runs(k)), dt))
                 flown += 1
                 fly_s += dt
                 finished += len(spec.chunk_runs(k))
@@ -857,7 +871,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
             if client is None:
                 if scheduler:
                     try:
-                        client = Client(scheduler, timeout=30)
+                        client = Client(scheduler, timeout=connect_timeout)
                     except (OSError, TimeoutError) as exc:
                         raise CampaignError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
                     own = client
@@ -871,9 +885,10 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                 futures = [client.submit(_chunk_task, fl, spec, k, key=f"chunk-{manifest['flight']}-{k}",
                                          pure=False) for k in todo]
                 for fut in as_completed(futures):
-                    k, cols, dt = fut.result()
+                    k, cols, dt, pid = fut.result()
                     store.write(k, cols)
                     stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
+                    times.append((pid, len(spec.chunk_runs(k)), dt))
                     flown += 1
                     fly_s += dt
                     finished += len(spec.chunk_runs(k))
@@ -895,7 +910,8 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
     return CampaignRun(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
                        wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
-                       complete=complete, finished_at=tuple(stamps))
+                       complete=complete, finished_at=tuple(stamps),
+                       chunk_times=tuple(times))
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
