@@ -191,8 +191,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     ),
     "vehicle": dict(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81),
     # Gains chosen so that the nominal tracker alone is adequate in calm air but a 30 N gust
-    # pushes it out of the ε-tube (the paper's Fig. 6 situation).
-    "tracker": dict(kx=4.0, kv=4.0, kR=0.3, kOmega=0.05),
+    # pushes it ~3 m off, out of the 2 m ε-tube (the paper's Fig. 6 situation).
+    "tracker": dict(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
     # λ_f = 1 weighs a 1 N thrust change like a 1 N m torque change; thrust/torque limits are
     # infinite by default, as in the paper (its barrier conditions assume unbounded input).
     "filter": dict(lambda_f=1.0, thrust_min=0.0, thrust_max=math.inf, torque_max=math.inf),
@@ -431,8 +431,11 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     )
     if not 0.0 < barrier.beta < 1.0:
         raise ScenarioError(f"barrier.beta must be in (0, 1) (eq. 13), got {barrier.beta}")
-    if not barrier.a1 < 1.0:
-        raise ScenarioError(f"barrier.a1 must be < 1 (eq. 13), got {barrier.a1}")
+    # The paper asks a1 < 1; with a1 < -1 the arctan term can outweigh the margin and
+    # h0 >= 0 no longer implies ||r - r0|| <= epsilon (a property test found one), so -1 <= a1.
+    if not -1.0 <= barrier.a1 < 1.0:
+        raise ScenarioError(f"barrier.a1 must be in [-1, 1) (eq. 13: a1 < 1, and a1 >= -1 so that h0 >= 0 "
+                            f"implies ||r - r0|| <= epsilon), got {barrier.a1}")
 
     v = _section(raw, "vehicle", _DEFAULTS["vehicle"])
     vehicle = VehicleSpec(
