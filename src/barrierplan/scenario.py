@@ -196,7 +196,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     # λ_f = 1 weighs a 1 N thrust change like a 1 N m torque change; thrust/torque limits are
     # infinite by default, as in the paper (its barrier conditions assume unbounded input).
     "filter": dict(lambda_f=1.0, thrust_min=0.0, thrust_max=math.inf, torque_max=math.inf),
-    "reference": dict(max_speed=2.5, max_acceleration=1.0, dwell=1.0),
+    "reference": dict(max_speed=4.0, max_acceleration=2.0, dwell=1.0),
     "planner": dict(
         samples=60, max_samples=600, connection_radius=14.0, clearance=0.25, max_rounds=12,
         time_budget=60.0,
