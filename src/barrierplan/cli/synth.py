@@ -32,6 +32,9 @@ def register(sub) -> None:
     p.add_argument("--policy-out", metavar="P.json", help="write the policy as JSON here")
     p.add_argument("--verify", action="store_true", help="model-check the closed loop independently before answering")
     p.add_argument("--batch", metavar="FILE", help="JSON lines {\"system\": ..., \"formula\": ...}; '-' reads stdin")
+    p.add_argument("--check-policy", metavar="P.json",
+                   help="do not synthesize: model-check this policy's closed loop on SYSTEM.json against "
+                   "--formula (first line VERIFIED, exit 0, or REJECTED with the counterexample, exit 1)")
     p.set_defaults(handler=_handle)
 
 
@@ -53,6 +56,9 @@ def _handle(args) -> int:
     if args.system is None or args.formula is None:
         raise Error("usage: barrierplan synth SYSTEM.json --formula F (or --batch FILE)")
     from barrierplan.discrete import TransitionSystem, synthesize, verify
+
+    if args.check_policy:
+        return _check_policy(args)
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -80,6 +86,34 @@ def _handle(args) -> int:
             except OSError as exc:
                 raise Error(f"cannot write {args.policy_out!r}: {exc.strerror}") from None
     return 0 if result.realizable else 1
+
+
+def _check_policy(args) -> int:
+    """Model-check a given policy (e.g. a run's policy.json on its abstraction.json)."""
+    from barrierplan.discrete import Policy, TransitionSystem, verify
+
+    if args.policy_out or args.verify:
+        raise Error("--check-policy checks a given policy; drop --policy-out/--verify")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        system = TransitionSystem.from_json(_read(args.system))
+    try:
+        data = json.loads(_read(args.check_policy))
+    except json.JSONDecodeError as exc:
+        raise TransitionSystemError(f"{args.check_policy}: malformed JSON: {exc.msg} at line {exc.lineno}") from None
+    policy = Policy.from_dict(data, system)
+    check = verify(system, args.formula, policy)
+    if check.ok:
+        print("VERIFIED")
+        print(f"every fair run of the closed loop from every initial state satisfies the mission "
+              f"({check.closed_loop_nodes} product nodes)")
+        return 0
+    print("REJECTED")
+    print(check.reason)
+    if check.loop:
+        show = lambda steps: " ".join(f"{st.state}/{st.memory}" for st in steps)  # noqa: E731
+        print(f"counterexample: {show(check.prefix)} ({show(check.loop)})^w")
+    return 1
 
 
 def _batch_line(line: str) -> dict:

@@ -1,0 +1,92 @@
+"""The paper's mission end to end (Section IV), and the example missions, re-checked from outside.
+
+Each flight is checked by the shared checker (h0 recomputed by eq. 13 from the raw arrays,
+obstacles, target entries, the gust) and its policy by `barrierplan synth --check-policy`
+on the written abstraction: neither shares code with the run that produced them.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECKER = ROOT.parent / "shared" / "checks" / "check_flight.py"
+EXAMPLES = ROOT / "examples"
+
+pytestmark = pytest.mark.slow
+
+
+def _cli(*args, timeout=1200):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "barrierplan", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=ROOT)
+
+
+def _checker(folder, *flags):
+    if not CHECKER.exists():
+        pytest.skip("shared/checks/check_flight.py is not beside the checkout")
+    r = subprocess.run([sys.executable, str(CHECKER), str(folder), *flags], capture_output=True, text=True)
+    return r.returncode, r.stdout
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    r = _cli("run", "--out", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.splitlines()[0] == "REALIZABLE"
+    return out
+
+
+def test_paper_mission_passes_the_shared_checker(paper_run):
+    code, out = _checker(paper_run, "--mission", "--require-gust")
+    assert code == 0, out
+
+
+def test_paper_policy_passes_the_independent_check(paper_run):
+    s = json.loads((paper_run / "summary.json").read_text())
+    r = _cli("synth", paper_run / "abstraction.json", "--formula", s["specification"],
+             "--check-policy", paper_run / "policy.json")
+    assert r.returncode == 0 and r.stdout.startswith("VERIFIED"), r.stdout + r.stderr
+
+
+def test_paper_summary_claims_match_the_trace(paper_run):
+    s = json.loads((paper_run / "summary.json").read_text())
+    tr = np.load(paper_run / "trace.npz")
+    assert s["realizable"] is True and s["spec_holds_on_trace"] is True
+    assert s["simulated_time_s"] == pytest.approx(300.0, abs=0.05)
+    assert s["min_h0"] == pytest.approx(float(tr["h0"].min()))
+    assert s["min_h1"] == pytest.approx(float(tr["h1"].min()))
+    assert all(v >= 2 for v in s["target_visits"].values()), s["target_visits"]
+    assert s["obstacle_samples"] == 0
+    assert s["abstract_states"] == len(json.loads((paper_run / "abstraction.json").read_text())["states"])
+    assert set(np.unique(tr["abstract_state"])) <= set(range(s["abstract_states"]))
+    # The paper's motivation: the nominal tracker alone leaves the epsilon-tube in the gust.
+    assert s["no_barrier"]["max_deviation_m"] > s["epsilon"] > s["max_deviation_m"]
+    for stage in ("plan_and_synthesize", "simulate", "verify_policy"):
+        assert s["timings_s"][stage] > 0
+
+
+def test_report_shows_figures_and_checks(paper_run):
+    html = (paper_run / "report.html").read_text()
+    for needle in ("figures/trajectory.png", "figures/barriers.png", "figures/inputs.png",
+                   "policy_model_checked", "G !obstacle &amp; GF t1"):
+        assert needle in html
+
+
+@pytest.mark.parametrize("name", ["sequencing", "response"])
+def test_example_missions_run_without_code_changes(name, tmp_path):
+    r = _cli("run", EXAMPLES / f"{name}.toml", "--out", tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["spec_holds_on_trace"] is True and s["obstacle_samples"] == 0
+    code, out = _checker(tmp_path)
+    assert code == 0, out
+    r = _cli("synth", tmp_path / "abstraction.json", "--formula", s["specification"],
+             "--check-policy", tmp_path / "policy.json")
+    assert r.returncode == 0, r.stdout + r.stderr
