@@ -478,13 +478,32 @@ def hybrid_supervisor(sc: Scenario, planned: PlanOutcome):
 # ----------------------------------------------------------------------------- trace checks
 
 
-def _decision_points(abstract_state: np.ndarray) -> np.ndarray:
-    """Sample indices where the abstract state changes (plus 0): the policy's decision points."""
+def _decision_points(abstract_state, t, durations, dt: float) -> np.ndarray:
+    """Sample indices of the policy's decision points (Theorem 1's t_k).
+
+    A decision happens on entering a state: where the logged abstract state changes, and also
+    where it stays the same because the policy chose the self-loop ξ_jj →(μ_j) ξ_jj — that
+    re-entry is invisible in the mode, so it is found from the state's duration (the
+    controller enters again at the first control tick at or after entry + T).
+    """
     s = np.asarray(abstract_state)
-    return np.concatenate([[0], np.nonzero(np.diff(s) != 0)[0] + 1]) if len(s) else np.zeros(0, int)
+    t = np.asarray(t)
+    points = []
+    entry = None
+    for k in range(len(s)):
+        if k == 0 or s[k] != s[k - 1]:
+            points.append(k)
+            entry = t[k]
+            continue
+        T = float(durations[int(s[k])])
+        due = entry + T
+        if T > 0 and t[k] >= due - 1e-9:
+            points.append(k)
+            entry = math.ceil((due - 1e-9) / dt) * dt
+    return np.asarray(points, int)
 
 
-def replay_memory(policy: dict, states: list[str], abstract_state, letters) -> list[tuple[int, str]]:
+def replay_memory(policy: dict, states: list[str], abstract_state, letters, points) -> list[tuple[int, str]]:
     """Re-run the policy's memory on the observed label sets: (sample index, memory) per decision.
 
     The trace's abstract states say when decisions happened; the memory is recomputed from
@@ -494,7 +513,7 @@ def replay_memory(policy: dict, states: list[str], abstract_state, letters) -> l
     decide = {(m, s): (u, m2) for m, s, u, m2 in policy["decide"]}
     observe = {(m, frozenset(ls)): m2 for m, ls, m2 in policy["observe"]}
     m = policy["initial_memory"]
-    points = set(_decision_points(abstract_state).tolist())
+    points = set(np.asarray(points).tolist())
     out = []
     last = None
     for k, letter in enumerate(letters):
@@ -514,7 +533,7 @@ def replay_memory(policy: dict, states: list[str], abstract_state, letters) -> l
     return out
 
 
-def spec_on_trace(formula, letters, abstract_state, policy, states) -> dict:
+def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durations, dt) -> dict:
     """Check the mission on the labels observed along the flight (Section II-C).
 
     The finite trace is closed into a lasso at the policy's cycle: the last decision point whose
@@ -522,7 +541,8 @@ def spec_on_trace(formula, letters, abstract_state, policy, states) -> dict:
     the two. The verdict is the exact lasso semantics of LTL\\X, and the finite prefix must not
     already violate the mission (monitor).
     """
-    pts = replay_memory(policy, states, abstract_state, letters)
+    pts = replay_memory(policy, states, abstract_state, letters,
+                        _decision_points(abstract_state, t, durations, dt))
     key = [(int(abstract_state[k]), m) for k, m in pts]
     first: dict = {}
     cycle = None
@@ -607,7 +627,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
         spec = {"holds": False, "monitor": "n/a",
                 "detail": f"{faults} samples where the hybrid controller faulted"}
     else:
-        spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy, states)
+        spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy,
+                             states, t=np.asarray(trace.t), durations=ab.T, dt=sc.simulation.dt)
     summary["spec_holds_on_trace"] = bool(spec["holds"])
     summary["spec_on_trace"] = spec
     summary["controller_faults"] = faults
