@@ -25,7 +25,7 @@ def test_check_true_and_false(word, capsys):
     w = word([["obstacle"]], [["t1"], ["t2", "t3"]])
     assert main(["ltl", "check", "GF t1 & GF t3", "--word", w]) == 0
     assert capsys.readouterr().out == "true\n"
-    assert main(["ltl", "check", MISSION, "--word", w]) == 1
+    assert main(["ltl", "check", MISSION, "--word", w]) == 0  # "false" is an answer too
     assert capsys.readouterr().out == "false\n"
 
 
@@ -78,7 +78,7 @@ def test_batch_goes_on_after_bad_lines(tmp_path, capsys):
     assert out[3] == {"holds": False}
     assert "loop must be non-empty" in out[4]["error"]
     assert out[5] == {"holds": True}
-    assert code == 2  # some lines had errors; every line was answered
+    assert code == 0  # every line was answered (errors in place), as synth --batch
 
 
 def test_batch_from_stdin():

@@ -1,9 +1,10 @@
 r"""`barrierplan ltl`: check lasso words, translate and describe LTL\X formulas (CONTRACTS.md).
 
-- ``barrierplan ltl check FORMULA --word WORD.json`` prints ``true`` or ``false`` (exit 0 / 1);
+- ``barrierplan ltl check FORMULA --word WORD.json`` prints ``true`` or ``false`` (exit 0:
+  both are answers; exit 2 only on bad input);
 - ``barrierplan ltl check --batch FILE|-``: one ``{"formula", "prefix", "loop"}`` object per
-  input line, one ``{"holds": bool}`` or ``{"error": "..."}`` per output line (exit 0 when
-  every line was answered, 2 if some line had an error);
+  input line, one ``{"holds": bool}`` or ``{"error": "..."}`` per output line (exit 0 once
+  every line was answered, as ``synth --batch``; a bad line is answered with its error);
 - ``barrierplan ltl translate FORMULA [--deterministic] [--format hoa|dot|json]``;
 - ``barrierplan ltl info FORMULA``: class, propositions, automaton sizes (JSON).
 
@@ -81,7 +82,7 @@ def _check(args) -> int:
     prefix, loop = _load_word(args.word)
     holds = evaluate(f, prefix, loop)
     print("true" if holds else "false")
-    return 0 if holds else 1
+    return 0
 
 
 def _check_batch(path: str) -> int:
@@ -125,7 +126,9 @@ def _check_batch(path: str) -> int:
     finally:
         if close:
             stream.close()
-    return 2 if failures else 0
+    if failures:
+        print(f"barrierplan: {failures} batch line(s) had errors (answered in place)", file=sys.stderr)
+    return 0
 
 
 def _translate(args) -> int:
