@@ -134,16 +134,22 @@ def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
     return _rk4(x, u, d_of_t, t, dt, quad)
 
 
+def _materialize(t, tree):
+    # A conditional XLA cannot resolve at compile time (t is finite: _config checks dt and t0)
+    # ends every fusion: its operands are computed once into buffers. Without it XLA fuses the
+    # filter's arithmetic into each RK4 stage kernel and recomputes it per state component.
+    return jax.lax.cond(jnp.isfinite(t), lambda a: a,
+                        lambda a: jax.tree_util.tree_map(jnp.zeros_like, a), tree)
+
+
 def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier):
     carry, leg, mode = supervisor.step(carry, t, x)
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
-    local = LocalReference.of(leg, t)
-    u_nom = track(t, x, local, gains, quad)
-    # Keep XLA from fusing the tracker's and the barrier's shared subexpressions into each
-    # other's kernels (measured: without this the step is ~2x slower).
-    xb, local_b, u_nom = jax.lax.optimization_barrier((x, local, u_nom))
-    a, c, lie = barrier_constraint(t, xb, barrier, local_b, quad, wind.bound)
+    local = _materialize(t, LocalReference.of(leg, t))
+    u_nom = _materialize(t, track(t, x, local, gains, quad))
+    a, c, lie = barrier_constraint(t, x, barrier, local, quad, wind.bound)
+    a, c, lie = _materialize(t, (a, c, lie))
     if use_barrier:
         res = filter_input(u_nom, a, c, lambda_f=lambda_f, bounds=bounds)
     else:
@@ -152,9 +158,9 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
-    res, lgd = jax.lax.optimization_barrier((res, lie.lgd))
+    res, lgd = _materialize(t, (res, lie.lgd))
     r0 = local.r0
-    h0 = h0_value(xb[0:3], xb[6:9], r0, barrier)
+    h0 = h0_value(x[0:3], x[6:9], r0, barrier)
     record = dict(
         t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
         h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lgd),
