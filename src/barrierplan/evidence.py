@@ -88,10 +88,12 @@ def with_wind(sc: Scenario, profiles: list[dict]) -> Scenario:
 
 def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
     """Per run: the mission on its observed-label word (``holds``, ``monitor``, ``detail``)."""
-    from barrierplan.simulation.campaign import observed_word
+    from barrierplan.simulation.campaign import expanded_word
 
     out = []
     states = index["states"]
+    durations = np.asarray(planned.result.abstraction.T, float)
+    tick = flight.dt * flight.control_every
     for i in range(len(columns["run"])):
         n_ev, cap = int(columns["n_events"][i]), columns["ev_sample"].shape[1]
         if n_ev > cap:
@@ -102,9 +104,12 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
             out.append({"holds": False, "monitor": "n/a", "undecided": False,
                         "detail": f"{int(columns['faults'][i])} samples where the controller faulted"})
             continue
-        letters, modes, _ = observed_word(columns, i, flight.regions)
+        letters, modes = expanded_word(columns, i, flight.regions)
+        # Sample times exactly as the loop computes them (t = i dt with i the step count).
+        t = (np.arange(len(modes)) * flight.log_every).astype(float) * flight.dt
         try:
-            v = pipeline.spec_on_trace(planned.formula, letters, modes, planned.policy, states)
+            v = pipeline.spec_on_trace(planned.formula, letters, modes, planned.policy, states,
+                                       t=t, durations=durations, dt=tick)
         except ScenarioError as exc:
             v = {"holds": False, "monitor": "n/a", "detail": str(exc)}
         v["undecided"] = (not v["holds"]) and v.get("monitor") != "VIOLATED" and "cycle" in v["detail"] \
@@ -553,7 +558,9 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
     else:
         letters = pipeline.observed_labels(sc, np.asarray(trace.position))
         spec = pipeline.spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state),
-                                      planned.policy, index["states"])
+                                      planned.policy, index["states"], t=np.asarray(trace.t),
+                                      durations=planned.result.abstraction.T,
+                                      dt=sc.simulation.dt * sc.simulation.control_every)
     summary = dict(metrics)
     summary.update({
         "plant": "rotorpy", "rotorpy": info, "wall_s": wall,

@@ -71,6 +71,11 @@ def test_reductions_agree_with_the_full_traces(fl):
         assert samples.tolist() == change
         assert word == [letters[n] for n in change]
         assert modes.tolist() == [int(mode[n]) for n in change]
+        # Expanded back, it is the per-sample sequence; the sample times are i dt exactly.
+        full_letters, full_modes = C.expanded_word(cols, i, fl.regions)
+        assert full_letters == letters and full_modes.tolist() == mode.tolist()
+        t = (np.arange(len(pos)) * fl.log_every).astype(float) * fl.dt
+        assert np.array_equal(t, tr.t[i])
     # The draws really exercise the regions: some run visits t1 or the polytope t2.
     assert cols["region_samples"][:, 1:].sum() > 0
 

@@ -921,3 +921,21 @@ def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[fro
     bits = columns["ev_bits"][i][:m]
     return ([regions.labels_of_bits(int(b)) for b in bits], np.asarray(columns["ev_mode"][i][:m]),
             np.asarray(columns["ev_sample"][i][:m]))
+
+
+def expanded_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray]:
+    """Run ``i``'s label set and abstract state at every logged sample, rebuilt from its word.
+
+    The word holds every change of (label set, abstract state), so between two changes both
+    are constant: this is exactly the per-sample sequence the full trace would give.
+    """
+    word, modes, samples = observed_word(columns, i, regions)
+    n = int(columns["samples"][i])
+    bounds = list(samples) + [n]
+    letters: list[frozenset] = []
+    out_modes = np.empty(n, np.int32)
+    for j, letter in enumerate(word):
+        a, b = int(bounds[j]), int(bounds[j + 1])
+        letters.extend([letter] * (b - a))
+        out_modes[a:b] = modes[j]
+    return letters, out_modes
