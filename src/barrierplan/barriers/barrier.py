@@ -105,7 +105,21 @@ def lie_derivatives(h: Callable, system, t, x, theta, p) -> LieDerivatives:
     dxs = jnp.concatenate([jnp.zeros((1, x.shape[0])), f[None, :], gu.T, gd.T], axis=0)
     # vmap of jvp (not jax.linearize): XLA fuses it into fewer, cheaper kernels
     vals, out = jax.vmap(lambda a, v: jax.jvp(lambda s, y: h(s, y, theta), (t, x), (a, v)))(dts, dxs)
-    return LieDerivatives(h=vals[0], dh_dt=out[0], lf=out[1], lgu=out[2 : 2 + m], lgd=out[2 + m :])
+    # one array computed once: XLA would otherwise recompute the passes for each field's consumer
+    out = materialize(t, jnp.concatenate([vals[:1], out]))
+    return LieDerivatives(h=out[0], dh_dt=out[1], lf=out[2], lgu=out[3 : 3 + m], lgd=out[3 + m :])
+
+
+def materialize(t, tree):
+    """Return ``tree`` unchanged, computed once into buffers (a performance device for jitted loops).
+
+    XLA CPU fuses a producer into each of its consumers and recomputes it there (and
+    ``jax.lax.optimization_barrier`` does not prevent that). A ``lax.cond`` on a predicate
+    XLA cannot decide at compile time (``t`` finite) ends every fusion: its operands are
+    computed once. ``t`` must be finite (for non-finite ``t`` the result would be zeros).
+    """
+    return jax.lax.cond(jnp.isfinite(t), lambda a: a,
+                        lambda a: jax.tree_util.tree_map(jnp.zeros_like, a), tree)
 
 
 def drift_derivative(h: Callable, system) -> Callable:

@@ -21,7 +21,11 @@ import math
 import numpy as np
 
 from barrierplan._jax import jnp
-from barrierplan.barriers.barrier import LieDerivatives, lie_derivatives, second_order_barrier
+from barrierplan.barriers.barrier import (
+    LieDerivatives,
+    lie_derivatives,
+    second_order_barrier,
+)
 from barrierplan.barriers.reference import Leg, reference
 from barrierplan.errors import ScenarioError
 from barrierplan.systems._pytree import pytree_dataclass

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from barrierplan._jax import jax, jnp
+from barrierplan.barriers.barrier import materialize
 from barrierplan.barriers.quadrotor import BarrierParams, barrier_constraint, h0_value
 from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
 from barrierplan.controllers.geometric import TrackerGains, track
@@ -134,22 +135,14 @@ def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
     return _rk4(x, u, d_of_t, t, dt, quad)
 
 
-def _materialize(t, tree):
-    # A conditional XLA cannot resolve at compile time (t is finite: _config checks dt and t0)
-    # ends every fusion: its operands are computed once into buffers. Without it XLA fuses the
-    # filter's arithmetic into each RK4 stage kernel and recomputes it per state component.
-    return jax.lax.cond(jnp.isfinite(t), lambda a: a,
-                        lambda a: jax.tree_util.tree_map(jnp.zeros_like, a), tree)
-
-
 def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier):
     carry, leg, mode = supervisor.step(carry, t, x)
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
-    local = _materialize(t, LocalReference.of(leg, t))
-    u_nom = _materialize(t, track(t, x, local, gains, quad))
+    local = materialize(t, LocalReference.of(leg, t))
+    u_nom = materialize(t, track(t, x, local, gains, quad))
     a, c, lie = barrier_constraint(t, x, barrier, local, quad, wind.bound)
-    a, c, lie = _materialize(t, (a, c, lie))
+    a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
         res = filter_input(u_nom, a, c, lambda_f=lambda_f, bounds=bounds)
     else:
@@ -158,7 +151,7 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
-    res, lgd = _materialize(t, (res, lie.lgd))
+    res, lgd = materialize(t, (res, lie.lgd))
     r0 = local.r0
     h0 = h0_value(x[0:3], x[6:9], r0, barrier)
     record = dict(
