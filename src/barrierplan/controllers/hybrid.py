@@ -30,7 +30,6 @@ from barrierplan._jax import jax, jnp
 from barrierplan.barriers.reference import Leg
 from barrierplan.errors import TransitionSystemError
 
-
 _MARGIN = 1e-9
 
 
