@@ -253,27 +253,10 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
                             f"({planned.result.diagnosis})")
     flight, index = flight_for(sc, planned, duration=duration)
 
-    limit_stop = None
-    if time_limit is not None:
-        deadline = time.perf_counter() + time_limit
-        shown = progress
-
-        def progress(done, total, _show=shown):  # noqa: F811 - wraps the bar with the deadline
-            if _show:
-                _show(done, total)
-            if time.perf_counter() > deadline:
-                raise _TimeLimit()
-
-    try:
-        result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,
-                                   client=client, resume=resume, progress=progress,
-                                   stop_after=stop_after)
-    except _TimeLimit:
-        limit_stop = True
-        store = camp.RunStore(out)
-        result = camp.CampaignRun(columns=store.read(), chunks_flown=-1, chunks_resumed=-1,
-                                  wall_s=time.perf_counter() - t0, fly_s=float("nan"),
-                                  executor=executor, complete=False)
+    result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,
+                               client=client, resume=resume, progress=progress,
+                               stop_after=stop_after, time_limit=time_limit)
+    limit_stop = time_limit is not None and not result.complete
     cols = result.columns
     n = len(cols.get("run", []))
     summary: dict = {
@@ -307,7 +290,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         checks = _checks(summary, flight)
     fams = ("worst-case", "both")
     budget = 16 if falsify_budget is None else int(falsify_budget)
-    if wind in fams and budget > 0 and not limit_stop:
+    if wind in fams and budget > 0:
         horizon = min(flight.duration, 60.0) if falsify_horizon is None else float(falsify_horizon)
         if not (horizon > 0 and math.isfinite(horizon)):
             raise ScenarioError(f"--falsify-horizon must be a positive number of seconds, got {horizon}")
@@ -369,10 +352,6 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         summary["figure"] = str(out / "figures" / "campaign.png")
     pipeline.write_json(out / "campaign.json", _finite(summary))
     return CampaignOutcome(exit_code=0 if ok else 2, summary=summary, out=out, messages=tuple(messages))
-
-
-class _TimeLimit(Exception):
-    pass
 
 
 def _finite(o):

@@ -94,6 +94,8 @@ def test_chunks_are_streamed_and_reproducible_bit_for_bit(fl, local_run, tmp_pat
 
 def test_an_interrupted_campaign_resumes_without_losing_a_run(fl, local_run, tmp_path):
     first, _ = local_run
+    none = C.run_campaign(fl, spec(), tmp_path, time_limit=1e-9)  # out of time at once
+    assert none.chunks_flown == 0 and not none.complete and none.columns == {}
     part = C.run_campaign(fl, spec(), tmp_path, stop_after=1)
     assert not part.complete and part.chunks_flown == 1 and len(part.columns["run"]) == CHUNK
     with pytest.raises(C.CampaignError, match="--resume"):

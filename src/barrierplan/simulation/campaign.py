@@ -783,7 +783,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                  executor: str = "local", scheduler: str | None = None, client=None,
                  resume: bool = False, progress: Callable[[int, int], None] | None = None,
                  stop_after: int | None = None, fmt: str | None = None,
-                 connect_timeout: float = 30.0) -> CampaignRun:
+                 connect_timeout: float = 30.0, time_limit: float | None = None) -> CampaignRun:
     """Fly the campaign's chunks and stream each finished chunk to ``out``.
 
     Parameters
@@ -807,6 +807,9 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
         The store's format (default: the folder's, else parquet when pyarrow is installed).
     connect_timeout : float
         Seconds to wait for the Dask scheduler at ``scheduler``.
+    time_limit : float, optional
+        Launch no new chunk after this many seconds (local), or cancel the chunks not yet
+        finished (Dask): an honest partial campaign that ``resume`` continues.
 
     Returns
     -------
@@ -852,6 +855,8 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
             for k in todo:
                 if stop_after is not None and flown >= stop_after:
                     break
+                if time_limit is not None and time.perf_counter() - t_start > time_limit:
+                    break
                 _, cols, dt, pid = _chunk_task(host, spec, k)
                 store.write(k, cols)
                 stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
@@ -894,7 +899,8 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                     finished += len(spec.chunk_runs(k))
                     if progress:
                         progress(finished, total)
-                    if stop_after is not None and flown >= stop_after:
+                    late = time_limit is not None and time.perf_counter() - t_start > time_limit
+                    if late or (stop_after is not None and flown >= stop_after):
                         for f in futures:
                             f.cancel()
                         break
