@@ -16,6 +16,8 @@ $(STAMP): pyproject.toml requirements.lock
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -r requirements.lock
 	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . || $(BIN)/python -m pip install -q --no-deps -e .
+	# gr1py generates its parser tables on first import; do it once here, not inside a test.
+	$(BIN)/python -W ignore -c "import gr1py.form.gr1c" >/dev/null 2>&1 || true
 	touch $(STAMP)
 
 demo: setup
