@@ -194,6 +194,46 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, dt, 
 
 _COMPILED: dict = {}
 
+#: Runs per vmapped chunk in :func:`simulate_batch`. XLA CPU runs the loop over a batch of 8
+#: about 5x faster per run than over 64 (measured: ~0.27 vs ~0.05 M closed-loop steps/s on
+#: 2 loaded cores), so the batch is flown 8 runs at a time, chunk after chunk (``lax.map``).
+BATCH_CHUNK = 8
+
+
+def _chunked_vmap(run, batch_supervisor):
+    """Return ``run`` vmapped over the leading axis, evaluated :data:`BATCH_CHUNK` runs at a time.
+
+    The batch is padded to a multiple of the chunk by repeating its last run (the padding is
+    cut off the result), so one compilation serves every batch size in a range.
+    """
+    in_axes = (0, 0 if batch_supervisor else None, 0, None, None)
+    vrun = jax.vmap(run, in_axes=in_axes)
+
+    def batched(x0, supervisor, wind, dt, t0):
+        n = x0.shape[0]
+        if n <= BATCH_CHUNK:
+            return vrun(x0, supervisor, wind, dt, t0)
+        chunks = -(-n // BATCH_CHUNK)
+        pad = chunks * BATCH_CHUNK - n
+
+        def split(a):
+            a = jnp.asarray(a)
+            if pad:
+                a = jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)], axis=0)
+            return a.reshape((chunks, BATCH_CHUNK) + a.shape[1:])
+
+        lanes = (x0, supervisor if batch_supervisor else None, wind)
+        lanes = jax.tree_util.tree_map(split, lanes)
+
+        def chunk(args):
+            x, sup, w = args
+            return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0)
+
+        out = jax.lax.map(chunk, lanes)
+        return jax.tree_util.tree_map(lambda a: a.reshape((chunks * BATCH_CHUNK,) + a.shape[2:])[:n], out)
+
+    return batched
+
 
 def _leaf_key(tree):
     leaves, treedef = jax.tree_util.tree_flatten(tree)
@@ -218,7 +258,7 @@ def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bo
             return _run(cfg, x0, supervisor, wind, quad, barrier, gains, lam, bounds, dt, t0)
 
         if batched:
-            run = jax.vmap(run, in_axes=(0, 0 if batch_supervisor else None, 0, None, None))
+            run = _chunked_vmap(run, batch_supervisor)
         fn = jax.jit(run)
         _COMPILED[key] = fn
     return fn
