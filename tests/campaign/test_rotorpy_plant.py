@@ -29,6 +29,7 @@ def test_parameters_map_table_one():
     assert p["c_Dx"] == p["k_d"] == 0.0  # drag off: eq. (12) has none
 
 
+@pytest.mark.slow
 def test_rotorpy_flight_follows_our_model_closely():
     pytest.importorskip("rotorpy")
     fl = flight(duration=1.0)
