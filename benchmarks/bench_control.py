@@ -48,12 +48,19 @@ def _scenario():
     return make_state(WAYPOINTS[0]), sup, wind
 
 
+#: CPU seconds of this process per run, from the last :func:`_median_time` (the machine is
+#: shared: wall time includes waiting for a core, CPU time does not).
+LAST_CPU = [float("nan")]
+
+
 def _median_time(fn, repeats=3):
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    LAST_CPU[0] = float(np.median(cpu))
     return float(np.median(times))
 
 
@@ -74,11 +81,12 @@ def bench_closed_loop(duration):
     simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
     first = time.perf_counter() - t0
     run = _median_time(lambda: simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration))
+    cpu = LAST_CPU[0]
     simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration, use_barrier=False)
     run_nom = _median_time(lambda: simulate(x0, sup, wind, quad=Q, barrier=B, gains=G,
                                             duration=duration, use_barrier=False))
     steps = duration / 1e-3
-    return first - run, run, run / steps * 1e6, run_nom / steps * 1e6
+    return first - run, run, run / steps * 1e6, run_nom / steps * 1e6, cpu / steps * 1e6
 
 
 def bench_batch(n_runs, duration):
@@ -89,7 +97,33 @@ def bench_batch(n_runs, duration):
     simulate_batch(x0s, sup, w, quad=Q, barrier=B, gains=G, duration=duration)
     run = _median_time(lambda: simulate_batch(x0s, sup, w, quad=Q, barrier=B, gains=G,
                                               duration=duration), repeats=2)
-    return n_runs * duration / 1e-3 / run
+    steps = n_runs * duration / 1e-3
+    return steps / run, steps / LAST_CPU[0]
+
+
+def batch_child(n_runs, duration, out):
+    """Child process of the two-process batch measurement: write (wall, steps) of one batch."""
+    rate, _ = bench_batch(n_runs, duration)
+    with open(out, "w") as fh:
+        fh.write(f"{rate}")
+
+
+def bench_batch_processes(n_runs, duration, n_proc=2):
+    """Steps per second of the machine: ``n_proc`` processes (one per core) each flying a batch at once."""
+    outs = [tempfile.mktemp(prefix="bench_batch_") for _ in range(n_proc)]
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, __file__, "--batch-child", str(n_runs), str(duration), o],
+                              env=os.environ.copy()) for o in outs]
+    for p in procs:
+        p.wait()
+    rates = []
+    for o in outs:
+        try:
+            with open(o) as fh:
+                rates.append(float(fh.read()))
+        except (OSError, ValueError):
+            rates.append(float("nan"))
+    return sum(rates), time.perf_counter() - t0
 
 
 def bench_rotorpy(n_steps):
@@ -161,24 +195,32 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter runs (CI smoke)")
     ap.add_argument("--compile-only", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--batch-child", nargs=3, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.batch_child is not None:
+        batch_child(int(args.batch_child[0]), float(args.batch_child[1]), args.batch_child[2])
+        return 0
     if args.compile_only is not None:
         compile_only(args.compile_only)
         return 0
     duration = 30.0 if args.quick else 300.0
     print(f"jax {jax.__version__}, devices {jax.devices()}, persistent cache {os.environ['BARRIERPLAN_JAX_CACHE']}")
-    compile_cold, run, us_step, us_nominal = bench_closed_loop(duration)
+    compile_cold, run, us_step, us_nominal, us_cpu = bench_closed_loop(duration)
     warm = subprocess.run([sys.executable, __file__, "--compile-only", str(duration)],
                           capture_output=True, text=True, env=os.environ.copy())
     compile_warm = float(warm.stdout.strip().splitlines()[-1]) if warm.returncode == 0 else float("nan")
     print(f"compile (cold cache): {compile_cold:.2f} s; with the warm persistent cache "
           f"(new process): {compile_warm:.2f} s")
     print(f"closed loop with barrier: {duration:.0f} s at 1 kHz in {run:.3f} s wall = {us_step:.2f} us/step "
-          f"(target <= 5 us, 300 s in <= 1.5 s)")
+          f"(target <= 5 us, 300 s in <= 1.5 s); CPU time {us_cpu:.2f} us/step")
     print(f"closed loop, nominal tracker only: {us_nominal:.2f} us/step")
     n_runs = 32 if args.quick else 64
-    rate = bench_batch(n_runs, 2.0 if args.quick else 5.0)
-    print(f"batched ({n_runs} runs, vmap): {rate / 1e6:.2f} M closed-loop steps/s (target >= 1 M/s)")
+    rate, rate_cpu = bench_batch(n_runs, 2.0 if args.quick else 5.0)
+    print(f"batched ({n_runs} runs, vmap in chunks of 8, one process): {rate / 1e6:.3f} M closed-loop "
+          f"steps/s wall, {rate_cpu / 1e6:.3f} M per CPU-second (target >= 1 M/s on 2 cores)")
+    rate2, wall2 = bench_batch_processes(n_runs, 2.0 if args.quick else 5.0)
+    print(f"batched, 2 processes (one per core) at once: {rate2 / 1e6:.3f} M closed-loop steps/s "
+          f"(sum of their rates; {wall2:.0f} s with compilation)")
     rp = bench_rotorpy(300 if args.quick else 2000)
     if rp is not None:
         print(f"RotorPy 3.0.0 Multirotor + SE3Control at 1 kHz: {rp:.1f} us/step")
