@@ -628,7 +628,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                 "detail": f"{faults} samples where the hybrid controller faulted"}
     else:
         spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy,
-                             states, t=np.asarray(trace.t), durations=ab.T, dt=sc.simulation.dt)
+                             states, t=np.asarray(trace.t), durations=ab.T,
+                             dt=sc.simulation.dt * sc.simulation.control_every)
     summary["spec_holds_on_trace"] = bool(spec["holds"])
     summary["spec_on_trace"] = spec
     summary["controller_faults"] = faults

@@ -24,6 +24,10 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, metavar="N", help="planner seed (default: the scenario's)")
     p.add_argument("--no-barrier", action="store_true",
                    help="fly the nominal tracker alone (the comparison the paper motivates)")
+    p.add_argument("--plant", choices=("jax", "rotorpy"), default="jax",
+                   help="jax: barrierplan's jitted 12-D model (default); rotorpy: the same controller "
+                   "flown on RotorPy's Multirotor, an independent simulator (needs `pip install "
+                   "rotorpy`; about 5 ms per step, so a 300 s flight takes ~25 min)")
     p.set_defaults(handler=_handle)
 
 
@@ -35,8 +39,10 @@ def _handle(args) -> int:
     if args.seed is not None and args.seed < 0:
         print("barrierplan: error: --seed must be >= 0", file=sys.stderr)
         return 2
-    outcome = pipeline.run(sc, duration=args.duration, seed=args.seed, use_barrier=not args.no_barrier)
     out = Path(args.out or f"out/{sc.name}")
+    if args.plant == "rotorpy":
+        return _run_rotorpy(sc, args, out)
+    outcome = pipeline.run(sc, duration=args.duration, seed=args.seed, use_barrier=not args.no_barrier)
     pipeline.write_outputs(out, sc, outcome)
     s = outcome.summary
     if not s["realizable"]:
@@ -55,4 +61,48 @@ def _handle(args) -> int:
     if failed:
         for k in failed:
             print(f"barrierplan: check failed: {k}: {s['checks'][k]['detail']}", file=sys.stderr)
+    return outcome.exit_code
+
+
+def _run_rotorpy(sc, args, out: Path) -> int:
+    """Plan and synthesize as usual, then fly the hybrid controller on RotorPy."""
+    from dataclasses import replace
+
+    from barrierplan import evidence, pipeline
+    from barrierplan.errors import ScenarioError
+
+    if args.no_barrier:
+        raise ScenarioError("--no-barrier is not available with --plant rotorpy")
+    if args.seed is not None:
+        sc = replace(sc, seed=args.seed)
+    if args.duration is not None:
+        if not args.duration > 0:
+            raise ScenarioError(f"--duration must be a positive number of seconds, got {args.duration}")
+        sc = replace(sc, duration=float(args.duration))
+    planned = pipeline.plan(sc)
+    ab = planned.result.abstraction
+    if not planned.result.realizable:
+        outcome = pipeline.Outcome(exit_code=1, summary={
+            "command": "run", "plant": "rotorpy", "realizable": False,
+            "specification": sc.specification, "diagnosis": planned.result.diagnosis,
+            "abstract_states": int(ab.n_states), "abstract_transitions": int(ab.n_transitions),
+            "waypoints": ab.waypoints.tolist()}, abstraction=planned.system)
+        pipeline.write_outputs(out, sc, outcome)
+        print("UNREALIZABLE")
+        print(planned.result.diagnosis)
+        return 1
+    res = evidence.run_on_rotorpy(sc, planned)
+    summary = {"command": "run", "realizable": True, "specification": sc.specification,
+               "waypoints": ab.waypoints.tolist(), "abstract_states": int(ab.n_states),
+               "abstract_transitions": int(ab.n_transitions), **res["summary"]}
+    outcome = pipeline.Outcome(exit_code=0 if summary["safe"] and summary["spec_holds_on_trace"] else 2,
+                               summary=summary, trace=res["trace"], abstraction=planned.system,
+                               policy=planned.policy, waypoints=ab.waypoints)
+    pipeline.write_outputs(out, sc, outcome)
+    print("REALIZABLE")
+    print(f"RotorPy flight of {summary['simulated_time_s']:.0f} s: min h0 {summary['min_h0']:.4g}, max |r - r0| "
+          f"{summary['max_deviation_m']:.4g} m, obstacle samples {summary['obstacle_samples']}, visits "
+          f"{summary['target_visits']}, mission on observed labels: {summary['spec_holds_on_trace']} -> {out}")
+    if outcome.exit_code:
+        print("barrierplan: check failed on RotorPy: see summary.json (safe, spec_on_trace)", file=sys.stderr)
     return outcome.exit_code
