@@ -70,6 +70,7 @@ class ScheduleSupervisor(AbstractSupervisor):
 
     Examples
     --------
+    >>> from barrierplan.barriers.reference import reference
     >>> sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (10, 0, 5)], max_speed=2.0,
     ...                                         max_acceleration=1.0)
     >>> _, leg, mode = sup.step(sup.init(), 1e6, jnp.zeros(12))
