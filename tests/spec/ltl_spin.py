@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import re
-import resource
 import shutil
 import subprocess
 import time
@@ -78,29 +77,24 @@ def to_spin(f) -> str:
             raise TypeError(f"not a formula: {f!r}")
 
 
-def _cpu_limit(seconds: int):
-    def apply():
-        resource.setrlimit(resource.RLIMIT_CPU, (seconds, seconds + 1))
-
-    return apply
-
-
 def run_spin(formula_text: str, timeout: float = 10.0) -> tuple[str | None, float]:
     """Run ``spin -f`` with a CPU-time limit; return (never claim or None if over, seconds).
 
-    The limit is on CPU time (``RLIMIT_CPU``), not wall-clock time, so that a busy machine
-    does not turn a formula SPIN can do into a skipped one; a generous wall-clock limit
-    backs it up.
+    The limit is on CPU time (``ulimit -t``, i.e. RLIMIT_CPU), not wall-clock time, so that a
+    busy machine does not turn a formula SPIN can do into a skipped one; a generous wall-clock
+    limit backs it up. The limit is set by a shell that then execs SPIN, not by a
+    ``preexec_fn``: once JAX's threads run in the test process, a Python-level fork hook in
+    the child is unsafe (and pytest turns its complaint into an error).
     """
     t0 = time.perf_counter()
+    seconds = max(1, math.ceil(timeout))
     try:
         out = subprocess.run(
-            [SPIN, "-f", formula_text],
+            ["/bin/sh", "-c", f'ulimit -t {seconds} && exec "$0" -f "$1"', SPIN, formula_text],
             capture_output=True,
             text=True,
             timeout=10 * timeout + 10,
             check=False,
-            preexec_fn=_cpu_limit(max(1, math.ceil(timeout))),
         )
     except subprocess.TimeoutExpired:
         return None, time.perf_counter() - t0
