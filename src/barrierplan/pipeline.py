@@ -659,5 +659,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     timings["checks"] = time.perf_counter() - t0
     summary["timings_s"] = timings
     ok = all(c["ok"] for c in checks.values())
-    return Outcome(exit_code=0 if ok else 2, summary=summary, trace=trace, nominal_trace=nominal,
+    # --no-barrier is the comparison the paper motivates: its failed checks are the answer
+    # (reported in summary.json and on stderr), not an error of the run.
+    return Outcome(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,
                    abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints)

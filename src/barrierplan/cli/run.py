@@ -58,9 +58,9 @@ def _handle(args) -> int:
         f"{s['target_visits']}, mission on observed labels: {s['spec_holds_on_trace']} -> {out}"
     )
     failed = [k for k, c in s.get("checks", {}).items() if not c["ok"]]
-    if failed:
-        for k in failed:
-            print(f"barrierplan: check failed: {k}: {s['checks'][k]['detail']}", file=sys.stderr)
+    word = "expected without the barrier" if args.no_barrier else "check failed"
+    for k in failed:
+        print(f"barrierplan: {word}: {k}: {s['checks'][k]['detail']}", file=sys.stderr)
     return outcome.exit_code
 
 
