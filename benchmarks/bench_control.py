@@ -101,8 +101,16 @@ def bench_batch(n_runs, duration):
     return steps / run, steps / LAST_CPU[0]
 
 
-def batch_child(n_runs, duration, out):
-    """Child process of the two-process batch measurement: write (wall, steps) of one batch."""
+def _pin(cpu):
+    """Pin this process to one core (Linux): XLA's thunk runtime otherwise wakes a second thread
+    and migrates between the cores (measured: 13 us/step unpinned vs 8.5 pinned)."""
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {cpu % (os.cpu_count() or 1)})
+
+
+def batch_child(n_runs, duration, out, cpu):
+    """Child process of the two-process batch measurement: write the steps/s of one batch."""
+    _pin(cpu)
     rate, _ = bench_batch(n_runs, duration)
     with open(out, "w") as fh:
         fh.write(f"{rate}")
@@ -111,9 +119,11 @@ def batch_child(n_runs, duration, out):
 def bench_batch_processes(n_runs, duration, n_proc=2):
     """Steps per second of the machine: ``n_proc`` processes (one per core) each flying a batch at once."""
     outs = [tempfile.mktemp(prefix="bench_batch_") for _ in range(n_proc)]
+    if hasattr(os, "sched_setaffinity"):  # let the children pick their own core
+        os.sched_setaffinity(0, set(range(os.cpu_count() or 1)))
     t0 = time.perf_counter()
-    procs = [subprocess.Popen([sys.executable, __file__, "--batch-child", str(n_runs), str(duration), o],
-                              env=os.environ.copy()) for o in outs]
+    procs = [subprocess.Popen([sys.executable, __file__, "--batch-child", str(n_runs), str(duration), o,
+                               str(i)], env=os.environ.copy()) for i, o in enumerate(outs)]
     for p in procs:
         p.wait()
     rates = []
@@ -195,14 +205,17 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter runs (CI smoke)")
     ap.add_argument("--compile-only", type=float, default=None, help=argparse.SUPPRESS)
-    ap.add_argument("--batch-child", nargs=3, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--batch-child", nargs=4, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.batch_child is not None:
-        batch_child(int(args.batch_child[0]), float(args.batch_child[1]), args.batch_child[2])
+        batch_child(int(args.batch_child[0]), float(args.batch_child[1]), args.batch_child[2],
+                    int(args.batch_child[3]))
         return 0
     if args.compile_only is not None:
+        _pin(0)
         compile_only(args.compile_only)
         return 0
+    _pin(0)  # "one closed-loop step on one core"
     duration = 30.0 if args.quick else 300.0
     print(f"jax {jax.__version__}, devices {jax.devices()}, persistent cache {os.environ['BARRIERPLAN_JAX_CACHE']}")
     compile_cold, run, us_step, us_nominal, us_cpu = bench_closed_loop(duration)
@@ -219,6 +232,7 @@ def main():
     print(f"batched ({n_runs} runs, vmap in chunks of 8, one process): {rate / 1e6:.3f} M closed-loop "
           f"steps/s wall, {rate_cpu / 1e6:.3f} M per CPU-second (target >= 1 M/s on 2 cores)")
     rate2, wall2 = bench_batch_processes(n_runs, 2.0 if args.quick else 5.0)
+    _pin(0)
     print(f"batched, 2 processes (one per core) at once: {rate2 / 1e6:.3f} M closed-loop steps/s "
           f"(sum of their rates; {wall2:.0f} s with compilation)")
     rp = bench_rotorpy(300 if args.quick else 2000)
