@@ -24,6 +24,7 @@ if __name__ == "__main__" and "BARRIERPLAN_JAX_CACHE" not in os.environ:
     os.environ["BARRIERPLAN_JAX_CACHE"] = tempfile.mkdtemp(prefix="bench_control_cache_")
 
 import numpy as np  # noqa: E402
+from rotorpy_peer import rotorpy_seconds_per_step
 
 from barrierplan._jax import jax, jnp  # noqa: E402
 from barrierplan.barriers.quadrotor import BarrierParams  # noqa: E402
@@ -137,24 +138,9 @@ def bench_batch_processes(n_runs, duration, n_proc=2):
 
 
 def bench_rotorpy(n_steps):
-    try:
-        from rotorpy.controllers.quadrotor_control import SE3Control
-        from rotorpy.vehicles.hummingbird_params import quad_params
-        from rotorpy.vehicles.multirotor import Multirotor
-    except ImportError as exc:
-        print(f"RotorPy not installed ({exc}); `.venv/bin/pip install rotorpy==3.0.0` to compare")
-        return None
-    vehicle = Multirotor(quad_params)
-    controller = SE3Control(quad_params)
-    state = dict(vehicle.initial_state)
-    flat = {"x": np.array([0.5, 0.0, 0.2]), "x_dot": np.zeros(3), "x_ddot": np.zeros(3),
-            "x_dddot": np.zeros(3), "x_ddddot": np.zeros(3), "yaw": 0.0, "yaw_dot": 0.0,
-            "yaw_ddot": 0.0}
-    t0 = time.perf_counter()
-    for k in range(n_steps):
-        control = controller.update(k * 1e-3, state, flat)
-        state = vehicle.step(state, control, 1e-3)
-    return (time.perf_counter() - t0) / n_steps * 1e6
+    """RotorPy µs per closed-loop step (the peer)."""
+    s = rotorpy_seconds_per_step(n_steps)
+    return None if s is None else s * 1e6
 
 
 def bench_filter(n):
