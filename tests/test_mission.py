@@ -90,3 +90,23 @@ def test_example_missions_run_without_code_changes(name, tmp_path):
     r = _cli("synth", tmp_path / "abstraction.json", "--formula", s["specification"],
              "--check-policy", tmp_path / "policy.json")
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_no_barrier_run_reports_the_comparison_and_exits_0(tmp_path):
+    r = _cli("run", EXAMPLES / "sequencing.toml", "--duration", "30", "--no-barrier", "--out", tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    tr = np.load(tmp_path / "trace.npz")
+    assert np.array_equal(tr["u"], tr["u_nominal"])  # the filter never touched the input
+    assert s["max_deviation_m"] == pytest.approx(float(np.sqrt(((tr["position"] - tr["reference"]) ** 2).sum(1)).max()))
+
+
+def test_run_on_rotorpy_writes_the_same_outputs(tmp_path):
+    pytest.importorskip("rotorpy")
+    r = _cli("run", EXAMPLES / "sequencing.toml", "--plant", "rotorpy", "--duration", "4", "--out", tmp_path)
+    # 4 s cannot finish the mission: exit 2 with the reason, but a safe, checkable flight.
+    assert r.returncode == 2 and "RotorPy" in r.stderr, r.stdout + r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["plant"] == "rotorpy" and s["safe"] is True and s["spec_holds_on_trace"] is False
+    code, out = _checker(tmp_path)
+    assert code == 0, out

@@ -531,15 +531,7 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
         motor_time_constant=motor_time_constant, aero=aero)
     wall = time.perf_counter() - t0
     metrics = pipeline.flight_metrics(sc, trace, planned.formula)
-    faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
-    if faults:
-        spec = {"holds": False, "monitor": "n/a", "detail": f"{faults} controller faults"}
-    else:
-        letters = pipeline.observed_labels(sc, np.asarray(trace.position))
-        spec = pipeline.spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state),
-                                      planned.policy, index["states"], t=np.asarray(trace.t),
-                                      durations=planned.result.abstraction.T,
-                                      dt=sc.simulation.dt * sc.simulation.control_every)
+    spec, faults = pipeline.mission_on_trace(sc, planned, trace, index["states"])
     summary = dict(metrics)
     summary.update({
         "plant": "rotorpy", "rotorpy": info, "wall_s": wall,

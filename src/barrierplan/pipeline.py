@@ -247,18 +247,6 @@ def fly(sc: Scenario, waypoints: np.ndarray, *, duration: float | None = None,
 # ----------------------------------------------------------------------------- metrics
 
 
-def _inside(pos: np.ndarray, region) -> np.ndarray:
-    match region.kind:
-        case "box":
-            lo, hi = np.asarray(region.lower), np.asarray(region.upper)
-            return np.all((pos >= lo) & (pos <= hi), axis=1)
-        case "polytope":
-            A, b = np.asarray(region.A), np.asarray(region.b)
-            return np.all(pos @ A.T <= b, axis=1)
-        case _:
-            raise ScenarioError(f"unknown region kind {region.kind!r}")
-
-
 def _entries(mask: np.ndarray) -> int:
     m = mask.astype(int)
     return int(m[0] + np.sum(np.diff(m) == 1)) if len(m) else 0
@@ -266,7 +254,7 @@ def _entries(mask: np.ndarray) -> int:
 
 def observed_labels(sc: Scenario, position: np.ndarray) -> list[frozenset[str]]:
     """h_X(x(t)) at every trace sample, from the scenario's regions (not the controller's)."""
-    masks = [(_inside(position, r), r.labels) for r in sc.regions]
+    masks = [(r.contains_points(position), r.labels) for r in sc.regions]
     out = []
     for k in range(len(position)):
         out.append(frozenset(lab for m, labels in masks if m[k] for lab in labels))
@@ -293,13 +281,13 @@ def flight_metrics(sc: Scenario, trace, formula) -> dict:
     u, un = np.asarray(trace.u), np.asarray(trace.u_nominal)
     changed = np.abs(u - un).max(axis=1) > 1e-9
     obstacles = sc.regions_with("obstacle")
-    hits = int(sum(int(_inside(pos, r).sum()) for r in obstacles))
+    hits = int(sum(int(r.contains_points(pos).sum()) for r in obstacles))
     targets = mission_targets(formula) if formula is not None else ()
     visits = {}
     for name in targets:
         m = np.zeros(len(pos), bool)
         for r in sc.regions_with(name):
-            m |= _inside(pos, r)
+            m |= r.contains_points(pos)
         visits[name] = _entries(m)
     status = np.asarray(getattr(trace, "filter_status", np.zeros(len(pos), int)))
     finite = bool(all(np.isfinite(np.asarray(getattr(trace, k))).all()
@@ -569,6 +557,23 @@ def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durati
             "detail": f"lasso closed at t-samples {ka}..{kb}, {len(prefix)} + {len(loop)} letters"}
 
 
+def mission_on_trace(sc: Scenario, planned: PlanOutcome, trace, states) -> tuple[dict, int]:
+    """The mission checked on the labels observed along a flight, and the controller's faults.
+
+    A flight on which the hybrid controller faulted has no meaningful policy cycle: the
+    verdict is then False with the fault count as its reason.
+    """
+    faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
+    if faults:
+        return {"holds": False, "monitor": "n/a",
+                "detail": f"{faults} samples where the hybrid controller faulted"}, faults
+    letters = observed_labels(sc, np.asarray(trace.position))
+    spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy,
+                         states, t=np.asarray(trace.t), durations=planned.result.abstraction.T,
+                         dt=sc.simulation.dt * sc.simulation.control_every)
+    return spec, faults
+
+
 def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
         use_barrier: bool = True, compare: bool = True) -> Outcome:
     """Plan, synthesize, verify and fly the mission (``barrierplan run``)."""
@@ -620,16 +625,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     t0 = time.perf_counter()
     metrics = flight_metrics(sc, trace, planned.formula)
     summary.update(metrics)
-    faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
-    letters = observed_labels(sc, np.asarray(trace.position))
-    states = index["states"]
-    if faults:
-        spec = {"holds": False, "monitor": "n/a",
-                "detail": f"{faults} samples where the hybrid controller faulted"}
-    else:
-        spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy,
-                             states, t=np.asarray(trace.t), durations=ab.T,
-                             dt=sc.simulation.dt * sc.simulation.control_every)
+    spec, faults = mission_on_trace(sc, planned, trace, index["states"])
     summary["spec_holds_on_trace"] = bool(spec["holds"])
     summary["spec_on_trace"] = spec
     summary["controller_faults"] = faults

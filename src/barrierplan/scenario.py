@@ -17,9 +17,11 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from barrierplan.errors import ScenarioError, SpecError, SpecSyntaxError
 
@@ -44,14 +46,19 @@ class RegionSpec:
     A: tuple[tuple[float, float, float], ...] | None = None
     b: tuple[float, ...] | None = None
 
-    def contains(self, p) -> bool:
+    def contains_points(self, points) -> np.ndarray:
+        """Which of ``points`` (N, 3) lie in the closed region (boundary included): (N,) bool."""
+        pts = np.asarray(points, float).reshape(-1, 3)
         match self.kind:
             case "box":
-                return all(lo <= x <= hi for lo, x, hi in zip(self.lower, p, self.upper))
+                return np.all((pts >= np.asarray(self.lower)) & (pts <= np.asarray(self.upper)), axis=1)
             case "polytope":
-                return all(sum(a * x for a, x in zip(row, p)) <= bi for row, bi in zip(self.A, self.b))
+                return np.all(pts @ np.asarray(self.A).T <= np.asarray(self.b), axis=1)
             case _:
                 raise ScenarioError(f"region '{self.name}': unknown kind {self.kind!r}")
+
+    def contains(self, p) -> bool:
+        return bool(self.contains_points(p)[0])
 
 
 @dataclass(frozen=True)
@@ -718,17 +725,9 @@ def builtin() -> Scenario:
     return from_dict(tomllib.loads(BUILTIN_TOML), source="paper")
 
 
-def with_overrides(sc: Scenario, **changes) -> Scenario:
-    """A copy with top-level fields replaced (``duration``, ``seed``, ...), re-checked."""
-    bad = sorted(set(changes) - {f.name for f in fields(Scenario)})
-    if bad:
-        raise ScenarioError(f"unknown scenario fields {bad}")
-    return replace(sc, **changes)
-
-
 __all__ = [
     "Scenario", "Workspace", "RegionSpec", "Start", "BarrierSpec", "VehicleSpec", "WindSpec",
     "DisturbanceSpec", "TrackerSpec", "FilterSpec", "ReferenceSpec", "PlannerSpec",
     "SimulationSpec", "from_dict", "load", "loads", "dumps", "save", "to_dict", "builtin",
-    "check_specification", "with_overrides",
+    "check_specification",
 ]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from barrierplan._jax import jax, jnp
-from barrierplan.barriers.reference import Leg
+from barrierplan.barriers.reference import Leg, reference
 from barrierplan.errors import TransitionSystemError
 
 _MARGIN = 1e-9
@@ -107,7 +107,7 @@ class HybridSupervisor:
             duration=self.duration[state],
         )
         # On a fault, hold the reference where it is now: the invariance barrier there.
-        frozen = _hold(leg, t)
+        frozen = Leg.hold(reference(leg, t), t_start=t)
         leg = jax.tree_util.tree_map(lambda a, b: jnp.where(fault, a, b), frozen, leg)
         mode = jnp.where(fault, -(state + 1), state).astype(jnp.int32)
         return carry, leg, mode
@@ -134,13 +134,6 @@ class HybridSupervisor:
         bits = jnp.sum(jnp.where(true, self.prop_bits, 0))
         match = self.label_bits == bits
         return jnp.where(jnp.any(match), jnp.argmax(match), -1)
-
-
-def _hold(leg: Leg, t) -> Leg:
-    from barrierplan.barriers.reference import reference
-
-    here = reference(leg, t)
-    return Leg(r_from=here, r_to=here, t_start=jnp.asarray(t, float), duration=jnp.asarray(1.0))
 
 
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
