@@ -2,15 +2,16 @@
 
 Measured in one run on this machine:
 1. the built-in scenario's hybrid controller (planned once), campaign chunks of K runs as one
-   vmapped batch with the per-run reductions, locally (one process), steady state (the first
-   chunk, which compiles, is excluded);
+   vmapped batch with the per-run reductions, locally in one process and in 2 worker
+   processes (the CLI's default, one per core), steady state (the first chunk of each
+   process, which compiles, is excluded);
 2. the same chunks on a Dask LocalCluster with 2 single-threaded worker processes;
 3. the peer: RotorPy 3.0.0 Multirotor + SE3Control at 1 kHz (no barrier, no QP), one drone.
 
 Prints drone-steps per second, the ratio against RotorPy, and what fits in 10 minutes here:
 the projected wall time of ``barrierplan campaign --runs 1000`` with 300 s flights.
 
-Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 8] [--no-dask]``
+Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 64] [--no-dask]``
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ def bench_rotorpy(n_steps: int) -> float | None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=5.0, help="seconds per flight (default 5)")
-    ap.add_argument("--chunk", type=int, default=8, help="runs per batch (default 8)")
+    ap.add_argument("--chunk", type=int, default=64, help="runs per batch (default 64, the CLI's)")
     ap.add_argument("--chunks", type=int, default=3, help="chunks per measurement (default 3)")
     ap.add_argument("--no-dask", action="store_true")
     args = ap.parse_args()
@@ -53,6 +54,10 @@ def main() -> None:
         local = res.steady_runs_per_s
         first = res.finished_at[0][0]
         rows.append(("local, 1 process", local, first))
+        spec2 = C.CampaignSpec(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
+                               chunk=args.chunk)
+        res = C.run_campaign(flight, spec2, os.path.join(tmp, "pool"), workers=2)
+        rows.append(("local, 2 worker processes", res.steady_runs_per_s, res.finished_at[0][0]))
         if not args.no_dask:
             from dask.distributed import Client, LocalCluster
 

@@ -31,6 +31,7 @@ from barrierplan.barriers.quadrotor import BarrierParams  # noqa: E402
 from barrierplan.controllers.geometric import TrackerGains  # noqa: E402
 from barrierplan.controllers.safety_filter import InputBounds, filter_input, solve_qp  # noqa: E402
 from barrierplan.simulation.simulate import (  # noqa: E402
+    BATCH_CHUNK,
     ScheduleSupervisor,
     simulate,
     simulate_batch,
@@ -213,9 +214,9 @@ def main():
     print(f"closed loop with barrier: {duration:.0f} s at 1 kHz in {run:.3f} s wall = {us_step:.2f} us/step "
           f"(target <= 5 us, 300 s in <= 1.5 s); CPU time {us_cpu:.2f} us/step")
     print(f"closed loop, nominal tracker only: {us_nominal:.2f} us/step")
-    n_runs = 32 if args.quick else 64
+    n_runs = 64 if args.quick else 128
     rate, rate_cpu = bench_batch(n_runs, 2.0 if args.quick else 5.0)
-    print(f"batched ({n_runs} runs, vmap in chunks of 8, one process): {rate / 1e6:.3f} M closed-loop "
+    print(f"batched ({n_runs} runs, vmap in chunks of {BATCH_CHUNK}, one process): {rate / 1e6:.3f} M closed-loop "
           f"steps/s wall, {rate_cpu / 1e6:.3f} M per CPU-second (target >= 1 M/s on 2 cores)")
     rate2, wall2 = bench_batch_processes(n_runs, 2.0 if args.quick else 5.0)
     _pin(0)

@@ -53,6 +53,14 @@ def test_round_trip_with_defaults_filled():
 def test_minimal_scenario_gets_defaults():
     sc = sc_mod.loads('[workspace]\nlower=[0,0,0]\nupper=[10,10,10]\n[start]\nposition=[1,1,1]\n')
     assert sc.barrier.epsilon == 2.0 and sc.duration == 300.0 and sc.disturbance.wind == ()
+    # the sampled-data margin follows the control period unless it is given
+    assert sc.filter.sampled_data_margin == pytest.approx(0.1)
+    slow = sc_mod.loads('[workspace]\nlower=[0,0,0]\nupper=[10,10,10]\n[start]\nposition=[1,1,1]\n'
+                        '[simulation]\ndt=0.002\ncontrol_every=2\n')
+    assert slow.filter.sampled_data_margin == pytest.approx(0.4)
+    paper = sc_mod.loads('[workspace]\nlower=[0,0,0]\nupper=[10,10,10]\n[start]\nposition=[1,1,1]\n'
+                         '[filter]\nsampled_data_margin=0.0\n')
+    assert paper.filter.sampled_data_margin == 0.0
 
 
 @pytest.mark.parametrize(
@@ -73,6 +81,7 @@ def test_minimal_scenario_gets_defaults():
         (lambda r: r["regions"][0].update(kind="sphere"), "kind must be 'box' or 'polytope'"),
         (lambda r: r.update(duration="long"), "duration must be a number"),
         (lambda r: r["regions"][1].update(name="o1"), "region names must be unique"),
+        (lambda r: r.setdefault("filter", {}).update(sampled_data_margin=-0.1), "filter.sampled_data_margin must be >= 0"),
     ],
 )
 def test_bad_scenarios_name_the_key(edit, fragment):

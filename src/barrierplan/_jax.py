@@ -15,16 +15,42 @@ import jax.numpy as jnp  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
-_cache = os.environ.get(
-    "BARRIERPLAN_JAX_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "barrierplan", "jax")
-)
-if _cache:
-    try:
-        os.makedirs(_cache, exist_ok=True)
-        jax.config.update("jax_compilation_cache_dir", _cache)
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-    except OSError:  # a read-only home: compile every time rather than fail
-        pass
 
-__all__ = ["jax", "jnp"]
+def _one_thread_pool():
+    """Create XLA's CPU client with a one-thread pool, then give every thread all cores back.
+
+    The loops are single-threaded, but XLA's thunk executor hands work between the threads
+    of its pool, and on two cores that migrates a loop back and forth: ~50% slower (measured:
+    8.9 vs 5.6 µs per closed-loop step). XLA sizes the pool from the CPU affinity at the
+    time the client is created (jax-ml/jax#1539), so the client is created under a one-core
+    mask. Compilation then uses one thread too (about 1 s more per cold compile); concurrent
+    processes (campaign workers, one per core) no longer compete for each other's core.
+    ``BARRIERPLAN_XLA_THREADS=all`` keeps XLA's default pool. Returns the pool's size
+    (1, or None when left alone).
+    """
+    if os.environ.get("BARRIERPLAN_XLA_THREADS", "1").strip().lower() == "all":
+        return None
+    if not hasattr(os, "sched_setaffinity") or not os.path.isdir("/proc/self/task"):
+        return None
+    try:
+        cores = os.sched_getaffinity(0)
+        if len(cores) < 2:
+            return None
+        os.sched_setaffinity(0, {min(cores)})
+    except OSError:
+        return None
+    try:
+        jnp.zeros(()).block_until_ready()  # creates the client and its pool
+    finally:
+        for tid in os.listdir("/proc/self/task"):
+            try:
+                os.sched_setaffinity(int(tid), cores)
+            except OSError:  # the thread ended meanwhile
+                pass
+    return 1
+
+
+#: XLA's CPU thread-pool size set here (1), or None when XLA's default was kept.
+XLA_POOL = _one_thread_pool()
+
+__all__ = ["XLA_POOL", "jax", "jnp"]

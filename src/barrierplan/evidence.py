@@ -63,6 +63,7 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
         regions=RegionTable.from_regions(sc.regions),
         obstacles=tuple("obstacle" in r.labels for r in sc.regions),
         lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc), max_events=max_events,
+        margin=sc.filter.sampled_data_margin,
     )
     return flight, index
 
@@ -191,10 +192,11 @@ def _progress_bar(stream=None):
 
 def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str = "local",
              scheduler: str | None = None, client=None, resume: bool = False,
-             duration: float | None = None, chunk: int = 16, seed: int | None = None,
+             duration: float | None = None, chunk: int = 64, seed: int | None = None,
              falsify_budget: int | None = None, falsify_horizon: float | None = None,
              progress=None, stop_after: int | None = None,
-             time_limit: float | None = None, planned=None, replay: bool = True) -> CampaignOutcome:
+             time_limit: float | None = None, planned=None, replay: bool = True,
+             workers: int = 1) -> CampaignOutcome:
     """Plan once, fly ``runs`` flights, falsify, and write ``out/campaign.json`` and the figure.
 
     Parameters
@@ -206,7 +208,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         Campaign folder (``runs.parquet/`` or ``runs.npz/``, ``manifest.json``, ``campaign.json``,
         ``figures/campaign.png``; ``worst_case/`` holds the replayed falsification).
     wind : {"random", "worst-case", "both"}
-    executor, scheduler, client, resume, stop_after
+    executor, scheduler, client, resume, stop_after, workers
         See :func:`barrierplan.simulation.campaign.run_campaign`.
     duration : float, optional
         Seconds per flight (default: the scenario's).
@@ -255,7 +257,8 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
 
     result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,
                                client=client, resume=resume, progress=progress,
-                               stop_after=stop_after, time_limit=time_limit)
+                               stop_after=stop_after, time_limit=time_limit,
+                               workers=workers if executor == "local" else 1)
     limit_stop = time_limit is not None and not result.complete
     cols = result.columns
     n = len(cols.get("run", []))
@@ -263,6 +266,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         "command": "campaign", "scenario": sc.name, "specification": sc.specification,
         "runs_requested": spec.runs, "runs": n, "complete": bool(result.complete),
         "wind": wind, "seed": seed, "chunk": spec.chunk, "executor": executor,
+        "workers": workers if executor == "local" else None,
         "duration_s": flight.duration, "dt_s": flight.dt, "log_every": flight.log_every,
         "disturbance_bound_n": flight.bound, "abstract_states": int(planned.result.abstraction.n_states),
     }
@@ -528,7 +532,7 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
         x0=pipeline.hover_state(sc.start.position), duration=duration, dt=sc.simulation.dt,
         control_every=sc.simulation.control_every, log_every=sc.simulation.log_every,
         lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc),
-        motor_time_constant=motor_time_constant, aero=aero)
+        margin=sc.filter.sampled_data_margin, motor_time_constant=motor_time_constant, aero=aero)
     wall = time.perf_counter() - t0
     metrics = pipeline.flight_metrics(sc, trace, planned.formula)
     spec, faults = pipeline.mission_on_trace(sc, planned, trace, index["states"])

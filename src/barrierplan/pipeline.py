@@ -157,6 +157,7 @@ def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, wind
         duration=duration, dt=sc.simulation.dt, control_every=sc.simulation.control_every,
         log_every=sc.simulation.log_every, use_barrier=use_barrier,
         lambda_f=sc.filter.lambda_f, input_bounds=input_bounds(sc),
+        margin=sc.filter.sampled_data_margin,
     )
 
 

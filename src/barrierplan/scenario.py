@@ -15,6 +15,7 @@ written down here (DESIGN.md, "Where the paper is silent").
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import asdict, dataclass, fields
@@ -119,12 +120,20 @@ class TrackerSpec:
 
 @dataclass(frozen=True)
 class FilterSpec:
-    """The CBF-QP of Section IV; ``lambda_f`` weighs thrust against torque changes."""
+    r"""The CBF-QP of Section IV; ``lambda_f`` weighs thrust against torque changes.
+
+    ``sampled_data_margin`` is δ >= 0 in :math:`\gamma_2 h_1 + \min_{d\in D}\mathcal{L}h_1 \ge \delta`
+    (0 is the paper's QP). The QP holds at the control updates only; between them u and the
+    worst-case wind are held, and under the worst-case wind h0 then dips to about −5e-4 at a
+    1 ms period with δ = 0 (the dip halves with the period). The default, 100/s times the
+    control period (0.1 at 1 ms), keeps it positive (measured in tests and the README).
+    """
 
     lambda_f: float
     thrust_min: float
     thrust_max: float
     torque_max: float
+    sampled_data_margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -202,7 +211,9 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "tracker": dict(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
     # λ_f = 1 weighs a 1 N thrust change like a 1 N m torque change; thrust/torque limits are
     # infinite by default, as in the paper (its barrier conditions assume unbounded input).
-    "filter": dict(lambda_f=1.0, thrust_min=0.0, thrust_max=math.inf, torque_max=math.inf),
+    # sampled_data_margin None: 100/s times the control period (FilterSpec).
+    "filter": dict(lambda_f=1.0, thrust_min=0.0, thrust_max=math.inf, torque_max=math.inf,
+                   sampled_data_margin=None),
     "reference": dict(max_speed=4.0, max_acceleration=2.0, dwell=1.0),
     "planner": dict(
         samples=60, max_samples=600, connection_radius=14.0, clearance=0.25, max_rounds=12,
@@ -210,6 +221,9 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     ),
     "simulation": dict(dt=1e-3, control_every=1, log_every=10),
 }
+
+#: Default δ of the filter per second of control period (FilterSpec.sampled_data_margin).
+SAMPLED_DATA_MARGIN_RATE = 100.0
 
 _WIND_KEYS = {
     "constant": {"kind", "amplitude", "direction"},
@@ -498,6 +512,10 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     )
     if simulation.dt > 0.02:
         raise ScenarioError(f"simulation.dt {simulation.dt} s is too coarse for the 12-D model; use <= 0.02 (default 0.001)")
+    margin = f["sampled_data_margin"]
+    margin = (SAMPLED_DATA_MARGIN_RATE * simulation.dt * simulation.control_every if margin is None
+              else _number(margin, "filter.sampled_data_margin", nonneg=True))
+    filt = dataclasses.replace(filt, sampled_data_margin=margin)
 
     scenario = Scenario(
         name=name, specification=spec, duration=duration, seed=seed, workspace=workspace,

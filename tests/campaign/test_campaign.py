@@ -135,6 +135,17 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
     assert_same_columns(first.columns, res.columns)
 
 
+@pytest.mark.slow
+def test_local_worker_processes_match_one_process_bit_for_bit(fl, local_run, tmp_path):
+    first, _ = local_run
+    res = C.run_campaign(fl, spec(), tmp_path, workers=2)
+    assert res.complete and res.chunks_flown == 3 and res.executor == "local"
+    assert len({pid for pid, _, _ in res.chunk_times} - {os.getpid()}) == 2  # two spawned workers
+    assert_same_columns(first.columns, res.columns)
+    with pytest.raises(C.CampaignError, match="workers must be a positive integer"):
+        C.run_campaign(fl, spec(), tmp_path / "w0", workers=0)
+
+
 def test_unknown_executor_is_rejected(fl, tmp_path):
     with pytest.raises(C.CampaignError, match="--executor"):
         C.run_campaign(fl, spec(runs=1), tmp_path, executor="spark")

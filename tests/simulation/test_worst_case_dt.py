@@ -38,3 +38,23 @@ def test_worst_case_error_shrinks_with_dt(capsys):
     errs = [max(0.0, -m) for m in mins]
     assert errs[-1] <= errs[0]
     assert mins[2] > -1e-3  # dt = 1 ms: within the 1e-3 the flight check allows
+
+
+@pytest.mark.slow
+def test_the_sampled_data_margin_closes_the_gap():
+    """δ in γ2 h1 + min_d ℒh1 >= δ: the worst-case dip at dt = 2 ms (zero-order hold) goes, and the
+    margin a scenario defaults to (100/s times the control period) is enough at 1 ms too."""
+    from barrierplan.scenario import SAMPLED_DATA_MARGIN_RATE
+
+    sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (6, 2, 6)], max_speed=1.0, max_acceleration=0.5)
+    wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
+    x0 = make_state((0.8, -0.5, 5.3), velocity=(0.5, 0.3, 0.0))
+    for dt in (2e-3, 1e-3):
+        run = [simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=12.0, dt=dt, log_every=1,
+                        margin=m) for m in (0.0, SAMPLED_DATA_MARGIN_RATE * dt)]
+        assert run[0].h0.min() < 0.0 < run[1].h0.min()  # the dip is real, and closed
+        assert run[1].h1.min() > 0.0
+        # the margin costs little: the tube is still used (h0 stays small), not abandoned
+        assert run[1].h0.min() < 0.1
+    with pytest.raises(Exception, match="margin must be a finite number >= 0"):
+        simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=1.0, margin=-1.0)

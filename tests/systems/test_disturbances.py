@@ -92,3 +92,22 @@ def test_empty_wind_is_calm():
 def test_bad_wind_names_the_key(make, key):
     with pytest.raises(ScenarioError, match=key):
         make()
+
+
+@settings(max_examples=8)
+@given(st.floats(0.0, 300.0), st.sampled_from([1e-4, 1e-3, 4e-3]), st.integers(0, 2**31 - 1))
+def test_stage_forces_match_force_at_the_stage_times(t0, dt, seed):
+    # The simulator rotates the turbulence phasors instead of evaluating sines; over 50 steps
+    # (more than a logging interval) they must agree with force() to rounding.
+    wind = WindModel(profiles=(Gust.paper(), Turbulence(8.0, 2.0, seed),
+                               WorstCase(5.0), SinusoidWind((0, 1, 0), 3.0, 7.0, 0.3)), bound=12.0)
+    lgd = jnp.array([0.4, -1.0, 0.0])
+    state = wind.loop_state(t0, dt)
+    worst = 0.0
+    for k in range(50):
+        t = t0 + k * dt
+        stages, state = wind.stage_forces(t, dt, lgd, state)
+        for d, s in zip(stages, (t, t + 0.5 * dt, t + dt)):
+            worst = max(worst, float(jnp.max(jnp.abs(d - wind.force(s, lgd)))))
+            assert bool(jnp.all(jnp.abs(d) <= 12.0))
+    assert worst < 1e-11

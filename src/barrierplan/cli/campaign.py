@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -27,12 +28,16 @@ def register(sub) -> None:
     p.add_argument("--wind", choices=("random", "worst-case", "both"), default="both",
                    help="wind family (both: even runs random, odd runs worst case; default both)")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="local: chunks in this process; dask: chunks as tasks on a cluster")
+                   help="local: chunks in worker processes on this machine (--workers); dask: "
+                        "chunks as tasks on a cluster")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local worker processes (default: one per core; 1: all in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler address (with --executor dask; default: a LocalCluster, one worker per core)")
     p.add_argument("--resume", action="store_true", help="continue the interrupted campaign in DIR")
     p.add_argument("--duration", type=float, metavar="S", help="seconds per flight (default: the scenario's)")
-    p.add_argument("--chunk", type=int, default=16, metavar="K", help="runs per vmapped batch (default 16)")
+    p.add_argument("--chunk", type=int, default=64, metavar="K",
+                   help="runs per vmapped batch and per stored file (default 64)")
     p.add_argument("--seed", type=int, metavar="N", help="campaign seed (default: the scenario's)")
     p.add_argument("--falsify", type=int, metavar="FLIGHTS",
                    help="flights for the CMA-ES falsification (worst-case/both; default 16; 0: off)")
@@ -54,6 +59,9 @@ def _handle(args) -> int:
     if args.chunk < 1:
         print("barrierplan: error: --chunk must be >= 1", file=sys.stderr)
         return 2
+    if args.workers is not None and args.workers < 1:
+        print("barrierplan: error: --workers must be >= 1", file=sys.stderr)
+        return 2
     if args.scheduler and args.executor != "dask":
         print("barrierplan: error: --scheduler needs --executor dask", file=sys.stderr)
         return 2
@@ -67,6 +75,7 @@ def _handle(args) -> int:
         sc, runs=args.runs, out=out, wind=args.wind, executor=args.executor,
         scheduler=args.scheduler, resume=args.resume, duration=args.duration, chunk=args.chunk,
         seed=args.seed, falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon, progress=bar, time_limit=args.time_limit,
+        workers=args.workers or os.cpu_count() or 1,
     )
     s = res.summary
     t = s.get("timing", {})

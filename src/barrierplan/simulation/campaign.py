@@ -14,7 +14,8 @@ largest QP slack, controller faults, non-finite flags, the largest wind componen
 observed-label word (the samples where the region set or the abstract state changes, enough
 to re-check the mission exactly: labels only matter up to stuttering, Section II-D).
 
-Chunks run locally (one after the other in this process) or as tasks on a Dask cluster
+Chunks run locally (one after the other in this process, or in a pool of worker processes,
+one per core) or as tasks on a Dask cluster
 (``dask.distributed``). Each finished chunk is written at once, atomically, as one file in
 ``DIR/runs.parquet/`` (a Parquet dataset; ``.npz`` files in ``DIR/runs.npz/`` when pyarrow is
 missing), so an interrupted campaign loses at most the chunks in flight, and ``resume`` flies
@@ -310,7 +311,8 @@ class Flight:
     regions : RegionTable
     obstacles : tuple of bool
         Which regions count as obstacles (hits and clearance).
-    lambda_f, input_bounds, use_barrier : the safety filter's settings
+    lambda_f, input_bounds, use_barrier, margin : the safety filter's settings (``margin``: δ of
+        :func:`~barrierplan.simulation.simulate.simulate`)
     max_events : int
         Capacity of the observed-label word per run (an overflow is flagged, never silent).
     """
@@ -330,6 +332,7 @@ class Flight:
     input_bounds: InputBounds | None = None
     use_barrier: bool = True
     max_events: int = 4096
+    margin: float = 0.0
 
     def __post_init__(self):
         if len(self.obstacles) != len(self.regions.names):
@@ -378,7 +381,7 @@ class Flight:
             a = np.ascontiguousarray(np.asarray(leaf))
             h.update(str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
         for v in (self.bound, self.duration, self.dt, self.control_every, self.log_every,
-                  self.lambda_f, self.use_barrier, self.max_events, self.obstacles,
+                  self.lambda_f, self.use_barrier, self.max_events, self.obstacles, self.margin,
                   self.regions.names, self.regions.labels):
             h.update(repr(v).encode())
         for a in (self.regions.A, self.regions.b):
@@ -414,7 +417,8 @@ class CampaignSpec:
     wind : str
         ``random``, ``worst-case`` or ``both`` (even runs random, odd runs worst case).
     chunk : int
-        Runs per vmapped batch (K); the last chunk is padded.
+        Runs per vmapped batch (K); the last chunk is padded. A campaign of fewer runs uses
+        K = runs (a batch is never padded beyond the campaign).
     position_radius : float
         Initial position offsets are uniform in the ball of this radius times ε around the
         initial leg's centre, m/m.
@@ -427,7 +431,7 @@ class CampaignSpec:
     runs: int
     seed: int = 0
     wind: str = "both"
-    chunk: int = 16
+    chunk: int = 64
     position_radius: float = 0.5
     tilt: float = 0.05
 
@@ -436,6 +440,7 @@ class CampaignSpec:
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise CampaignError(f"--{key} must be a positive integer, got {v!r}")
+        object.__setattr__(self, "chunk", min(self.chunk, self.runs))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise CampaignError(f"seed must be a non-negative integer, got {self.seed!r}")
         if self.wind not in WIND_CHOICES:
@@ -612,7 +617,7 @@ def fly_chunk(flight: Flight, runs: Sequence[RunSpec], pad_to: int | None = None
         x0, flight.supervisor, winds, quad=flight.quad, barrier=flight.barrier, gains=flight.gains,
         duration=float(flight.duration), dt=float(flight.dt), control_every=int(flight.control_every),
         log_every=int(flight.log_every), use_barrier=bool(flight.use_barrier),
-        lambda_f=float(flight.lambda_f), input_bounds=flight.input_bounds)
+        lambda_f=float(flight.lambda_f), input_bounds=flight.input_bounds, margin=float(flight.margin))
     rec = {k: getattr(trace, k) for k in _TRACE_FIELDS}
     del trace
     out = _reduce_fn(int(flight.max_events))(rec, _tables(flight))
@@ -783,7 +788,8 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                  executor: str = "local", scheduler: str | None = None, client=None,
                  resume: bool = False, progress: Callable[[int, int], None] | None = None,
                  stop_after: int | None = None, fmt: str | None = None,
-                 connect_timeout: float = 30.0, time_limit: float | None = None) -> CampaignRun:
+                 connect_timeout: float = 30.0, time_limit: float | None = None,
+                 workers: int = 1) -> CampaignRun:
     """Fly the campaign's chunks and stream each finished chunk to ``out``.
 
     Parameters
@@ -793,7 +799,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     out : path
         The campaign folder; ``manifest.json`` records what is being flown.
     executor : {"local", "dask"}
-        ``local`` flies chunks one after the other in this process; ``dask`` submits one task
+        ``local`` flies chunks in this machine's processes (``workers`` of them); ``dask`` submits one task
         per chunk to ``client``, or to ``dask.distributed.Client(scheduler)``, or (neither
         given) to a LocalCluster with one single-threaded worker process per core.
     resume : bool
@@ -810,6 +816,11 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     time_limit : float, optional
         Launch no new chunk after this many seconds (local), or cancel the chunks not yet
         finished (Dask): an honest partial campaign that ``resume`` continues.
+
+    workers : int
+        ``local`` only: 1 flies the chunks one after the other in this process; more starts
+        that many worker processes (spawned, one single-threaded XLA each: use one per core)
+        that fly chunks at once. The results are the same bit for bit either way.
 
     Returns
     -------
@@ -850,22 +861,45 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     stamps: list = []
     times: list = []
     host = flight.host()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise CampaignError(f"workers must be a positive integer, got {workers!r}")
+
+    def record(k, cols, dt, pid):
+        """Store one finished chunk; return True when the campaign must stop launching chunks."""
+        nonlocal flown, fly_s, finished
+        store.write(k, cols)
+        stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
+        times.append((pid, len(spec.chunk_runs(k)), dt))
+        flown += 1
+        fly_s += dt
+        finished += len(spec.chunk_runs(k))
+        if progress:
+            progress(finished, total)
+        late = time_limit is not None and time.perf_counter() - t_start > time_limit
+        return late or (stop_after is not None and flown >= stop_after)
+
     match executor:
-        case "local":
+        case "local" if workers == 1 or len(todo) <= 1:
             for k in todo:
                 if stop_after is not None and flown >= stop_after:
                     break
                 if time_limit is not None and time.perf_counter() - t_start > time_limit:
                     break
-                _, cols, dt, pid = _chunk_task(host, spec, k)
-                store.write(k, cols)
-                stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
-                times.append((pid, len(spec.chunk_runs(k)), dt))
-                flown += 1
-                fly_s += dt
-                finished += len(spec.chunk_runs(k))
-                if progress:
-                    progress(finished, total)
+                record(*_chunk_task(host, spec, k))
+        case "local":
+            import concurrent.futures as cf
+            import multiprocessing
+
+            # spawn, not fork: the parent already runs XLA's threads
+            pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)),
+                                          mp_context=multiprocessing.get_context("spawn"))
+            try:
+                futures = [pool.submit(_chunk_task, host, spec, k) for k in todo]
+                for fut in cf.as_completed(futures):
+                    if record(*fut.result()):
+                        break
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
         case "dask":
             own = None
             try:
@@ -890,17 +924,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                 futures = [client.submit(_chunk_task, fl, spec, k, key=f"chunk-{manifest['flight']}-{k}",
                                          pure=False) for k in todo]
                 for fut in as_completed(futures):
-                    k, cols, dt, pid = fut.result()
-                    store.write(k, cols)
-                    stamps.append((time.perf_counter() - t_start, len(spec.chunk_runs(k))))
-                    times.append((pid, len(spec.chunk_runs(k)), dt))
-                    flown += 1
-                    fly_s += dt
-                    finished += len(spec.chunk_runs(k))
-                    if progress:
-                        progress(finished, total)
-                    late = time_limit is not None and time.perf_counter() - t_start > time_limit
-                    if late or (stop_after is not None and flown >= stop_after):
+                    if record(*fut.result()):
                         for f in futures:
                             f.cancel()
                         break

@@ -119,13 +119,14 @@ def _quat_of(euler) -> np.ndarray:
     return Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_quat()  # [i, j, k, w]
 
 
-def _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, bounds):
+def _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin=0.0):
     """The loop's control update (simulate._control) jitted with everything but (t, x, carry) closed over."""
     lam = jnp.asarray(lambda_f, jnp.float64)
 
     def control(t, x, carry):
-        carry, u, _lgd, record = _sim._control(t, x, carry, supervisor, wind, quad, barrier, gains,
-                                               lam, bounds, True)
+        carry, u, lgd, record = _sim._control(t, x, carry, supervisor, wind, quad, barrier, gains,
+                                              lam, bounds, True, float(margin))
+        record["disturbance"] = wind.force(t, lgd)  # held over the control period on RotorPy
         return carry, u, record
 
     return jax.jit(control)
@@ -133,7 +134,8 @@ def _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, bounds):
 
 def fly_rotorpy(supervisor, wind, *, quad, barrier, gains, x0, duration: float, dt: float = 1e-3,
                 control_every: int = 1, log_every: int = 10, lambda_f: float = 1.0,
-                input_bounds=None, motor_time_constant: float = 0.005, aero: bool = False,
+                input_bounds=None, margin: float = 0.0, motor_time_constant: float = 0.005,
+                aero: bool = False,
                 progress=None) -> tuple[Trace, dict]:
     r"""Fly ``supervisor`` on RotorPy and log a :class:`Trace` like :func:`~barrierplan.simulation.simulate.simulate`.
 
@@ -162,7 +164,7 @@ def fly_rotorpy(supervisor, wind, *, quad, barrier, gains, x0, duration: float, 
              "wind": np.zeros(3), "rotor_speeds": np.full(4, hover_speed)}
     plant = _forced_plant(Multirotor)(params, initial_state=state, control_abstraction="cmd_ctbm",
                                       aero=aero, enable_ground=False)
-    ctrl = _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, input_bounds)
+    ctrl = _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, input_bounds, margin)
     period = dt * control_every
     n_updates = int(math.floor(duration / period + 1e-9)) + 1
     per_log = max(1, log_every // control_every)

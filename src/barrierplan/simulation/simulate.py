@@ -4,7 +4,7 @@ Per control update (every ``control_every`` integration steps): the supervisor p
 (and logs its mode), the SE(3) tracker gives :math:`u^*`, autodiff gives h1 and its Lie
 derivatives, the safety filter gives u (held until the next update), and the wind model
 gives d. Per integration step: classical RK4 of eq. (12) with u held and the wind's time
-profile evaluated at the stage times (a :class:`~barrierplan.systems.disturbances.WorstCase`
+profile evaluated at the stage times (turbulence by rotating its phasors; a :class:`~barrierplan.systems.disturbances.WorstCase`
 adversary reacts to :math:`L_{g_d}h_1` of the last control update). Every ``log_every`` steps
 the state, reference, h0, h1, inputs, wind, mode, filter status and slack are logged.
 
@@ -122,21 +122,23 @@ class ScheduleSupervisor(AbstractSupervisor):
         return float(np.asarray(self.hold.t_start))
 
 
-def _rk4(x, u, d_of_t, t, dt, quad):
-    k1 = dynamics(x, u, d_of_t(t), quad)
-    k2 = dynamics(x + 0.5 * dt * k1, u, d_of_t(t + 0.5 * dt), quad)
-    k3 = dynamics(x + 0.5 * dt * k2, u, d_of_t(t + 0.5 * dt), quad)
-    k4 = dynamics(x + dt * k3, u, d_of_t(t + dt), quad)
+def _rk4(x, u, d0, d_half, d1, dt, quad):
+    """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt."""
+    k1 = dynamics(x, u, d0, quad)
+    k2 = dynamics(x + 0.5 * dt * k1, u, d_half, quad)
+    k3 = dynamics(x + 0.5 * dt * k2, u, d_half, quad)
+    k4 = dynamics(x + dt * k3, u, d1, quad)
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
     """Return the state after one classical RK4 step of eq. (12) with u and the force d(t) held (d a callable or (3,))."""
     d_of_t = d if callable(d) else (lambda s: d)
-    return _rk4(x, u, d_of_t, t, dt, quad)
+    return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, quad)
 
 
-def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier):
+def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier,
+             margin=0.0):
     carry, leg, mode = supervisor.step(carry, t, x)
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
@@ -145,7 +147,8 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
     a, c, lie = barrier_constraint(t, x, barrier, local, quad, wind.bound)
     a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
-        res = filter_input(u_nom, a, c, lambda_f=lambda_f, bounds=bounds)
+        # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
+        res = filter_input(u_nom, a, c + margin if margin else c, lambda_f=lambda_f, bounds=bounds)
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
@@ -157,48 +160,55 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
     h0 = h0_value(x[0:3], x[6:9], r0, barrier)
     record = dict(
         t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
-        h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u, disturbance=wind.force(t, lgd),
+        h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u,
         abstract_state=mode, filter_status=res.status, slack=res.slack,
     )
     return carry, res.u, lgd, record
 
 
-def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, dt, t0):
+def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin, dt, t0):
     control_every, updates_per_log, n_log, use_barrier = cfg
 
-    def integrate(x, u, lgd, i):
-        def one(j, x):
+    def integrate(x, u, lgd, i, wstate):
+        """control_every RK4 steps with u held; returns the state, the wind state and d at the first step."""
+        def one(x, wstate, j):
             t = t0 + (i + j) * dt
-            return _rk4(x, u, lambda s: wind.force(s, lgd), t, dt, quad)
+            (d0, dh, d1), wstate = wind.stage_forces(t, dt, lgd, wstate)
+            return _rk4(x, u, d0, dh, d1, dt, quad), wstate, d0
 
-        return jax.lax.fori_loop(0, control_every, one, x)
+        x, wstate, d_first = one(x, wstate, 0)
+        if control_every > 1:
+            x, wstate = jax.lax.fori_loop(1, control_every, lambda j, c: one(*c, j)[:2], (x, wstate))
+        return x, wstate, d_first
 
     def update(state, _):
-        x, carry, i = state
+        x, carry, i, wstate = state
         t = t0 + i * dt
         carry, u, lgd, record = _control(t, x, carry, supervisor, wind, quad, barrier, gains,
-                                         lambda_f, bounds, use_barrier)
-        x = integrate(x, u, lgd, i)
-        return (x, carry, i + control_every), record
+                                         lambda_f, bounds, use_barrier, margin)
+        x, wstate, record["disturbance"] = integrate(x, u, lgd, i, wstate)
+        return (x, carry, i + control_every, wstate), record
 
     def log_interval(state, _):
-        state, record = update(state, None)
+        # The wind's phasors are re-anchored exactly at every logged sample (no drift).
+        x, carry, i, wstate = state
+        state, record = update((x, carry, i, wind.reanchor(t0 + i * dt, wstate)), None)
         if updates_per_log > 1:
             state, _ = jax.lax.scan(lambda s, _: (update(s, None)[0], None), state, None,
                                     length=updates_per_log - 1)
         return state, record
 
-    state = (x0, supervisor.init(), jnp.int32(0))
+    state = (x0, supervisor.init(), jnp.int32(0), wind.loop_state(t0, dt))
     _, records = jax.lax.scan(log_interval, state, None, length=n_log)
     return records
 
 
 _COMPILED: dict = {}
 
-#: Runs per vmapped chunk in :func:`simulate_batch`. XLA CPU runs the loop over a batch of 8
-#: about 5x faster per run than over 64 (measured: ~0.27 vs ~0.05 M closed-loop steps/s on
-#: 2 loaded cores), so the batch is flown 8 runs at a time, chunk after chunk (``lax.map``).
-BATCH_CHUNK = 8
+#: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
+#: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
+#: 3.4 at 16, 2.8 at 32, 2.4-3.0 at 64, 3.1-3.6 at 128-256 (larger batches leave the cache).
+BATCH_CHUNK = 64
 
 
 def _chunked_vmap(run, batch_supervisor):
@@ -241,7 +251,7 @@ def _leaf_key(tree):
     return treedef, tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)
 
 
-def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bounds):
+def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bounds, margin=0.0):
     """Return the jitted loop with the vehicle, barrier, gains, λ_f and bounds baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
@@ -250,13 +260,13 @@ def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bo
     keeps them between processes.
     """
     key = (cfg, batched, batch_supervisor,
-           _leaf_key((quad, barrier, gains, float(lambda_f), bounds)))
+           _leaf_key((quad, barrier, gains, float(lambda_f), bounds, float(margin))))
     fn = _COMPILED.get(key)
     if fn is None:
-        lam = float(lambda_f)
+        lam, delta = float(lambda_f), float(margin)
 
         def run(x0, supervisor, wind, dt, t0):
-            return _run(cfg, x0, supervisor, wind, quad, barrier, gains, lam, bounds, dt, t0)
+            return _run(cfg, x0, supervisor, wind, quad, barrier, gains, lam, bounds, delta, dt, t0)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
@@ -295,6 +305,12 @@ def _check_inputs(x0, quad, barrier, gains, wind, bounds):
         raise ScenarioError("simulate: x0 must be finite")
 
 
+def _check_margin(margin):
+    if isinstance(margin, bool) or not (isinstance(margin, int | float | np.floating)
+                                        and math.isfinite(margin) and margin >= 0):
+        raise ScenarioError(f"simulate: margin must be a finite number >= 0, got {margin!r}")
+
+
 def _check_lambda(lambda_f):
     if isinstance(lambda_f, bool) or not (isinstance(lambda_f, int | float | np.floating)
                                           and math.isfinite(lambda_f) and lambda_f > 0):
@@ -304,7 +320,7 @@ def _check_lambda(lambda_f):
 def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier: BarrierParams,
              gains: TrackerGains, duration: float, dt: float = 1e-3, control_every: int = 1,
              log_every: int = 10, use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
-             input_bounds: InputBounds | None = None, t0: float = 0.0) -> Trace:
+             input_bounds: InputBounds | None = None, t0: float = 0.0, margin: float = 0.0) -> Trace:
     r"""Fly the closed loop for ``duration`` s and return the logged :class:`Trace`.
 
     Parameters
@@ -332,6 +348,11 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
         Box on (f_z, tau); the filter solves the bounded QP exactly.
     t0 : float
         Start time, s.
+    margin : float
+        δ >= 0 of the filter's constraint :math:`\gamma_2 h_1 + \min_{d \in D}\mathcal{L}h_1 \ge \delta`
+        (0: the paper's QP). The QP is enforced at the control updates only, with u and the
+        worst-case d held in between; δ covers that sampled-data gap (scenarios default to
+        ``filter.sampled_data_margin``, 100/s times the control period).
 
     Returns
     -------
@@ -345,7 +366,8 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
     _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
     _check_lambda(lambda_f)
-    fn = _compiled(cfg, False, False, quad, barrier, gains, lambda_f, input_bounds)
+    _check_margin(margin)
+    fn = _compiled(cfg, False, False, quad, barrier, gains, lambda_f, input_bounds, margin)
     records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind, jnp.asarray(dt, jnp.float64),
                  jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
@@ -355,7 +377,8 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
                    quad: QuadrotorParams, barrier: BarrierParams, gains: TrackerGains,
                    duration: float, dt: float = 1e-3, control_every: int = 1, log_every: int = 10,
                    use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
-                   input_bounds: InputBounds | None = None, t0: float = 0.0) -> Trace:
+                   input_bounds: InputBounds | None = None, t0: float = 0.0,
+                   margin: float = 0.0) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
     ``x0`` is (B, 12); ``wind`` is a WindModel whose leaves all have a leading batch axis B
@@ -368,7 +391,8 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
     _check_inputs(x0[0], quad, barrier, gains, wind, input_bounds)
     _check_lambda(lambda_f)
-    fn = _compiled(cfg, True, batch_supervisor, quad, barrier, gains, lambda_f, input_bounds)
+    _check_margin(margin)
+    fn = _compiled(cfg, True, batch_supervisor, quad, barrier, gains, lambda_f, input_bounds, margin)
     records = fn(x0, supervisor, wind, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 

@@ -215,7 +215,34 @@ class Turbulence:
     def force(self, t, lgd_h1=None):
         """Return the force at time t (s), shape (3,)."""
         s = jnp.sin(jnp.asarray(self.omegas) * t + jnp.asarray(self.phases))
+        return self._sum(s)
+
+    def _sum(self, s):
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
+
+    def loop_state(self, t, dt):
+        r"""The phasors at t and the half-step rotation: ``((sin, cos), (cos(Ω dt/2), sin(Ω dt/2)))``, each (3, M).
+
+        The simulator advances the modes by rotating their phasors (angle addition) instead
+        of evaluating 48 sines at every RK4 stage, which made the wind most of a batched
+        step's cost; it re-anchors them exactly at every logged sample
+        (:meth:`WindModel.reanchor`), the rotation being computed once.
+        """
+        half = 0.5 * dt * jnp.asarray(self.omegas)
+        return (self.phasors(t), (jnp.cos(half), jnp.sin(half)))
+
+    def phasors(self, t):
+        """Return ``(sin, cos)`` of the modes' phases at t, each (3, M)."""
+        arg = jnp.asarray(self.omegas) * t + jnp.asarray(self.phases)
+        return (jnp.sin(arg), jnp.cos(arg))
+
+    def stage_forces(self, state):
+        """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt."""
+        (s0, c0), rot = state
+        ch, sh = rot
+        s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
+        s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
+        return (self._sum(s0), self._sum(s1), self._sum(s2)), ((s2, c2), rot)
 
 
 @pytree_dataclass
@@ -288,6 +315,32 @@ class WindModel:
         for prof in self.profiles:
             total = total + prof.force(t, lgd_h1)
         return jnp.clip(total, -self.bound, self.bound)
+
+    def loop_state(self, t, dt):
+        """Return the simulator's wind state at time t for steps of dt (a pytree; () for stateless profiles)."""
+        return tuple(p.loop_state(t, dt) if isinstance(p, Turbulence) else () for p in self.profiles)
+
+    def reanchor(self, t, state):
+        """Return ``state`` (from :meth:`loop_state`) with the turbulence phasors recomputed exactly at t."""
+        return tuple((p.phasors(t), st[1]) if isinstance(p, Turbulence) else st
+                     for p, st in zip(self.profiles, state))
+
+    def stage_forces(self, t, dt, lgd_h1, state):
+        """Return the applied forces at t, t + dt/2 and t + dt (RK4's stage times), each (3,) in D, and the state at t + dt.
+
+        Equal to ``force`` at those times up to rounding (the turbulence phasors are rotated,
+        not re-evaluated; a test bounds the difference).
+        """
+        totals = [jnp.zeros(3) + 0.0 * t for _ in range(3)]
+        new = []
+        for prof, st in zip(self.profiles, state):
+            if isinstance(prof, Turbulence):
+                forces, st = prof.stage_forces(st)
+            else:
+                forces = tuple(prof.force(s, lgd_h1) for s in (t, t + 0.5 * dt, t + dt))
+            totals = [a + b for a, b in zip(totals, forces)]
+            new.append(st)
+        return tuple(jnp.clip(a, -self.bound, self.bound) for a in totals), tuple(new)
 
     @property
     def has_worst_case(self) -> bool:
