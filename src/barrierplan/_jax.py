@@ -15,6 +15,18 @@ import jax.numpy as jnp  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
+_cache = os.environ.get(
+    "BARRIERPLAN_JAX_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "barrierplan", "jax")
+)
+if _cache:
+    try:
+        os.makedirs(_cache, exist_ok=True)
+        jax.config.update("jax_compilation_cache_dir", _cache)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    except OSError:  # a read-only home: compile every time rather than fail
+        pass
+
 
 def _one_thread_pool():
     """Create XLA's CPU client with a one-thread pool, then give every thread all cores back.
