@@ -195,7 +195,8 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
         state, record = update((x, carry, i, wind.reanchor(t0 + i * dt, wstate)), None)
         if updates_per_log > 1:
             state, _ = jax.lax.scan(lambda s, _: (update(s, None)[0], None), state, None,
-                                    length=updates_per_log - 1)
+                                    length=updates_per_log - 1,
+                                    unroll=min(_UNROLL, updates_per_log - 1))
         return state, record
 
     state = (x0, supervisor.init(), jnp.int32(0), wind.loop_state(t0, dt))
@@ -204,6 +205,11 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
 
 
 _COMPILED: dict = {}
+
+#: Control updates per iteration of the inner loop. Measured on one core (three alternating
+#: runs, µs per closed-loop step): 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3, 7.2/6.2
+#: with 9 (the whole logging interval); the compile takes ~0.8 s longer with 3.
+_UNROLL = 3
 
 #: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
 #: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
