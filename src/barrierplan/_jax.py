@@ -35,8 +35,8 @@ def _one_thread_pool():
     of its pool, and on two cores that migrates a loop back and forth: ~50% slower (measured:
     8.9 vs 5.6 µs per closed-loop step). XLA sizes the pool from the CPU affinity at the
     time the client is created (jax-ml/jax#1539), so the client is created under a one-core
-    mask. Compilation then uses one thread too (about 1 s more per cold compile); concurrent
-    processes (campaign workers, one per core) no longer compete for each other's core.
+    mask. Compilation then uses one thread too (about 1 s more per cold compile), and each
+    process (a campaign worker per core) keeps to one busy thread.
     ``BARRIERPLAN_XLA_THREADS=all`` keeps XLA's default pool. Returns the pool's size
     (1, or None when left alone).
     """
