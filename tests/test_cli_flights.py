@@ -1,29 +1,15 @@
 """End to end through the CLI: outputs per CONTRACTS.md, re-checked by the independent checker."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECKER = ROOT.parent / "shared" / "checks" / "check_flight.py"
-EXAMPLES = ROOT / "examples"
+from cli_runner import EXAMPLES, check_flight, run_cli
 
 
-def _cli(*args, timeout=900):
-    env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "barrierplan", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=env, cwd=ROOT)
-
-
-def _check(folder, *flags):
-    if not CHECKER.exists():
-        pytest.skip("shared/checks/check_flight.py is not beside the checkout")
-    return subprocess.run([sys.executable, str(CHECKER), str(folder), *flags], capture_output=True, text=True)
+def _cli(*args):
+    return run_cli(*args, timeout=900)
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +35,7 @@ def test_fly_writes_the_contract_outputs(gust_flight):
 
 
 def test_fly_passes_the_independent_checker_with_the_gust(gust_flight):
-    r = _check(gust_flight, "--require-gust")
+    r = check_flight(gust_flight, "--require-gust")
     assert r.returncode == 0, r.stdout + r.stderr
 
 

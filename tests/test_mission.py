@@ -6,38 +6,24 @@ on the written abstraction: neither shares code with the run that produced them.
 """
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECKER = ROOT.parent / "shared" / "checks" / "check_flight.py"
-EXAMPLES = ROOT / "examples"
+from cli_runner import EXAMPLES, check_flight, run_cli
 
 pytestmark = pytest.mark.slow
 
 
-def _cli(*args, timeout=1200):
-    env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "barrierplan", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=env, cwd=ROOT)
-
-
 def _checker(folder, *flags):
-    if not CHECKER.exists():
-        pytest.skip("shared/checks/check_flight.py is not beside the checkout")
-    r = subprocess.run([sys.executable, str(CHECKER), str(folder), *flags], capture_output=True, text=True)
+    r = check_flight(folder, *flags)
     return r.returncode, r.stdout
 
 
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
-    r = _cli("run", "--out", out)
+    r = run_cli("run", "--out", out)
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.splitlines()[0] == "REALIZABLE"
     return out
@@ -50,7 +36,7 @@ def test_paper_mission_passes_the_shared_checker(paper_run):
 
 def test_paper_policy_passes_the_independent_check(paper_run):
     s = json.loads((paper_run / "summary.json").read_text())
-    r = _cli("synth", paper_run / "abstraction.json", "--formula", s["specification"],
+    r = run_cli("synth", paper_run / "abstraction.json", "--formula", s["specification"],
              "--check-policy", paper_run / "policy.json")
     assert r.returncode == 0 and r.stdout.startswith("VERIFIED"), r.stdout + r.stderr
 
@@ -81,19 +67,19 @@ def test_report_shows_figures_and_checks(paper_run):
 
 @pytest.mark.parametrize("name", ["sequencing", "response"])
 def test_example_missions_run_without_code_changes(name, tmp_path):
-    r = _cli("run", EXAMPLES / f"{name}.toml", "--out", tmp_path)
+    r = run_cli("run", EXAMPLES / f"{name}.toml", "--out", tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["spec_holds_on_trace"] is True and s["obstacle_samples"] == 0
     code, out = _checker(tmp_path)
     assert code == 0, out
-    r = _cli("synth", tmp_path / "abstraction.json", "--formula", s["specification"],
+    r = run_cli("synth", tmp_path / "abstraction.json", "--formula", s["specification"],
              "--check-policy", tmp_path / "policy.json")
     assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_no_barrier_run_reports_the_comparison_and_exits_0(tmp_path):
-    r = _cli("run", EXAMPLES / "sequencing.toml", "--duration", "30", "--no-barrier", "--out", tmp_path)
+    r = run_cli("run", EXAMPLES / "sequencing.toml", "--duration", "30", "--no-barrier", "--out", tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     tr = np.load(tmp_path / "trace.npz")
@@ -103,7 +89,7 @@ def test_no_barrier_run_reports_the_comparison_and_exits_0(tmp_path):
 
 def test_run_on_rotorpy_writes_the_same_outputs(tmp_path):
     pytest.importorskip("rotorpy")
-    r = _cli("run", EXAMPLES / "sequencing.toml", "--plant", "rotorpy", "--duration", "4", "--out", tmp_path)
+    r = run_cli("run", EXAMPLES / "sequencing.toml", "--plant", "rotorpy", "--duration", "4", "--out", tmp_path)
     # 4 s cannot finish the mission: exit 2 with the reason, but a safe, checkable flight.
     assert r.returncode == 2 and "RotorPy" in r.stderr, r.stdout + r.stderr
     s = json.loads((tmp_path / "summary.json").read_text())

@@ -17,6 +17,7 @@ SMALL = str(Path(__file__).parent / "data" / "small.toml")
     (["campaign", "--runs", "2", "--chunk", "0"], "--chunk must be >= 1"),
     (["campaign", "--runs", "2", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler needs --executor dask"),
     (["campaign", "--runs", "2", "--seed", "-3"], "--seed must be >= 0"),
+    (["campaign", "--runs", "2", "--workers", "0"], "--workers must be >= 1"),
 ])
 def test_bad_options_exit_2_with_a_message(argv, msg, capsys):
     assert main(argv) == 2

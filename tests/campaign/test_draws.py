@@ -102,3 +102,10 @@ def test_falsification_search_space_stays_inside_D():
 def test_bad_campaign_options_are_rejected(kw, match):
     with pytest.raises(C.CampaignError, match=match):
         C.CampaignSpec(**kw)
+
+
+def test_a_small_campaign_is_one_chunk_of_its_own_size():
+    # a batch is never padded beyond the campaign (a 3-run campaign flies 3 runs, not 64)
+    spec = C.CampaignSpec(runs=3)
+    assert spec.chunk == 3 and spec.n_chunks == 1 and list(spec.chunk_runs(0)) == [0, 1, 2]
+    assert C.CampaignSpec(runs=200).chunk == 64

@@ -148,7 +148,7 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
     a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
-        res = filter_input(u_nom, a, c + margin if margin else c, lambda_f=lambda_f, bounds=bounds)
+        res = filter_input(u_nom, a, c + margin, lambda_f=lambda_f, bounds=bounds)
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
@@ -311,16 +311,13 @@ def _check_inputs(x0, quad, barrier, gains, wind, bounds):
         raise ScenarioError("simulate: x0 must be finite")
 
 
-def _check_margin(margin):
-    if isinstance(margin, bool) or not (isinstance(margin, int | float | np.floating)
-                                        and math.isfinite(margin) and margin >= 0):
-        raise ScenarioError(f"simulate: margin must be a finite number >= 0, got {margin!r}")
-
-
-def _check_lambda(lambda_f):
-    if isinstance(lambda_f, bool) or not (isinstance(lambda_f, int | float | np.floating)
-                                          and math.isfinite(lambda_f) and lambda_f > 0):
-        raise ScenarioError(f"simulate: lambda_f must be a finite number > 0, got {lambda_f!r}")
+def _check_filter(lambda_f, margin):
+    """λ_f must be finite and > 0, the margin δ finite and >= 0."""
+    for key, val, ok, bound in (("lambda_f", lambda_f, lambda v: v > 0, "> 0"),
+                                ("margin", margin, lambda v: v >= 0, ">= 0")):
+        if isinstance(val, bool) or not (isinstance(val, int | float | np.floating)
+                                         and math.isfinite(val) and ok(val)):
+            raise ScenarioError(f"simulate: {key} must be a finite number {bound}, got {val!r}")
 
 
 def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier: BarrierParams,
@@ -371,8 +368,7 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
     """
     _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
-    _check_lambda(lambda_f)
-    _check_margin(margin)
+    _check_filter(lambda_f, margin)
     fn = _compiled(cfg, False, False, quad, barrier, gains, lambda_f, input_bounds, margin)
     records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind, jnp.asarray(dt, jnp.float64),
                  jnp.asarray(t0, jnp.float64))
@@ -396,8 +392,7 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
         raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
     cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
     _check_inputs(x0[0], quad, barrier, gains, wind, input_bounds)
-    _check_lambda(lambda_f)
-    _check_margin(margin)
+    _check_filter(lambda_f, margin)
     fn = _compiled(cfg, True, batch_supervisor, quad, barrier, gains, lambda_f, input_bounds, margin)
     records = fn(x0, supervisor, wind, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))

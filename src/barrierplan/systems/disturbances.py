@@ -214,8 +214,10 @@ class Turbulence:
 
     def force(self, t, lgd_h1=None):
         """Return the force at time t (s), shape (3,)."""
-        s = jnp.sin(jnp.asarray(self.omegas) * t + jnp.asarray(self.phases))
-        return self._sum(s)
+        return self._sum(jnp.sin(self._phase(t)))
+
+    def _phase(self, t):
+        return jnp.asarray(self.omegas) * t + jnp.asarray(self.phases)
 
     def _sum(self, s):
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
@@ -233,7 +235,7 @@ class Turbulence:
 
     def phasors(self, t):
         """Return ``(sin, cos)`` of the modes' phases at t, each (3, M)."""
-        arg = jnp.asarray(self.omegas) * t + jnp.asarray(self.phases)
+        arg = self._phase(t)
         return (jnp.sin(arg), jnp.cos(arg))
 
     def stage_forces(self, state):
