@@ -102,7 +102,11 @@ def lie_derivatives(h: Callable, system, t, x, theta, p) -> LieDerivatives:
     gd = system.disturbance_matrix(x, p)
     m, q = gu.shape[1], gd.shape[1]
     dts = jnp.zeros(2 + m + q).at[0].set(1.0)
-    dxs = jnp.concatenate([jnp.zeros((1, x.shape[0])), f[None, :], gu.T, gd.T], axis=0)
+    # built column by column: XLA then slices each state block out of its own columns and
+    # never materialises the (2 + m + q, n) matrix (which would be the loop's only buffer over
+    # 512 bytes, and turn off the thunk executor's sequential mode)
+    zero = jnp.zeros((1,), x.dtype)
+    dxs = jnp.stack([jnp.concatenate([zero, f[i:i + 1], gu[i], gd[i]]) for i in range(x.shape[0])], axis=1)
     # vmap of jvp (not jax.linearize): XLA fuses it into fewer, cheaper kernels
     vals, out = jax.vmap(lambda a, v: jax.jvp(lambda s, y: h(s, y, theta), (t, x), (a, v)))(dts, dxs)
     # one array computed once: XLA would otherwise recompute the passes for each field's consumer
