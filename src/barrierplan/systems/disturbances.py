@@ -26,6 +26,7 @@ from barrierplan.systems._validate import (
     nonnegative,
     positive,
 )
+from barrierplan.systems.trig import sin, sin_cos
 
 _KEY = "disturbance.wind"
 
@@ -162,7 +163,7 @@ class SinusoidWind:
 
     def force(self, t, lgd_h1=None):
         """Return the force at time t (s), shape (3,)."""
-        s = jnp.sin(2.0 * math.pi * t / self.period + self.phase)
+        s = sin(2.0 * math.pi * t / self.period + self.phase)
         return self.amplitude * s * jnp.asarray(self.direction)
 
 
@@ -214,7 +215,7 @@ class Turbulence:
 
     def force(self, t, lgd_h1=None):
         """Return the force at time t (s), shape (3,)."""
-        return self._sum(jnp.sin(self._phase(t)))
+        return self._sum(sin(self._phase(t)))
 
     def _phase(self, t):
         return jnp.asarray(self.omegas) * t + jnp.asarray(self.phases)
@@ -231,12 +232,12 @@ class Turbulence:
         (:meth:`WindModel.reanchor`), the rotation being computed once.
         """
         half = 0.5 * dt * jnp.asarray(self.omegas)
-        return (self.phasors(t), (jnp.cos(half), jnp.sin(half)))
+        sh, ch = sin_cos(half)
+        return (self.phasors(t), (ch, sh))
 
     def phasors(self, t):
         """Return ``(sin, cos)`` of the modes' phases at t, each (3, M)."""
-        arg = self._phase(t)
-        return (jnp.sin(arg), jnp.cos(arg))
+        return sin_cos(self._phase(t))
 
     def stage_forces(self, state):
         """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt."""

@@ -20,6 +20,7 @@ from __future__ import annotations
 from barrierplan._jax import jnp
 from barrierplan.systems._pytree import pytree_dataclass
 from barrierplan.systems._validate import finite_array, is_concrete, positive
+from barrierplan.systems.trig import sin_cos
 
 STATE_DIM = 12
 INPUT_DIM = 4
@@ -78,8 +79,9 @@ class QuadrotorParams:
 
 
 def _trig(euler):
-    """Return (cos, sin) of the Euler angles, each (3,)."""
-    return jnp.cos(euler), jnp.sin(euler)
+    """Return (cos, sin) of the Euler angles, each (3,) (:mod:`~barrierplan.systems.trig`: vectorisable)."""
+    s, c = sin_cos(euler)
+    return c, s
 
 
 def rotation(euler):
@@ -113,8 +115,9 @@ def euler_rate_matrix(euler):
     Singular at :math:`\theta = \pm\pi/2` (gimbal lock), as every Euler-angle chart is.
     """
     phi, theta = euler[0], euler[1]
-    cf, sf = jnp.cos(phi), jnp.sin(phi)
-    ct, tt = jnp.cos(theta), jnp.tan(theta)
+    sf, cf = sin_cos(phi)
+    st, ct = sin_cos(theta)
+    tt = st / ct
     return jnp.array(
         [
             [1.0, sf * tt, cf * tt],
