@@ -116,3 +116,36 @@ def test_bad_configuration(kwargs, key):
     base = dict(quad=Q, barrier=B, gains=G, duration=1.0) | kwargs
     with pytest.raises(ScenarioError, match=key):
         simulate(make_state((0, 0, 5)), SUP, WindModel.calm(30.0), **base)
+
+
+def _largest_unfused_buffer(hlo_text):
+    """Bytes of the largest array produced outside a fusion in an optimized HLO module's text."""
+    import re
+
+    itemsize = {"f64": 8, "s64": 8, "u64": 8, "f32": 4, "s32": 4, "u32": 4, "pred": 1, "s8": 1, "u8": 1}
+    largest, fused = 0, False
+    for line in hlo_text.splitlines():
+        if line and not line.startswith(" "):  # a computation's header (or the module's)
+            fused = "fused" in line.split("(")[0]
+            continue
+        m = re.match(r"\s+(?:ROOT )?%\S+ = (\w+)\[([\d,]*)\]", line)
+        if fused or not m or m.group(1) not in itemsize or " parameter(" in line or " constant(" in line:
+            continue
+        n = int(np.prod([int(d) for d in m.group(2).split(",") if d])) if m.group(2) else 1
+        largest = max(largest, n * itemsize[m.group(1)])
+    return largest
+
+
+def test_control_update_keeps_every_buffer_small():
+    # XLA's CPU runtime runs a computation's kernels in sequence (no dependency graph) only
+    # when every buffer is <= 512 bytes; that is a third of a closed-loop step (perf)
+    from barrierplan._jax import jax
+    from barrierplan.simulation.simulate import _SMALL_BUFFER, _control
+
+    leg = Leg(r_from=(5.0, 5.0, 5.0), r_to=(15.0, 8.0, 6.0), t_start=0.0, duration=12.0)
+
+    def update(t, x):
+        return _control(t, x, leg, jnp.int32(0), 30.0, Q, B, G, 1.0, None, True, 0.1)
+
+    text = jax.jit(update).lower(0.5, make_state((5.0, 5.0, 5.0))).compile().as_text()
+    assert 0 < _largest_unfused_buffer(text) <= _SMALL_BUFFER

@@ -124,8 +124,9 @@ def _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin
     lam = jnp.asarray(lambda_f, jnp.float64)
 
     def control(t, x, carry):
-        carry, u, lgd, record = _sim._control(t, x, carry, supervisor, wind, quad, barrier, gains,
-                                              lam, bounds, True, float(margin))
+        carry, leg, mode = supervisor.step(carry, t, x)
+        u, lgd, record = _sim._control(t, x, leg, mode, wind.bound, quad, barrier, gains, lam,
+                                       bounds, True, float(margin))
         record["disturbance"] = wind.force(t, lgd)  # held over the control period on RotorPy
         return carry, u, record
 

@@ -137,14 +137,12 @@ def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
     return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, quad)
 
 
-def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, bounds, use_barrier,
-             margin=0.0):
-    carry, leg, mode = supervisor.step(carry, t, x)
+def _control(t, x, leg, mode, d_max, quad, barrier, gains, lambda_f, bounds, use_barrier, margin=0.0):
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
     local = materialize(t, LocalReference.of(leg, t))
     u_nom = materialize(t, track(t, x, local, gains, quad))
-    a, c, lie = barrier_constraint(t, x, barrier, local, quad, wind.bound)
+    a, c, lie = barrier_constraint(t, x, barrier, local, quad, d_max)
     a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
@@ -163,7 +161,7 @@ def _control(t, x, carry, supervisor, wind, quad, barrier, gains, lambda_f, boun
         h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u,
         abstract_state=mode, filter_status=res.status, slack=res.slack,
     )
-    return carry, res.u, lgd, record
+    return res.u, lgd, record
 
 
 def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin, dt, t0):
@@ -181,18 +179,41 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
             x, wstate = jax.lax.fori_loop(1, control_every, lambda j, c: one(*c, j)[:2], (x, wstate))
         return x, wstate, d_first
 
-    def update(state, _):
+    def fly(t, x, leg, mode, i, wstate):
+        u, lgd, record = _control(t, x, leg, mode, wind.bound, quad, barrier, gains, lambda_f,
+                                  bounds, use_barrier, margin)
+        x, wstate, record["disturbance"] = integrate(x, u, lgd, i, wstate)
+        return x, wstate, record
+
+    # A supervisor with tables over 512 bytes (the hybrid controller's) reads them outside a
+    # branch that holds the rest of the update; a small one (a schedule) runs inline, where a
+    # branch would only add its cost (see _isolated).
+    large = any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
+                for a in jax.tree_util.tree_leaves(supervisor))
+
+    def plain(state):
         x, carry, i, wstate = state
         t = t0 + i * dt
-        carry, u, lgd, record = _control(t, x, carry, supervisor, wind, quad, barrier, gains,
-                                         lambda_f, bounds, use_barrier, margin)
-        x, wstate, record["disturbance"] = integrate(x, u, lgd, i, wstate)
+        carry, leg, mode = supervisor.step(carry, t, x)
+        x, wstate, record = fly(t, x, leg, mode, i, wstate)
         return (x, carry, i + control_every, wstate), record
+
+    def split(state):
+        x, carry, i, wstate = state
+        t = t0 + i * dt
+        carry, leg, mode = supervisor.step(carry, t, x)
+        x, wstate, record = _isolated(t, fly, t, x, leg, mode, i, wstate)
+        return (x, carry, i + control_every, wstate), record
+
+    def update(state, _):
+        return split(state) if large else plain(state)
 
     def log_interval(state, _):
         # The wind's phasors are re-anchored exactly at every logged sample (no drift).
         x, carry, i, wstate = state
-        state, record = update((x, carry, i, wind.reanchor(t0 + i * dt, wstate)), None)
+        state = (x, carry, i, wind.reanchor(t0 + i * dt, wstate))
+        # the logging interval writes the trace: its own kernels are always tracked
+        state, record = split(state) if large else _isolated(t0 + i * dt, plain, state)
         if updates_per_log > 1:
             state, _ = jax.lax.scan(lambda s, _: (update(s, None)[0], None), state, None,
                                     length=updates_per_log - 1,
@@ -202,6 +223,26 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
     state = (x0, supervisor.init(), jnp.int32(0), wind.loop_state(t0, dt))
     _, records = jax.lax.scan(log_interval, state, None, length=n_log)
     return records
+
+
+#: XLA CPU's ``execute_sequential_buffer_threshold``, bytes (see :func:`_isolated`).
+_SMALL_BUFFER = 512
+
+
+def _isolated(t, fn, *args):
+    """Return ``fn(*args)`` evaluated in a branch of its own (a ``lax.cond`` on finite ``t``).
+
+    XLA's CPU runtime runs a computation's kernels strictly in sequence, with no dependency
+    tracking, only when every buffer they touch is at most 512 bytes (its
+    ``execute_sequential_buffer_threshold``). The loop's bodies touch the trace's arrays and
+    the supervisor's tables, so their kernels are tracked as a graph, which cost about a third
+    of a step (measured with ``perf`` on one core). A branch gets an executor of its own, and
+    when its operands are small its kernels run in sequence.
+    """
+    def dead(*a):
+        return jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn, *a))
+
+    return jax.lax.cond(jnp.isfinite(t), fn, dead, *args)
 
 
 _COMPILED: dict = {}
