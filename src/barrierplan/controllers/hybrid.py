@@ -12,12 +12,15 @@ so the controller moves to :math:`\xi_{jk}` and decides again (proof of Theorem 
 
 Everything runs inside the jitted simulation loop: the policy and the abstraction are integer
 tables, the label of :math:`x(t)` is computed from the region boxes as a bit mask, and mode
-switching is table look-up with ``jnp.where`` (no Python per step).
+switching is table look-up with ``jnp.where`` (no Python per step). The carry holds the
+current leg, so between events (a transition completing, the label set changing) a step is
+the region tests alone.
 
 The logged mode is the abstract state's index; a fault (the policy does not cover the
 reached (memory, state) or (memory, label set) pair, or a label set outside the abstraction's
 h(ξ) is observed, which would mean the abstraction is unsound) is logged as ``-(index + 1)``
-and the controller then holds the reference where it is.
+and the controller then holds the reference where it was at that instant (the invariance
+barrier there) for the rest of the flight.
 """
 
 from __future__ import annotations
@@ -55,7 +58,8 @@ class HybridSupervisor:
     label_bits : (L,) int array
         Each label set as a bit mask over the propositions.
     region_lower, region_upper : (R, 3) arrays; region_props : (R, P) bool array
-        Boxes and the propositions true inside them; prop_bits : (P,) the bit of each.
+        Boxes and the propositions true inside them; prop_bits : (P,) the bit of each;
+        region_bits : (R,) each box's propositions as a bit mask.
     initial_state, initial_memory : int scalars
     """
 
@@ -72,6 +76,7 @@ class HybridSupervisor:
     region_upper: jax.Array
     region_props: jax.Array
     prop_bits: jax.Array
+    region_bits: jax.Array
     initial_state: jax.Array
     initial_memory: jax.Array
 
@@ -79,61 +84,87 @@ class HybridSupervisor:
 
     def init(self):
         zero = jnp.asarray(0.0)
-        # The first label set is observed at the first step (last = -1 differs from any label).
-        return self._enter(self.initial_state, self.initial_memory, zero, jnp.asarray(-1), jnp.asarray(False))
+        # The first label set is observed at the first step: no bit mask equals -1.
+        core = self._enter(self.initial_state, self.initial_memory, zero, jnp.asarray(-1), jnp.asarray(False))
+        return self._settle(core, jnp.asarray(-1, jnp.int64), zero, check=False)
 
     def step(self, carry, t, x):
-        state, nxt, memory, t0, last, fault = carry
-        label = self._label_index(x[:3])
+        """One control update: the leg to fly and the logged mode (see the module docstring).
+
+        Between events the carry holds everything the loop needs, so a step costs the region
+        tests; the table look-ups of a decision or an observation run only when a transition
+        completes or the label set changes (a ``lax.cond``; a batch evaluates both sides).
+        """
+        bits = self._bits(x[:3])
+        leg, nxt, fault = carry["leg"], carry["nxt"], carry["fault"]
         # XLA may recompute t (= t0 + i dt) and this test in several fusions that round
         # differently; a margin far above rounding (1e-9 s) keeps every fusion's verdict the
         # same when a duration is an exact multiple of dt (e.g. the dwell).
-        done = (t - t0 >= self.duration[state] - _MARGIN) & (nxt >= 0) & ~fault
-        # Transition complete: enter the successor and decide there (Theorem 1's induction).
-        entered = self._enter(jnp.maximum(nxt, 0), memory, t, label, fault)
-        # Otherwise: observe a change of label set.
-        changed = (label != last) & ~fault
-        m_new = jnp.where(changed, self._observe(memory, label), memory)
-        bad = (label < 0) | (m_new < 0)
-        stay = (state, nxt, jnp.where(bad, memory, m_new), t0, label, fault | bad)
-        carry = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), entered, stay)
-        state, nxt, memory, t0, last, fault = carry
-        fault = fault | ~self.allowed[state, jnp.maximum(last, 0)] | (last < 0)
-        carry = (state, nxt, memory, t0, last, fault)
-        leg = Leg(
-            r_from=self.r_from[state],
-            r_to=self.r_to[state],
-            t_start=t0,
-            duration=self.duration[state],
-        )
-        # On a fault, hold the reference where it is now: the invariance barrier there.
-        frozen = Leg.hold(reference(leg, t), t_start=t)
-        leg = jax.tree_util.tree_map(lambda a, b: jnp.where(fault, a, b), frozen, leg)
-        mode = jnp.where(fault, -(state + 1), state).astype(jnp.int32)
-        return carry, leg, mode
+        done = (t - leg.t_start >= leg.duration - _MARGIN) & (nxt >= 0) & ~fault
+        changed = (bits != carry["bits"]) & ~fault
+        carry = jax.lax.cond(done | changed, lambda c: self._event(c, t, bits, done), lambda c: c, carry)
+        return carry, carry["leg"], carry["mode"]
 
     # -- pieces --------------------------------------------------------------------------
+
+    def _event(self, carry, t, bits, done):
+        """A transition completed (``done``: enter the successor, decide) or the label set changed (observe)."""
+        label = self._label_of(bits)
+        state, nxt, memory, t0 = carry["state"], carry["nxt"], carry["memory"], carry["leg"].t_start
+        entered = self._enter(jnp.maximum(nxt, 0), memory, t, label, carry["fault"])
+        changed = bits != carry["bits"]
+        m_new = jnp.where(changed, self._observe(memory, label), memory)
+        bad = (label < 0) | (m_new < 0)
+        stay = (state, nxt, jnp.where(bad, memory, m_new), t0, label, carry["fault"] | bad)
+        core = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), entered, stay)
+        return self._settle(core, bits, t)
+
+    def _settle(self, core, bits, t, check=True):
+        """The carry for ``core = (state, next, memory, t0, label, fault)``: checks eq. (11), builds the leg.
+
+        ``check``: whether the label set has been observed (not yet at ``init``). A fault (a
+        label set h(ξ) does not allow, or a gap in the policy) is final: events stop, and the
+        leg becomes the invariance barrier at the reference's position at that instant, held.
+        """
+        state, nxt, memory, t0, last, fault = core
+        if check:
+            fault = fault | ~jnp.asarray(self.allowed)[state, jnp.maximum(last, 0)] | (last < 0)
+        leg = Leg(r_from=jnp.asarray(self.r_from)[state], r_to=jnp.asarray(self.r_to)[state],
+                  t_start=jnp.asarray(t0, float), duration=jnp.asarray(self.duration)[state])
+        frozen = Leg.hold(reference(leg, t), t_start=jnp.asarray(t, float))
+        leg = jax.tree_util.tree_map(lambda a, b: jnp.where(fault, a, b), frozen, leg)
+        mode = jnp.where(fault, -(state + 1), state).astype(jnp.int32)
+        return dict(state=jnp.asarray(state, jnp.int32), nxt=jnp.asarray(nxt, jnp.int32),
+                    memory=jnp.asarray(memory, jnp.int32), label=jnp.asarray(last, jnp.int32),
+                    bits=jnp.asarray(bits, jnp.int64), fault=jnp.asarray(fault), leg=leg, mode=mode)
 
     def _enter(self, state, memory, t, label, fault):
         """Decide at a decision point, then read the label set seen on entry (if known)."""
         state = jnp.asarray(state)
-        u = self.decide_input[memory, state]
-        m_dec = self.decide_memory[memory, state]
+        u = jnp.asarray(self.decide_input)[memory, state]
+        m_dec = jnp.asarray(self.decide_memory)[memory, state]
         ok = (u >= 0) & (m_dec >= 0)
-        nxt = jnp.where(ok, self.successor[state, jnp.maximum(u, 0)], -1)
+        nxt = jnp.where(ok, jnp.asarray(self.successor)[state, jnp.maximum(u, 0)], -1)
         m_obs = jnp.where(label >= 0, self._observe(jnp.maximum(m_dec, 0), label), m_dec)
         fault = fault | ~ok | (nxt < 0) | (m_obs < 0)
         return (state, nxt, jnp.where(m_obs < 0, memory, m_obs), jnp.asarray(t, float), label, fault)
 
     def _observe(self, memory, label):
-        return self.observe_memory[jnp.maximum(memory, 0), jnp.maximum(label, 0)]
+        return jnp.asarray(self.observe_memory)[jnp.maximum(memory, 0), jnp.maximum(label, 0)]
 
-    def _label_index(self, r):
+    def _bits(self, r):
+        """The propositions true at position r, as a bit mask (an OR over the boxes containing r)."""
         inside = jnp.all((r >= self.region_lower) & (r <= self.region_upper), axis=1)
-        true = jnp.any(inside[:, None] & self.region_props, axis=0)
-        bits = jnp.sum(jnp.where(true, self.prop_bits, 0))
+        return jax.lax.reduce(jnp.where(inside, self.region_bits, 0), jnp.int64(0),
+                              jax.lax.bitwise_or, (0,))
+
+    def _label_of(self, bits):
+        """The index of the label set with this bit mask, or -1 if it is not one of the abstraction's."""
         match = self.label_bits == bits
         return jnp.where(jnp.any(match), jnp.argmax(match), -1)
+
+    def _label_index(self, r):
+        return self._label_of(self._bits(r))
 
 
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
@@ -234,6 +265,7 @@ def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) 
         region_upper=jnp.asarray([r.upper for r in boxes], float).reshape(-1, 3),
         region_props=jnp.asarray([[p in r.labels for p in props] for r in boxes], bool).reshape(len(boxes), len(props)),
         prop_bits=jnp.asarray([pbit[p] for p in props], jnp.int64),
+        region_bits=jnp.asarray([bits(r.labels) for r in boxes], jnp.int64).reshape(len(boxes)),
         initial_state=jnp.asarray(sidx[abstraction_dict["initial"][0]], jnp.int32),
         initial_memory=jnp.asarray(midx[policy["initial_memory"]], jnp.int32),
     )
