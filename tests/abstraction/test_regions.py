@@ -362,3 +362,11 @@ def test_the_paper_gap_between_o1_and_o4_is_closed_for_epsilon_2():
     )
     assert hit.all()
     assert relation(Ball([16, 10, 5], 2.0 - 1e-6, W1), o1) is Relation.DISJOINT  # narrower: free
+
+
+def test_subnormal_segment_direction_is_a_point():
+    # found by hypothesis: a direction of 1e-308 overflowed the face-crossing quotient
+    d = segment_box_distance([[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.1125369292536007e-308]], [0, 0, 0], [1, 1, 2])
+    assert float(d[0]) == 0.0
+    far = segment_box_distance([[3.0, 0.0, 0.0]], [[3.0, 0.0, 1e-308]], [0, 0, 0], [1, 1, 2])
+    assert float(far[0]) == 2.0

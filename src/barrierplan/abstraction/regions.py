@@ -452,7 +452,8 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     hi = np.asarray(upper, float)
     d = p1 - p0
     n = p0.shape[0]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # a subnormal direction overflows the quotient to inf: a face never reached, as for d = 0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         crossings = np.concatenate([(lo - p0) / d, (hi - p0) / d], axis=1)  # (n, 2d)
     crossings = np.where(np.isfinite(crossings), np.clip(crossings, 0.0, 1.0), 0.0)
     knots = np.sort(np.concatenate([np.zeros((n, 1)), crossings, np.ones((n, 1))], axis=1), axis=1)
@@ -464,7 +465,7 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     target = np.where(below, lo, hi)
     dd = np.where(active, d[:, None, :] ** 2, 0.0).sum(-1)
     num = -np.where(active, d[:, None, :] * (p0[:, None, :] - target), 0.0).sum(-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         stationary = np.where(dd > 0, num / dd, mid)
     stationary = np.clip(stationary, left, right)
     candidates = np.concatenate([knots, stationary], axis=1)  # (n, c)
