@@ -72,3 +72,17 @@ def test_quadrotor_dynamics_compile_without_libm_sine():
     p = QuadrotorParams.paper()
     text = jax.jit(dynamics).lower(jnp.full(12, 0.1), hover_input(p), jnp.zeros(3), p).as_text()
     assert "sine" not in text and "cosine" not in text
+
+
+def test_library_calls_context_emits_xlas_own_sine():
+    from barrierplan.systems.trig import library_calls
+
+    def f(x):
+        with library_calls():
+            inside = sin_cos(x)
+        return inside, sin_cos(x)
+
+    text = jax.jit(f).lower(0.3).as_text()
+    assert text.count("stablehlo.sine") == 1 and text.count("stablehlo.cosine") == 1  # the context's pair
+    (s1, c1), (s2, c2) = jax.jit(f)(0.3)
+    assert abs(float(s1) - float(s2)) <= 2 * np.spacing(float(s1))

@@ -46,6 +46,7 @@ from barrierplan.barriers.reference import Leg, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems._validate import finite_array, positive
 from barrierplan.systems.quadrotor import QuadrotorParams, thrust_axis
+from barrierplan.systems.trig import library_calls
 
 #: Below this (in the QP's unit metric) L_gu h1 counts as zero.
 DEGENERATE_TOL = 1e-9
@@ -143,6 +144,13 @@ def _solve_h0_zero(t, x, b, leg):
 
 @functools.partial(jax.jit, static_argnames=("n", "n_deg", "bounded"))
 def _check(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n, n_deg, bounded):
+    # compiled once per planning, run once: XLA's own sin/cos compile faster (trig.library_calls)
+    with library_calls():
+        return _check_samples(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n,
+                              n_deg, bounded)
+
+
+def _check_samples(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n, n_deg, bounded):
     k = jax.random.split(key, 12)
     T = leg.duration
     m = n + n_deg

@@ -21,7 +21,12 @@ functions.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+
 from barrierplan._jax import jax, jnp
+
+_ARITHMETIC = contextvars.ContextVar("barrierplan_trig_arithmetic", default=True)
 
 # pi/2 in three parts of 33 significant bits each (fdlibm's pio2_1, pio2_2, pio2_3), and 2/pi.
 _PIO2_1 = 1.57079632673412561417e00
@@ -49,7 +54,22 @@ def _kernel_cos(z):
     return w + (((1.0 - w) - hz) + z * p)
 
 
-@jax.custom_jvp
+@contextlib.contextmanager
+def library_calls():
+    """Within this context (at trace time), :func:`sin_cos` emits XLA's own sine and cosine.
+
+    For code that runs once and is dominated by compilation rather than by the loop: the
+    polynomial expands every derivative into more operations for XLA to optimise (the leg
+    certifier compiled about 2 s longer with it, measured cold). Results differ by at most
+    2 ulp.
+    """
+    token = _ARITHMETIC.set(False)
+    try:
+        yield
+    finally:
+        _ARITHMETIC.reset(token)
+
+
 def sin_cos(x):
     r"""Return :math:`(\sin x, \cos x)` of a float array (elementwise), by arithmetic only.
 
@@ -60,6 +80,13 @@ def sin_cos(x):
     >>> bool(np.allclose(s, np.sin([0.0, 1.0, 100.0]), rtol=0, atol=1e-15))
     True
     """
+    if not _ARITHMETIC.get():
+        return jnp.sin(x), jnp.cos(x)
+    return _sin_cos(x)
+
+
+@jax.custom_jvp
+def _sin_cos(x):
     x = jnp.asarray(x)
     k = jnp.round(x * _INV_PIO2)
     r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
@@ -74,10 +101,10 @@ def sin_cos(x):
     return sin, cos
 
 
-@sin_cos.defjvp
+@_sin_cos.defjvp
 def _sin_cos_jvp(primals, tangents):
     (x,), (dx,) = primals, tangents
-    s, c = sin_cos(x)
+    s, c = _sin_cos(x)
     return (s, c), (c * dx, -s * dx)
 
 
