@@ -39,7 +39,7 @@ def bench_flight(repeats: int):
     planned = pipeline.plan(sc)
     t_plan = time.perf_counter() - t0
     t0 = time.perf_counter()
-    pipeline.plan(sc)  # again: the certifier's kernel compiled
+    pipeline.plan(sc)  # again: kernels compiled, leg certificates cached
     t_replan = time.perf_counter() - t0
     if not planned.result.realizable:
         raise SystemExit("the built-in mission is unrealizable: nothing to fly")
@@ -89,7 +89,8 @@ def main():
     t_plan, t_replan, t_compile, t_flight, t_nominal, simulated, t_best = bench_flight(repeats)
     steps = simulated / 1e-3
     print(f"planning + abstraction + synthesis: {t_plan:.2f} s with an empty compilation cache, "
-          f"{t_replan:.2f} s compiled (target <= {PLAN_TARGET_S:.0f} s)")
+          f"{t_replan:.2f} s a second time in the process (kernels and leg certificates cached) "
+          f"(target <= {PLAN_TARGET_S:.0f} s)")
     print(f"mission flight, {simulated:.0f} s at 1 kHz under the hybrid controller: median {t_flight:.3f} s, "
           f"best {t_best:.3f} s after compilation = {t_flight / steps * 1e6:.2f} us/step "
           f"(target <= {FLIGHT_TARGET_S:.0f} s: {t_flight / FLIGHT_TARGET_S:.2f} of budget); "
