@@ -42,7 +42,7 @@ from barrierplan.barriers.quadrotor import (
     h0_value,
     h1,
 )
-from barrierplan.barriers.reference import Leg, reference_derivatives
+from barrierplan.barriers.reference import Leg, LocalReference, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems._validate import finite_array, positive
 from barrierplan.systems.quadrotor import QuadrotorParams, thrust_axis
@@ -103,7 +103,10 @@ class Certificate:
 
 
 def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
-    a, c, lie = barrier_constraint(t, x, b, leg, quad, d_max)
+    # The leg's second-order expansion about t has the value, r0' and r0'' of the leg at t,
+    # all that h1 and its Lie derivatives use there (as in the simulator); differentiating the
+    # clipped phase itself three times over made this kernel's compile several seconds longer.
+    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), quad, d_max)
     base = -c  # gamma2 h1 + drift - d_max ||L_gd h1||_1
     gain = jnp.sqrt(jnp.sum(a * a))
     best = jnp.sum(jnp.maximum(a * lower, a * upper))
@@ -115,8 +118,9 @@ def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
 def _solve_h1_zero(t, x, b, leg, quad):
     # h1 = gamma1 h0 + dh0/dt + grad_r h0 . v + grad_xi h0 . T w: affine in v, so one shift
     # along grad_r h0 puts the state on h1 = 0 exactly.
-    gr = jax.grad(lambda y: h0(t, y, (b, leg)))(x)[0:3]
-    val = h1(t, x, ((b, leg), quad))
+    local = LocalReference.of(leg, t)
+    gr = jax.grad(lambda y: h0(t, y, (b, local)))(x)[0:3]
+    val = h1(t, x, ((b, local), quad))
     n2 = jnp.sum(gr * gr)
     shift = jnp.where(n2 > 1e-14, -val / jnp.where(n2 > 1e-14, n2, 1.0), 0.0)
     return x.at[3:6].add(shift * gr)
