@@ -98,7 +98,11 @@ def _sin_cos(x):
     cos = jnp.where(odd, s, c)
     sin = jnp.where(q >= 2.0, -sin, sin)
     cos = jnp.where((q == 1.0) | (q == 2.0), -cos, cos)
-    return sin, cos
+    # Divided by a 1 that XLA cannot prove (exact for finite x; NaN stays NaN): a division is
+    # an "expensive" operation to XLA, which then computes the pair once instead of copying
+    # the polynomial into every kernel that reads it (a batched step: -8%, measured).
+    one = 0.0 * x + 1.0
+    return sin / one, cos / one
 
 
 @_sin_cos.defjvp
