@@ -57,9 +57,8 @@ class HybridSupervisor:
         Which label sets h(ξ) allows in each state (eq. 11); anything else is a fault.
     label_bits : (L,) int array
         Each label set as a bit mask over the propositions.
-    region_lower, region_upper : (R, 3) arrays; region_props : (R, P) bool array
-        Boxes and the propositions true inside them; prop_bits : (P,) the bit of each;
-        region_bits : (R,) each box's propositions as a bit mask.
+    region_lower, region_upper : (R, 3) arrays; region_bits : (R,) int array
+        Boxes and the propositions true inside each, as a bit mask.
     initial_state, initial_memory : int scalars
     """
 
@@ -74,8 +73,6 @@ class HybridSupervisor:
     label_bits: jax.Array
     region_lower: jax.Array
     region_upper: jax.Array
-    region_props: jax.Array
-    prop_bits: jax.Array
     region_bits: jax.Array
     initial_state: jax.Array
     initial_memory: jax.Array
@@ -102,17 +99,17 @@ class HybridSupervisor:
         # same when a duration is an exact multiple of dt (e.g. the dwell).
         done = (t - leg.t_start >= leg.duration - _MARGIN) & (nxt >= 0) & ~fault
         changed = (bits != carry["bits"]) & ~fault
-        carry = jax.lax.cond(done | changed, lambda c: self._event(c, t, bits, done), lambda c: c, carry)
+        carry = jax.lax.cond(done | changed, lambda c: self._event(c, t, bits, done, changed), lambda c: c,
+                             carry)
         return carry, carry["leg"], carry["mode"]
 
     # -- pieces --------------------------------------------------------------------------
 
-    def _event(self, carry, t, bits, done):
+    def _event(self, carry, t, bits, done, changed):
         """A transition completed (``done``: enter the successor, decide) or the label set changed (observe)."""
         label = self._label_of(bits)
         state, nxt, memory, t0 = carry["state"], carry["nxt"], carry["memory"], carry["leg"].t_start
         entered = self._enter(jnp.maximum(nxt, 0), memory, t, label, carry["fault"])
-        changed = bits != carry["bits"]
         m_new = jnp.where(changed, self._observe(memory, label), memory)
         bad = (label < 0) | (m_new < 0)
         stay = (state, nxt, jnp.where(bad, memory, m_new), t0, label, carry["fault"] | bad)
@@ -162,9 +159,6 @@ class HybridSupervisor:
         """The index of the label set with this bit mask, or -1 if it is not one of the abstraction's."""
         match = self.label_bits == bits
         return jnp.where(jnp.any(match), jnp.argmax(match), -1)
-
-    def _label_index(self, r):
-        return self._label_of(self._bits(r))
 
 
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
@@ -263,8 +257,6 @@ def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) 
         label_bits=jnp.asarray([bits(ls) for ls in label_sets], jnp.int64),
         region_lower=jnp.asarray([r.lower for r in boxes], float).reshape(-1, 3),
         region_upper=jnp.asarray([r.upper for r in boxes], float).reshape(-1, 3),
-        region_props=jnp.asarray([[p in r.labels for p in props] for r in boxes], bool).reshape(len(boxes), len(props)),
-        prop_bits=jnp.asarray([pbit[p] for p in props], jnp.int64),
         region_bits=jnp.asarray([bits(r.labels) for r in boxes], jnp.int64).reshape(len(boxes)),
         initial_state=jnp.asarray(sidx[abstraction_dict["initial"][0]], jnp.int32),
         initial_memory=jnp.asarray(midx[policy["initial_memory"]], jnp.int32),
