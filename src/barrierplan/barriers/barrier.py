@@ -122,8 +122,20 @@ def materialize(t, tree):
     XLA cannot decide at compile time (``t`` finite) ends every fusion: its operands are
     computed once. ``t`` must be finite (for non-finite ``t`` the result would be zeros).
     """
-    return jax.lax.cond(jnp.isfinite(t), lambda a: a,
-                        lambda a: jax.tree_util.tree_map(jnp.zeros_like, a), tree)
+    return isolated(t, lambda a: a, tree)
+
+
+def isolated(t, fn, *args):
+    """Return ``fn(*args)`` evaluated in a branch of its own: a ``lax.cond`` on finite ``t`` (see :func:`materialize`).
+
+    Besides ending fusions, a branch gets its own executor in XLA's CPU runtime, which runs
+    its kernels in sequence when every buffer they touch is small (see
+    ``simulation.simulate``). ``t`` must be finite (otherwise the result is zeros).
+    """
+    def dead(*a):
+        return jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn, *a))
+
+    return jax.lax.cond(jnp.isfinite(t), fn, dead, *args)
 
 
 def drift_derivative(h: Callable, system) -> Callable:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from barrierplan._jax import jax, jnp
-from barrierplan.barriers.barrier import materialize
+from barrierplan.barriers.barrier import isolated, materialize
 from barrierplan.barriers.quadrotor import BarrierParams, barrier_constraint, h0_value
 from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
 from barrierplan.controllers.geometric import TrackerGains, track
@@ -187,7 +187,7 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
 
     # A supervisor with tables over 512 bytes (the hybrid controller's) reads them outside a
     # branch that holds the rest of the update; a small one (a schedule) runs inline, where a
-    # branch would only add its cost (see _isolated).
+    # branch would only add its cost (see _SMALL_BUFFER).
     large = any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
                 for a in jax.tree_util.tree_leaves(supervisor))
 
@@ -202,7 +202,7 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
         x, carry, i, wstate = state
         t = t0 + i * dt
         carry, leg, mode = supervisor.step(carry, t, x)
-        x, wstate, record = _isolated(t, fly, t, x, leg, mode, i, wstate)
+        x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
         return (x, carry, i + control_every, wstate), record
 
     def update(state, _):
@@ -213,7 +213,7 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
         x, carry, i, wstate = state
         state = (x, carry, i, wind.reanchor(t0 + i * dt, wstate))
         # the logging interval writes the trace: its own kernels are always tracked
-        state, record = split(state) if large else _isolated(t0 + i * dt, plain, state)
+        state, record = split(state) if large else isolated(t0 + i * dt, plain, state)
         if updates_per_log > 1:
             state, _ = jax.lax.scan(lambda s, _: (update(s, None)[0], None), state, None,
                                     length=updates_per_log - 1,
@@ -225,24 +225,13 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
     return records
 
 
-#: XLA CPU's ``execute_sequential_buffer_threshold``, bytes (see :func:`_isolated`).
+#: XLA CPU's ``execute_sequential_buffer_threshold``, bytes. Its runtime runs a computation's
+#: kernels strictly in sequence, with no dependency tracking, only when every buffer they
+#: touch is at most this. The loop's bodies touch the trace's arrays and the supervisor's
+#: tables, so their kernels are tracked as a graph, which cost about a third of a step
+#: (measured with ``perf`` on one core). A branch (:func:`isolated`) gets an executor of its
+#: own, and when its operands are small its kernels run in sequence.
 _SMALL_BUFFER = 512
-
-
-def _isolated(t, fn, *args):
-    """Return ``fn(*args)`` evaluated in a branch of its own (a ``lax.cond`` on finite ``t``).
-
-    XLA's CPU runtime runs a computation's kernels strictly in sequence, with no dependency
-    tracking, only when every buffer they touch is at most 512 bytes (its
-    ``execute_sequential_buffer_threshold``). The loop's bodies touch the trace's arrays and
-    the supervisor's tables, so their kernels are tracked as a graph, which cost about a third
-    of a step (measured with ``perf`` on one core). A branch gets an executor of its own, and
-    when its operands are small its kernels run in sequence.
-    """
-    def dead(*a):
-        return jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn, *a))
-
-    return jax.lax.cond(jnp.isfinite(t), fn, dead, *args)
 
 
 _COMPILED: dict = {}

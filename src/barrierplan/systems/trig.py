@@ -10,7 +10,7 @@ of Sun's fdlibm kernels): :math:`x = k\,\pi/2 + r` with :math:`|r| \le \pi/4`, :
 split into three 33-bit parts so that :math:`k \cdot` part is exact for :math:`|k| < 2^{20}`;
 then :math:`\sin r` and :math:`\cos r` by degree-13 and degree-14 polynomials, and the
 quadrant from :math:`k \bmod 4`. For :math:`|x| < 10^6` the results are within 2 ulp of the
-correctly rounded ones (tests check 1 ulp on random arguments against NumPy); beyond that
+correctly rounded ones (tests check this against NumPy on random arguments); beyond that
 the absolute error grows like :math:`|x|` times the machine epsilon, which is the rounding of
 the argument itself. Infinities and NaN give NaN, as the C library does.
 
@@ -100,7 +100,8 @@ def _sin_cos(x):
     cos = jnp.where((q == 1.0) | (q == 2.0), -cos, cos)
     # Divided by a 1 that XLA cannot prove (exact for finite x; NaN stays NaN): a division is
     # an "expensive" operation to XLA, which then computes the pair once instead of copying
-    # the polynomial into every kernel that reads it (a batched step: -8%, measured).
+    # the polynomial into every kernel that reads it (a batched step: 1.41 -> 0.97 us per run,
+    # measured against the undivided pair in the same minute).
     one = 0.0 * x + 1.0
     return sin / one, cos / one
 
