@@ -1,18 +1,18 @@
 """Benchmark: planning + abstraction + synthesis for the built-in scenario (target <= 10 s).
 
 Prints, measured in the same run:
-* the planner on the built-in scenario (sampling, leg certificates, abstraction, synthesis),
-  over several seeds, with the sizes reached, against the 10 s target;
-* the same planner restricted to the whole-roadmap abstraction (no route abstraction), the
-  in-house peer it improves on;
+* the planner on the built-in scenario (decision, sampling, lazy leg certificates, abstraction,
+  synthesis) over several seeds, with the sizes reached, against the 10 s target;
 * the vectorized tube-vs-box test against a per-tube scipy ``minimize_scalar`` peer.
 
-Legs are certified with the control layer's ``certify_leg`` when it is importable, else with a
-stand-in that accepts every leg (printed). Run: ``.venv/bin/python benchmarks/bench_abstraction.py``.
+The planner on a family of maps against OMPL is ``benchmarks/bench_planning.py``.
+Run: ``.venv/bin/python benchmarks/bench_abstraction.py``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import statistics
 import sys
 import time
@@ -21,91 +21,33 @@ import numpy as np
 from scipy import optimize
 
 from barrierplan import pipeline, scenario
-from barrierplan.abstraction.planner import PlannerBudget, plan
 from barrierplan.abstraction.regions import Box, relations
 
 SEEDS = (0, 1, 2, 3, 4)
 TARGET_S = 10.0
 
 
-def _setup():
-    sc = scenario.builtin()
-    formula = scenario.check_specification(sc)
-    forbidden = pipeline.forbidden_propositions(formula)
-    t = time.perf_counter()
-    pipeline.leg_duration(sc, np.zeros(3), np.ones(3))  # imports the control layer (JAX) once
-    print(f"control-layer import (not counted below): {time.perf_counter() - t:.2f} s")
-    try:
-        certify = pipeline.leg_certifier(sc)
-        certify(np.zeros(3), np.array([5.0, 0.0, 0.0]), 10.0)
-        which = "barrierplan.barriers.verify.certify_leg"
-    except ImportError:
-        certify, which = (lambda a, b, T: True), "stand-in (accepts every leg)"
-    return sc, formula, forbidden, certify, which
-
-
-def _plan(sc, formula, forbidden, certify, seed, skeleton):
-    p = sc.planner
-    return plan(
-        np.asarray(sc.start.position, float),
-        Box(np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)),
-        pipeline.abstraction_regions(sc),
-        formula,
-        epsilon=sc.barrier.epsilon,
-        weights=np.asarray(sc.barrier.norm_weights),
-        forbidden=forbidden,
-        duration=lambda a, b: pipeline.leg_duration(sc, a, b),
-        certify=certify,
-        dwell=sc.reference.dwell,
-        goals=sorted(pipeline.ltl.propositions(formula) - forbidden),
-        required=pipeline.recurrence_targets(formula) or None,
-        seed=seed,
-        clearance=p.clearance,
-        connection_radius=p.connection_radius,
-        budget=PlannerBudget(
-            initial_samples=p.samples,
-            samples_per_round=max(1, p.samples // 2),
-            max_waypoints=p.max_samples,
-            max_rounds=p.max_rounds,
-            max_seconds=p.time_budget,
-        ),
-        skeleton=skeleton,
-    )
-
-
 def bench_planner():
-    sc, formula, forbidden, certify, which = _setup()
-    print(f"built-in scenario {sc.name!r}: {sc.specification}; legs certified by {which}")
-    rows = {}
-    # The whole-roadmap peer certifies every leg (~40-140 s per seed with certify_leg), so it
-    # runs on one seed only; the ratio compares that seed.
-    for skeleton in (True, False):
-        totals = []
-        for seed in SEEDS if skeleton else SEEDS[2:3]:
-            t = time.perf_counter()
-            res = _plan(sc, formula, forbidden, certify, seed, skeleton)
-            wall = time.perf_counter() - t
-            totals.append(wall)
-            st = res.stats
-            tm = {k: round(v, 3) for k, v in st.times.items()}
-            print(
-                f"  {'route' if skeleton else 'whole'} seed {seed}: realizable={res.realizable} "
-                f"rounds={st.rounds} waypoints={st.waypoints} edges={st.edges} "
-                f"certified_legs={st.certified_legs} states={st.states} transitions={st.transitions} "
-                f"wall={wall:.3f}s {tm}"
-            )
-            if not res.realizable:
-                print(f"    diagnosis: {res.diagnosis}")
-        rows[skeleton] = statistics.median(totals)
-        if skeleton:
-            rows["same_seed"] = totals[2]
-    print(
-        f"planning+abstraction+synthesis, median over seeds {SEEDS}: "
-        f"{rows[True]:.3f} s (target {TARGET_S:.0f} s: {rows[True] / TARGET_S:.2f} of budget); "
-        f"seed {SEEDS[2]}: route {rows['same_seed']:.3f} s vs whole-roadmap abstraction "
-        f"{rows[False]:.3f} s, ratio whole/route = {rows[False] / rows['same_seed']:.1f}"
-    )
-    return rows[True] <= TARGET_S
+    sc = scenario.builtin()
+    print(f"built-in scenario {sc.name!r}: {sc.specification}; load {os.getloadavg()[0]:.2f}")
+    pipeline.plan(sc)  # compiles the leg certifier once (not counted below)
+    totals = []
+    for seed in SEEDS:
+        t, c = time.perf_counter(), time.process_time()
+        res = pipeline.plan(dataclasses.replace(sc, seed=seed)).result
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+        totals.append(wall)
+        st = res.stats
+        tm = {k: round(v, 3) for k, v in st.times.items()}
+        print(f"  seed {seed}: realizable={res.realizable} rounds={st.rounds} "
+              f"waypoints={st.waypoints} edges={st.edges} certified_legs={st.certified_legs} "
+              f"states={st.states} transitions={st.transitions} wall={wall:.3f}s cpu={cpu:.3f}s {tm}")
+        if not res.realizable:
+            print(f"    diagnosis: {res.diagnosis.message}")
+    med = statistics.median(totals)
+    print(f"planning+abstraction+synthesis, median over seeds {SEEDS}: {med:.3f} s "
+          f"(target {TARGET_S:.0f} s: {med / TARGET_S:.2f} of budget); load {os.getloadavg()[0]:.2f}")
+    return med <= TARGET_S
 
 
 def bench_geometry(n=2000):

@@ -1,6 +1,7 @@
 """End to end through the CLI: outputs per CONTRACTS.md, re-checked by the independent checker."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -92,6 +93,28 @@ def test_unrealizable_example_is_an_answer_with_a_diagnosis(tmp_path):
     assert r.returncode == 1, r.stderr
     assert r.stdout.splitlines()[0] == "UNREALIZABLE"
     assert "t2" in r.stdout
+    assert r.stdout.splitlines()[1].startswith("geometry: ")
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["realizable"] is False and "t2" in s["diagnosis"]
+    d = s["diagnosis"]
+    assert s["realizable"] is False and d["kind"] == "geometry" and d["regions"] == ["t2"]
+    assert "t2" in d["message"] and "wall_south" in d["blockers"]
+    assert s["planner"]["waypoints"] == 1  # proved before any sampling
     assert (tmp_path / "abstraction.json").exists()
+    # the report shows the map with what blocked the mission
+    assert (tmp_path / "figures" / "plan.png").stat().st_size > 10_000
+    page = (tmp_path / "report.html").read_text()
+    assert "Diagnosis: geometry" in page and "figures/plan.png" in page
+
+
+@pytest.mark.parametrize("spec,kind", [
+    ("G !obstacle & F t1 & G !t1 & GF t2", "specification"),
+    ("G !obstacle & F (t1 & t2)", "specification"),
+])
+def test_an_impossible_formula_is_a_specification_answer(tmp_path, spec, kind):
+    p = tmp_path / "s.toml"
+    text = (EXAMPLES / "sequencing.toml").read_text()
+    p.write_text(re.sub(r'^specification = .*$', f'specification = "{spec}"', text, flags=re.M))
+    r = _cli("run", p, "--out", tmp_path / "out")
+    assert r.returncode == 1, r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["diagnosis"]["kind"] == kind and s["planner"]["waypoints"] == 1

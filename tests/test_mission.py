@@ -96,3 +96,38 @@ def test_run_on_rotorpy_writes_the_same_outputs(tmp_path):
     assert s["plant"] == "rotorpy" and s["safe"] is True and s["spec_holds_on_trace"] is False
     code, out = _checker(tmp_path)
     assert code == 0, out
+
+
+def test_the_vehicles_size_is_kept_from_every_obstacle(tmp_path):
+    # [vehicle] arm_radius: obstacles grow by it in planning, in the tubes' labels and in the
+    # flight's checks; summary.json's clearance is recomputed here from the raw positions.
+    text = (EXAMPLES / "sequencing.toml").read_text()
+    assert "[vehicle]" not in text
+    p = tmp_path / "arm.toml"
+    p.write_text(text + "\n[vehicle]\narm_radius = 0.75\n")
+    r = run_cli("run", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = tmp_path / "out"
+    s = json.loads((out / "summary.json").read_text())
+    tr = np.load(out / "trace.npz")
+    ab = json.loads((out / "abstraction.json").read_text())
+    import tomllib
+
+    sc = tomllib.loads((out / "scenario.toml").read_text())
+    assert sc["vehicle"]["arm_radius"] == 0.75 and s["arm_radius_m"] == 0.75
+    boxes = {r["name"]: (np.array(r["lower"]), np.array(r["upper"]))
+             for r in sc["regions"] if "obstacle" in r["labels"]}
+    pos = tr["position"]
+    for name, (lo, hi) in boxes.items():
+        gap = np.maximum(np.maximum(lo - pos, 0), pos - hi)
+        clearance = float(np.sqrt((gap ** 2).sum(axis=1)).min()) - 0.75
+        assert s["obstacle_clearance_m"][name] == pytest.approx(clearance, abs=1e-9)
+        assert clearance > 0
+    assert s["min_obstacle_clearance_m"] == pytest.approx(min(s["obstacle_clearance_m"].values()))
+    # every waypoint keeps epsilon + clearance + arm radius from every obstacle box
+    wp = np.array(s["waypoints"])[1:]
+    rho = sc["barrier"]["epsilon"] + sc["planner"]["clearance"] + 0.75
+    for lo, hi in boxes.values():
+        gap = np.maximum(np.maximum(lo - wp, 0), wp - hi)
+        assert np.all(np.sqrt((gap ** 2).sum(axis=1)) > rho - 1e-9)
+    assert not any("obstacle" in ls for sets in ab["labels"].values() for ls in sets)

@@ -60,8 +60,8 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
         duration=float(sc.duration if duration is None else duration), dt=float(dt),
         control_every=s.control_every * scale,
         log_every=(s.log_every * scale) if log_every is None else log_every,
-        regions=RegionTable.from_regions(sc.regions),
-        obstacles=tuple("obstacle" in r.labels for r in sc.regions),
+        regions=RegionTable.from_regions(sc.body_regions),
+        obstacles=tuple("obstacle" in r.labels for r in sc.body_regions),
         lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc), max_events=max_events,
         margin=sc.filter.sampled_data_margin,
     )
@@ -252,7 +252,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     plan_s = time.perf_counter() - t0
     if not planned.result.realizable:
         raise ScenarioError(f"the mission is unrealizable on the abstraction; nothing to fly "
-                            f"({planned.result.diagnosis})")
+                            f"({planned.result.diagnosis.message})")
     flight, index = flight_for(sc, planned, duration=duration)
 
     result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,

@@ -20,6 +20,7 @@ import numpy as np
 
 from barrierplan import scenario as scenario_mod
 from barrierplan import spec as ltl
+from barrierplan.abstraction.planner import forbidden_propositions
 from barrierplan.errors import ScenarioError
 from barrierplan.scenario import Scenario
 
@@ -32,27 +33,6 @@ def _conjuncts(f):
             yield from _conjuncts(g)
     else:
         yield f
-
-
-def forbidden_propositions(formula) -> frozenset[str]:
-    """Propositions p with a top-level conjunct ``G !p`` (or ``G !(p | q)``, ``G(!p & !q)``).
-
-    The planner keeps every waypoint ball and tube away from regions carrying them; the
-    synthesis still sees the labels, so this is only a pruning, never a change of meaning.
-    """
-    out: set[str] = set()
-    for c in _conjuncts(formula):
-        if not isinstance(c, ltl.Globally):
-            continue
-        body = ltl.negate(c.operand)  # G !p  <=>  G (body is false), body = p | q | ...
-        stack = [body]
-        while stack:
-            g = stack.pop()
-            if isinstance(g, ltl.Prop):
-                out.add(g.name)
-            elif isinstance(g, ltl.Or):
-                stack.extend(g.operands)
-    return frozenset(out)
 
 
 def recurrence_targets(formula) -> tuple[str, ...]:
@@ -255,7 +235,7 @@ def _entries(mask: np.ndarray) -> int:
 
 def observed_labels(sc: Scenario, position: np.ndarray) -> list[frozenset[str]]:
     """h_X(x(t)) at every trace sample, from the scenario's regions (not the controller's)."""
-    masks = [(r.contains_points(position), r.labels) for r in sc.regions]
+    masks = [(r.contains_points(position), r.labels) for r in sc.body_regions]
     out = []
     for k in range(len(position)):
         out.append(frozenset(lab for m, labels in masks if m[k] for lab in labels))
@@ -281,8 +261,11 @@ def flight_metrics(sc: Scenario, trace, formula) -> dict:
     h1 = np.asarray(trace.h1)
     u, un = np.asarray(trace.u), np.asarray(trace.u_nominal)
     changed = np.abs(u - un).max(axis=1) > 1e-9
-    obstacles = sc.regions_with("obstacle")
+    obstacles = [r for r in sc.body_regions if "obstacle" in r.labels]
     hits = int(sum(int(r.contains_points(pos).sum()) for r in obstacles))
+    # clearance of the body (position minus arm radius) to every obstacle as given
+    clearance = {r.name: float(r.distance(pos).min()) - sc.vehicle.arm_radius
+                 for r in sc.regions_with("obstacle")} if len(pos) else {}
     targets = mission_targets(formula) if formula is not None else ()
     visits = {}
     for name in targets:
@@ -302,6 +285,9 @@ def flight_metrics(sc: Scenario, trace, formula) -> dict:
         "max_deviation_m": float(dev.max()),
         "epsilon": sc.barrier.epsilon,
         "obstacle_samples": hits,
+        "arm_radius_m": sc.vehicle.arm_radius,
+        "obstacle_clearance_m": clearance,
+        "min_obstacle_clearance_m": min(clearance.values()) if clearance else None,
         "target_visits": visits,
         "barrier_active_fraction": float(changed.mean()),
         "filter_status_counts": {str(k): int(v) for k, v in zip(*np.unique(status, return_counts=True))},
@@ -347,6 +333,12 @@ def write_outputs(out: Path, sc: Scenario, outcome: Outcome) -> None:
             targets = ()
         figures.write_figures(out, outcome.trace, sc_run, waypoints=outcome.waypoints,
                               targets=targets, nominal_trace=outcome.nominal_trace)
+    if "plan_map" in outcome.extra:
+        (out / "figures").mkdir(exist_ok=True)
+        formula = ltl.parse(sc.specification)
+        diag = outcome.summary.get("diagnosis") or {}
+        figures.plot_plan_map(out / "figures" / "plan.png", sc_run, outcome.extra["plan_map"],
+                              targets=mission_targets(formula), highlight=diag.get("regions", ()))
     if outcome.abstraction is not None:
         write_json(out / "abstraction.json", outcome.abstraction)
     if outcome.policy is not None:
@@ -364,7 +356,7 @@ def abstraction_regions(sc: Scenario):
     from barrierplan.abstraction.regions import Box, Polytope, Region
 
     out = []
-    for r in sc.regions:
+    for r in sc.body_regions:
         match r.kind:
             case "box":
                 shape = Box(np.asarray(r.lower), np.asarray(r.upper))
@@ -404,46 +396,58 @@ class PlanOutcome:
 
 
 def plan(sc: Scenario) -> PlanOutcome:
-    """Sample waypoints, certify legs, abstract (Section III-C) and synthesize (Section II-E)."""
-    from barrierplan.abstraction.planner import PlannerBudget
+    """Decide, sample, certify lazily, abstract (Section III-C) and synthesize (Section II-E)."""
+    from barrierplan.abstraction.planner import LegModel, PlannerConfig, planning_problem
     from barrierplan.abstraction.planner import plan as plan_abstraction
     from barrierplan.abstraction.regions import Box
 
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     formula = scenario_mod.check_specification(sc)
-    forbidden = forbidden_propositions(formula)
     timings["parse"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     p = sc.planner
-    budget = PlannerBudget(
-        initial_samples=p.samples, samples_per_round=max(1, p.samples // 2),
-        max_waypoints=p.max_samples, max_rounds=p.max_rounds, max_seconds=p.time_budget,
-    )
-    result = plan_abstraction(
-        np.asarray(sc.start.position, float),
-        Box(np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)),
-        abstraction_regions(sc),
-        formula,
-        epsilon=sc.barrier.epsilon,
-        weights=np.asarray(sc.barrier.norm_weights),
-        forbidden=forbidden,
-        duration=lambda a, b: leg_duration(sc, a, b),
-        certify=leg_certifier(sc),
-        dwell=sc.reference.dwell,
-        goals=sorted(ltl.propositions(formula) - forbidden),
-        required=recurrence_targets(formula) or None,
-        seed=sc.seed,
-        clearance=p.clearance,
-        connection_radius=p.connection_radius,
-        budget=budget,
-    )
+    problem = planning_problem(
+        sc.start.position, Box(np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)),
+        abstraction_regions(sc), formula, epsilon=sc.barrier.epsilon,
+        weights=sc.barrier.norm_weights, dwell=sc.reference.dwell)
+    config = PlannerConfig(samples=p.samples, max_samples=p.max_samples, max_rounds=p.max_rounds,
+                           time_budget=p.time_budget, connection_radius=p.connection_radius,
+                           clearance=p.clearance, seed=sc.seed)
+    legs = LegModel(duration=lambda a, b: leg_duration(sc, a, b), certify=leg_certifier(sc))
+    result = plan_abstraction(problem, legs, config)
     timings["plan_and_synthesize"] = time.perf_counter() - t0
     policy = None
     if result.realizable:
         policy = result.result.policy.to_dict()
     return PlanOutcome(formula=formula, result=result, policy=policy,
                        system=result.abstraction.system_dict, timings=timings)
+
+
+def planner_summary(result) -> dict:
+    """The planner's sizes, budgets and timings for summary.json."""
+    st = result.stats
+    out = {k: getattr(st, k) for k in (
+        "rounds", "waypoints", "edges", "states", "inputs", "transitions", "rejected_legs",
+        "certified_legs", "synthesis_calls", "samples", "max_samples", "connection_radius",
+        "voxel_m", "free_space_components")}
+    out["times_s"] = dict(st.times)
+    out["needed"] = list(result.needed)
+    return out
+
+
+def plan_map(result) -> dict:
+    """What the report draws to show why a plan failed: roadmap, components, free space."""
+    rm = result.roadmap
+    space = rm.space
+    start_comp = int(space.component_at(rm.waypoints[:1])[0])
+    reach = (space.component == start_comp) if start_comp else np.zeros(space.component.shape, bool)
+    return {
+        "waypoints": rm.waypoints, "edges": rm.edges, "components": rm.components(),
+        "voxel_lower": space.lower, "voxel_m": space.cell,
+        # top view: a column is reachable if any voxel in it is, blocked if all are
+        "reachable_xy": reach.any(axis=2), "blocked_xy": (space.component == 0).all(axis=2),
+    }
 
 
 def verify_policy(system: dict, formula, policy: dict):
@@ -461,7 +465,7 @@ def hybrid_supervisor(sc: Scenario, planned: PlanOutcome):
 
     ab = planned.result.abstraction
     legs = {"r_from": ab.r_from, "r_to": ab.r_to, "duration": ab.T}
-    return build_supervisor(planned.system, legs, planned.policy, sc.regions)
+    return build_supervisor(planned.system, legs, planned.policy, sc.body_regions)
 
 
 # ----------------------------------------------------------------------------- trace checks
@@ -587,7 +591,6 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     planned = plan(sc)
     timings = dict(planned.timings)
     ab = planned.result.abstraction
-    stats = planned.result.stats
     summary: dict = {
         "command": "run",
         "scenario": sc.name,
@@ -596,13 +599,16 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
         "waypoints": ab.waypoints.tolist(),
         "abstract_states": int(ab.n_states),
         "abstract_transitions": int(ab.n_transitions),
-        "planner": {k: v for k, v in getattr(stats, "__dict__", {}).items() if isinstance(v, (int, float, str))},
+        "planner": planner_summary(planned.result),
     }
     if not planned.result.realizable:
-        summary["diagnosis"] = planned.result.diagnosis
+        diagnosis = planned.result.diagnosis
+        summary["diagnosis"] = {"kind": diagnosis.kind.value, "message": diagnosis.message,
+                                "regions": list(diagnosis.regions),
+                                "blockers": list(diagnosis.blockers)}
         summary["timings_s"] = timings
         return Outcome(exit_code=1, summary=summary, abstraction=planned.system,
-                       waypoints=ab.waypoints)
+                       waypoints=ab.waypoints, extra={"plan_map": plan_map(planned.result)})
 
     t0 = time.perf_counter()
     check = verify_policy(planned.system, planned.formula, planned.policy)

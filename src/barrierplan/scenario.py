@@ -61,6 +61,45 @@ class RegionSpec:
     def contains(self, p) -> bool:
         return bool(self.contains_points(p)[0])
 
+    def grown(self, margin: float) -> RegionSpec:
+        """The region grown by ``margin`` m: a box per axis, a polytope's faces moved out.
+
+        Both contain every point within ``margin`` of the region (the body of a vehicle of
+        that arm radius touches the region only if its position is in the grown one).
+        """
+        if margin == 0:
+            return self
+        match self.kind:
+            case "box":
+                return dataclasses.replace(
+                    self, lower=tuple(v - margin for v in self.lower),
+                    upper=tuple(v + margin for v in self.upper))
+            case "polytope":
+                norms = np.linalg.norm(np.asarray(self.A), axis=1)
+                return dataclasses.replace(
+                    self, b=tuple(float(v) for v in np.asarray(self.b) + margin * norms))
+            case _:
+                raise ScenarioError(f"region '{self.name}': unknown kind {self.kind!r}")
+
+    def distance(self, points) -> np.ndarray:
+        """Euclidean distance (m) from each point (N, 3) to the region, 0 inside.
+
+        Exact for boxes; for polytopes the largest face distance, a lower bound that is exact
+        when the nearest point lies on a face.
+        """
+        pts = np.asarray(points, float).reshape(-1, 3)
+        match self.kind:
+            case "box":
+                gap = np.maximum(np.maximum(np.asarray(self.lower) - pts, 0.0),
+                                 pts - np.asarray(self.upper))
+                return np.sqrt(np.sum(gap * gap, axis=1))
+            case "polytope":
+                A = np.asarray(self.A)
+                excess = (pts @ A.T - np.asarray(self.b)) / np.linalg.norm(A, axis=1)
+                return np.maximum(excess.max(axis=1), 0.0)
+            case _:
+                raise ScenarioError(f"region '{self.name}': unknown kind {self.kind!r}")
+
 
 @dataclass(frozen=True)
 class Start:
@@ -81,9 +120,16 @@ class BarrierSpec:
 
 @dataclass(frozen=True)
 class VehicleSpec:
+    """The airframe (Table I) and its size.
+
+    ``arm_radius`` (m) is how far the body reaches beyond its position: obstacles are grown
+    by it in planning, in the tubes' labels and in every check of the flight (0: a point).
+    """
+
     mass: float
     inertia: tuple[float, float, float]
     gravity: float
+    arm_radius: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -147,9 +193,17 @@ class ReferenceSpec:
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    samples: int
-    max_samples: int
-    connection_radius: float
+    """The sampling planner's budget and geometry (``"auto"`` in TOML is None here).
+
+    ``samples`` (first round), ``max_samples`` and ``connection_radius`` (weighted m) default
+    to values derived from the free volume, ε and the clearance (see
+    ``barrierplan.abstraction.planner.PlannerConfig``); ``clearance`` (m) is kept from
+    obstacles and the workspace boundary on top of ε; ``time_budget`` (s) is wall time.
+    """
+
+    samples: int | None
+    max_samples: int | None
+    connection_radius: float | None
     clearance: float
     max_rounds: int
     time_budget: float
@@ -189,6 +243,30 @@ class Scenario:
     def regions_with(self, proposition: str) -> tuple[RegionSpec, ...]:
         return tuple(r for r in self.regions if proposition in r.labels)
 
+    @property
+    def body_regions(self) -> tuple[RegionSpec, ...]:
+        """The regions as the vehicle's body meets them (one rule for planning and checks).
+
+        Obstacles (regions labelled ``obstacle``) and every region carrying a proposition the
+        mission forbids (``G !p``) grow by ``[vehicle] arm_radius``; the others are as given.
+        """
+        a = self.vehicle.arm_radius
+        if a == 0:
+            return self.regions
+        keep_out = {"obstacle"} | set(self.forbidden)
+        return tuple(r.grown(a) if keep_out & set(r.labels) else r for r in self.regions)
+
+    @property
+    def forbidden(self) -> frozenset[str]:
+        """Propositions the mission forbids everywhere (top-level ``G !p``); empty if unparsable."""
+        from barrierplan import spec as ltl
+        from barrierplan.abstraction.planner import forbidden_propositions
+
+        try:
+            return forbidden_propositions(ltl.parse(self.specification))
+        except (SpecError, SpecSyntaxError):
+            return frozenset()
+
     def labels_at(self, p) -> frozenset[str]:
         """The propositions true at position ``p`` (h_X of Section II-C)."""
         return frozenset(lab for r in self.regions if r.contains(p) for lab in r.labels)
@@ -205,7 +283,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
         epsilon=2.0, beta=0.05, a1=0.25, a2=2.0, a3=-2.0, gamma1=1.5, gamma2=4.5,
         norm_weights=(1.0, 1.0, 1.0),
     ),
-    "vehicle": dict(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81),
+    "vehicle": dict(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81, arm_radius=0.0),
     # Gains chosen so that the nominal tracker alone is adequate in calm air but a 30 N gust
     # pushes it ~3 m off, out of the 2 m ε-tube (the paper's Fig. 6 situation).
     "tracker": dict(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
@@ -216,8 +294,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
                    sampled_data_margin=None),
     "reference": dict(max_speed=4.0, max_acceleration=2.0, dwell=1.0),
     "planner": dict(
-        samples=60, max_samples=600, connection_radius=14.0, clearance=0.25, max_rounds=12,
-        time_budget=60.0,
+        samples="auto", max_samples="auto", connection_radius="auto", clearance=0.25,
+        max_rounds=30, time_budget=60.0,
     ),
     "simulation": dict(dt=1e-3, control_every=1, log_every=10),
 }
@@ -278,6 +356,15 @@ def _integer(value, key: str, *, minimum: int | None = None) -> int:
     if minimum is not None and value < minimum:
         raise ScenarioError(f"{key} must be >= {minimum}, got {value!r}")
     return int(value)
+
+
+def _auto(value, key: str, parse, **checks):
+    """``"auto"`` (the planner derives it) as None, else ``parse(value, key, **checks)``."""
+    if value == "auto":
+        return None
+    if isinstance(value, str):
+        raise ScenarioError(f'{key} must be "auto" or a number, got {value!r}')
+    return parse(value, key, **checks)
 
 
 def _vector(value, key: str, n: int = 3, *, positive=False) -> tuple[float, ...]:
@@ -463,6 +550,7 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
         mass=_number(v["mass"], "vehicle.mass", positive=True),
         inertia=_vector(v["inertia"], "vehicle.inertia", positive=True),
         gravity=_number(v["gravity"], "vehicle.gravity", nonneg=True),
+        arm_radius=_number(v["arm_radius"], "vehicle.arm_radius", nonneg=True),
     )
 
     d = raw.get("disturbance", {"bound": 0.0})
@@ -497,9 +585,10 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     )
     p = _section(raw, "planner", _DEFAULTS["planner"])
     planner = PlannerSpec(
-        samples=_integer(p["samples"], "planner.samples", minimum=1),
-        max_samples=_integer(p["max_samples"], "planner.max_samples", minimum=1),
-        connection_radius=_number(p["connection_radius"], "planner.connection_radius", positive=True),
+        samples=_auto(p["samples"], "planner.samples", _integer, minimum=1),
+        max_samples=_auto(p["max_samples"], "planner.max_samples", _integer, minimum=1),
+        connection_radius=_auto(p["connection_radius"], "planner.connection_radius", _number,
+                                positive=True),
         clearance=_number(p["clearance"], "planner.clearance", nonneg=True),
         max_rounds=_integer(p["max_rounds"], "planner.max_rounds", minimum=1),
         time_budget=_number(p["time_budget"], "planner.time_budget", positive=True),
@@ -619,8 +708,9 @@ def to_dict(sc: Scenario) -> dict:
             d.update(A=[list(row) for row in r.A], b=list(r.b))
         regions.append(d)
     out["regions"] = regions
-    for sec in ("barrier", "vehicle", "tracker", "filter", "reference", "planner", "simulation"):
+    for sec in ("barrier", "vehicle", "tracker", "filter", "reference", "simulation"):
         out[sec] = clean(asdict(getattr(sc, sec)))
+    out["planner"] = {k: "auto" if v is None else v for k, v in asdict(sc.planner).items()}
     winds = []
     for w in sc.disturbance.wind:
         keys = _WIND_KEYS[w.kind]

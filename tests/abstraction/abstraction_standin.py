@@ -5,13 +5,16 @@ has one successor, so the only adversary is the labelling (the environment picks
 non-empty sequence of label sets of a state). The mission is realizable iff some strongly
 connected set of safe states (no label set meets ``forbidden``), reachable from the initial
 state through safe states, contains for every goal a state whose every label set has it and
-has a cycle. The policy returned is that lasso, as a list of states.
+has a cycle. The policy returned is that cycle, as a list of states; the states used are the cycle and
+the path to it.
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+
+from barrierplan.abstraction.planner import SynthesisOutcome
 
 
 class Status(enum.Enum):
@@ -68,6 +71,40 @@ def _sccs(nodes, succ):
     return out
 
 
+def _path(src, targets, succ, allowed):
+    """Shortest path (BFS) from src to a state in targets through allowed states."""
+    parent, queue = {src: None}, [src]
+    for u in queue:
+        if u in targets and (u != src or len(queue) > 1 or src in targets):
+            path = []
+            while u is not None:
+                path.append(u)
+                u = parent[u]
+            return path[::-1]
+        for v in succ[u]:
+            if v in allowed and v not in parent:
+                parent[v] = u
+                queue.append(v)
+    raise AssertionError("no path inside a strongly connected set")
+
+
+def _lasso(init, comp, succ, goals, labels):
+    """States of one lasso: init into the cycle, then through a certain visit of every goal."""
+    visit = {g: {s for s in comp if all(g in l for l in labels[s])} for g in sorted(goals)}
+    reach_all = set(succ)
+    first = visit[sorted(goals)[0]] if goals else set(comp)
+    used = set(_path(init, first, succ, reach_all))
+    here = [s for s in used if s in first][0] if goals else next(iter(first))
+    for g in list(sorted(goals))[1:] + list(sorted(goals))[:1]:
+        step = _path(here, visit[g] - {here} or visit[g], succ, comp)
+        used |= set(step)
+        here = step[-1]
+    if not goals:  # a cycle through `here`
+        nxt = [v for v in succ[here] if v in comp][0]
+        used |= set(_path(nxt, {here}, succ, comp))
+    return used
+
+
 def make_standin(forbidden, goals):
     forbidden, goals = frozenset(forbidden), frozenset(goals)
 
@@ -82,7 +119,8 @@ def make_standin(forbidden, goals):
                 succ[s].append(t)
         init = system["initial"][0]
         if init not in safe:
-            return StandInResult(Status.UNREALIZABLE, None, "the initial state is unsafe")
+            return SynthesisOutcome(False, StandInResult(Status.UNREALIZABLE, None, "unsafe"),
+                                    diagnosis="the initial state is unsafe")
         seen, stack = {init}, [init]
         while stack:
             u = stack.pop()
@@ -94,8 +132,11 @@ def make_standin(forbidden, goals):
         for comp in _sccs(sorted(seen), sub):
             cyclic = len(comp) > 1 or any(t in comp for t in sub[next(iter(comp))])
             if cyclic and all(any(all(g in l for l in labels[s]) for s in comp) for g in goals):
-                return StandInResult(Status.REALIZABLE, sorted(comp), None)
-        return StandInResult(Status.UNREALIZABLE, None, "no safe cycle visits every goal")
+                used = _lasso(init, comp, sub, goals, labels)
+                return SynthesisOutcome(True, StandInResult(Status.REALIZABLE, sorted(used), None),
+                                        frozenset(used))
+        return SynthesisOutcome(False, StandInResult(Status.UNREALIZABLE, None, "no safe cycle"),
+                                diagnosis="no safe cycle visits every goal")
 
     return synthesize
 

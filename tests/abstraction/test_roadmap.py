@@ -90,7 +90,7 @@ def test_the_paper_layout_connects_every_target_to_the_start():
         assert np.any(comp[rm.visits(p)] == comp[0]), p
 
 
-def test_a_walled_in_target_is_never_connected():
+def test_a_walled_in_target_is_never_sampled_nor_connected():
     ws = Box([0, 0, 0], [40, 40, 15])
     walls = [
         Region(f"w{k}", Box(lo, hi), frozenset({"obstacle"}))
@@ -113,9 +113,10 @@ def test_a_walled_in_target_is_never_connected():
         rng=0,
         connection_radius=14.0,
     )
-    comp = rm.components()
-    assert rm.visits("t").size > 0
-    assert not np.any(comp[rm.visits("t")] == comp[0])
+    # nothing is sampled where no tube from the start can go: the enclosed corner stays empty
+    assert rm.visits("t").size == 0
+    assert not np.any(np.all(rm.waypoints[1:] >= [26, 26, 0], axis=1))
+    assert rm.space.component_at([[34.0, 34.0, 5.0]])[0] != rm.space.component_at([[2, 2, 5]])[0]
 
 
 def test_start_inside_an_obstacle_is_rejected():

@@ -1,16 +1,36 @@
-r"""Incremental, barrier-certified planning: sample → abstract → synthesize → refine.
+r"""Incremental, barrier-certified planning: decide → sample → abstract → synthesize → certify.
 
 Section III-D of the paper: "this approach fits well together with incremental sample-based
 algorithms such as RRT; for such methods the abstraction can be incrementally refined until
-a policy is found". :func:`plan` grows a seeded :class:`~.roadmap.Roadmap`, certifies its legs
-(reusing earlier verdicts), builds the abstraction of Section III-C and asks the injected
-synthesizer for a policy, until one exists or the budget runs out; then the result carries a
-diagnosis naming the part of the mission that failed and why.
+a policy is found". :func:`plan` does it in four steps and says "no" only with a reason:
+
+1. **Specification** (no sampling, milliseconds): if no word over the label sets the map can
+   show satisfies the mission, no map and no controller can fulfil it (``specification``).
+   The propositions every satisfying word must visit are *needed*.
+2. **Geometry** (no sampling): on the conservative voxel map of the free ball centres
+   (:mod:`.freespace`), if no centre whose ball fits inside a region carrying a needed
+   proposition lies in the start's component, no chain of tubes of radius ε + clearance can
+   ever reach it (``geometry``, naming the region and the obstacles around it).
+3. **Sampling** a PRM* roadmap (:mod:`.roadmap`) restricted to the start's component, grown
+   geometrically (each round adds half the waypoints it has) toward where a needed connection
+   is missing, until a policy exists or a budget key runs out (``budget``: said plainly, with
+   the keys that raise it; never a claim that the mission is impossible).
+4. **Lazy certification** (LazyPRM's idea): the abstraction of Section III-C is built on the
+   roadmap's geometric candidates (legs timed, not yet certified); the synthesizer answers;
+   only the legs the policy's closed loop can run are certified (conditions 9a–9c); failures
+   are dropped and the synthesis repeats. The answer is then re-synthesized on the
+   abstraction of certified legs alone, so **every leg the returned abstraction and policy
+   contain was certified** (Theorem 2's premise).
+
+Synthesis runs first on a small route abstraction (shortest routes between the start and one
+certain visit per named region), then on a sparse roadmap (each waypoint's nearest edges and a
+spanning tree), then, if small enough, on the whole roadmap.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 import time
 import warnings
 from collections.abc import Callable, Mapping
@@ -19,92 +39,184 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
+from scipy.spatial import cKDTree
 
-from barrierplan.errors import SolverError
+from barrierplan import spec as ltl
+from barrierplan.errors import ScenarioError, SolverError
 
+from .freespace import OUTSIDE
+from .mission import needed_propositions, satisfiable, workspace_letters
 from .planning_relation import Abstraction, LegTable, build_abstraction, certify_legs
-from .regions import Box, Region, center_box
+from .regions import Box, Region, Relation, center_box, relations
 from .roadmap import Roadmap, build_roadmap
 
 __all__ = [
+    "DiagnosisKind",
+    "Diagnosis",
+    "LegModel",
     "PlanResult",
     "PlanStats",
-    "PlannerBudget",
+    "PlannerConfig",
+    "PlanningProblem",
+    "SynthesisOutcome",
     "plan",
-    "is_realizable",
-    "diagnose",
-    "skeleton_edges",
 ]
 
-SynthesizeFn = Callable[[dict, Any], Any]
+#: Edges per waypoint in the sparse roadmap abstraction (besides a spanning tree).
+_SPARSE_NEIGHBOURS = 8
+#: The whole roadmap is abstracted only up to this many edges.
+_WHOLE_ROADMAP_EDGES = 4000
+#: When this many legs were certified and every one failed, the planner stops: the barrier
+#: cannot be certified at this speed and disturbance, and sampling more will not change it.
+_HOPELESS = 24
 
 
-def is_realizable(result) -> bool:
-    """Return whether a synthesis result says REALIZABLE (``result.status`` enum or string)."""
-    status = result.status
-    name = status.name if isinstance(status, enum.Enum) else status
-    return str(name).upper() == "REALIZABLE"
+class DiagnosisKind(enum.Enum):
+    """Why no policy was returned."""
 
-
-def _default_synthesize() -> SynthesizeFn:
-    try:
-        from barrierplan.discrete.synthesize import UnusedPropositionWarning, synthesize
-        from barrierplan.discrete.transition_system import TransitionSystem
-    except ImportError as exc:  # the discrete layer is built concurrently
-        raise SolverError(
-            "no synthesizer: barrierplan.discrete.synthesize is not available; pass "
-            "`synthesize=` explicitly"
-        ) from exc
-
-    def run(system: dict, formula):
-        # Forbidden propositions never label the abstraction (the roadmap avoids them), so the
-        # synthesizer's warning about unused propositions is expected here.
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UnusedPropositionWarning)
-            return synthesize(TransitionSystem.from_dict(system), formula)
-
-    return run
+    SPECIFICATION = "specification"
+    """The formula has no satisfying word over the label sets the map can show."""
+    GEOMETRY = "geometry"
+    """Proved without sampling: no tube can join the start to a region the mission needs."""
+    BUDGET = "budget"
+    """Not found within the planner's budget; not a claim that the mission is impossible."""
 
 
 @dataclass(frozen=True)
-class PlannerBudget:
-    """How much the planner may sample and spend.
+class Diagnosis:
+    """A "no" with its kind, a message for people, and the regions it is about.
 
     Attributes
     ----------
-    initial_samples : int
-        Waypoints sampled before the first synthesis (besides the start).
-    samples_per_round : int
-        Waypoints added after each unrealizable round.
-    max_waypoints : int
-        Stop growing at this many waypoints (start included).
-    max_rounds : int
-        At most this many synthesis rounds.
-    max_seconds : float
-        Wall-clock budget (s); checked between rounds.
+    kind : DiagnosisKind
+    message : str
+    regions : tuple of str
+        Names of the mission's regions that could not be reached (geometry, budget).
+    blockers : tuple of str
+        Names of the forbidden regions around them (geometry); "workspace boundary" if the
+        boundary takes part.
     """
 
-    initial_samples: int = 60
-    samples_per_round: int = 40
-    max_waypoints: int = 600
-    max_rounds: int = 12
-    max_seconds: float = 60.0
+    kind: DiagnosisKind
+    message: str
+    regions: tuple[str, ...] = ()
+    blockers: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SynthesisOutcome:
+    """What the planner needs from a synthesizer.
+
+    Attributes
+    ----------
+    realizable : bool
+    result : object
+        The synthesizer's own result (``policy``, ``diagnosis``).
+    used_states : frozenset of str
+        Realizable: the abstract states the policy's closed loop can visit.
+    diagnosis : str
+    """
+
+    realizable: bool
+    result: Any
+    used_states: frozenset[str] = frozenset()
+    diagnosis: str = ""
+
+
+SynthesizeFn = Callable[[dict, Any], SynthesisOutcome]
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """What is planned: the map, the mission and the barrier's geometry.
+
+    Attributes
+    ----------
+    start : numpy.ndarray, shape (d,)
+        Hover position at t = 0 (m): waypoint 0, state ξ_00.
+    workspace : Box
+    regions : tuple of Region
+        Forbidden regions already grown by the vehicle's size.
+    formula : spec.Formula
+    forbidden : frozenset of str
+        Propositions the mission forbids everywhere (``G !p``): waypoints and tubes avoid them.
+    epsilon : float
+        ε of eq. (13) (weighted m).
+    weights : numpy.ndarray, shape (d,)
+        The barrier's norm weights.
+    dwell : float
+        Hold time in ξ_jj (s).
+    """
+
+    start: np.ndarray
+    workspace: Box
+    regions: tuple[Region, ...]
+    formula: Any
+    forbidden: frozenset[str]
+    epsilon: float
+    weights: np.ndarray
+    dwell: float
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How much the planner samples and spends; every key takes effect.
+
+    Attributes
+    ----------
+    samples : int or None
+        Waypoints of the first round; None: twice the free volume over the volume of a ball
+        of radius 6ρ, at least 60 and at most 1000.
+    max_samples : int or None
+        Stop growing at this many waypoints; None: max(1000, 10 × samples), at most 5000.
+    max_rounds : int
+        At most this many sampling rounds.
+    time_budget : float
+        Wall-clock budget (s), checked inside rounds (between sample batches, certificates
+        and syntheses).
+    connection_radius : float or None
+        Fixed edge length limit (weighted m); None: PRM*'s r(n).
+    clearance : float
+        Extra margin (weighted m) kept from forbidden regions and the workspace boundary.
+    seed : int
+        Same inputs and seed, same waypoints, abstraction and result (the time budget aside).
+    """
+
+    samples: int | None = None
+    max_samples: int | None = None
+    max_rounds: int = 30
+    time_budget: float = 60.0
+    connection_radius: float | None = None
+    clearance: float = 0.0
+    seed: int = 0
 
     def __post_init__(self):
-        for name in ("initial_samples", "samples_per_round", "max_waypoints", "max_rounds"):
-            value = getattr(self, name)
-            if not isinstance(value, int | np.integer) or value < (
-                0 if name == "initial_samples" else 1
-            ):
-                raise SolverError(
-                    f"planner budget {name} must be a positive integer, got {value!r}"
-                )
-        if not (np.isfinite(self.max_seconds) and self.max_seconds > 0):
-            raise SolverError(
-                f"planner budget max_seconds must be positive, got {self.max_seconds}"
-            )
+        for name in ("samples", "max_samples"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, int | np.integer) or v < 1):
+                raise SolverError(f"planner {name} must be a positive integer, got {v!r}")
+        if not isinstance(self.max_rounds, int | np.integer) or self.max_rounds < 1:
+            raise SolverError(f"planner max_rounds must be a positive integer, got {self.max_rounds!r}")
+        if not (math.isfinite(self.time_budget) and self.time_budget > 0):
+            raise SolverError(f"planner time_budget must be positive, got {self.time_budget}")
+
+
+@dataclass(frozen=True)
+class LegModel:
+    """The legs' duration and certificate, injected so that this stage does not fly barriers.
+
+    Attributes
+    ----------
+    duration : callable (r_i, r_j) -> float
+        T_ij (s).
+    certify : callable (r_i, r_j, T_ij) -> bool
+        True when a reach barrier satisfying (9a)–(9c) exists for the leg.
+    """
+
+    duration: Callable[[np.ndarray, np.ndarray], float]
+    certify: Callable[[np.ndarray, np.ndarray, float], bool]
 
 
 @dataclass(frozen=True)
@@ -113,8 +225,9 @@ class PlanStats:
 
     ``states``, ``inputs`` and ``transitions`` are those of the returned abstraction;
     ``certified_legs`` counts the certificate calls (legs are certified lazily), of which
-    ``rejected_legs`` failed;
-    ``skeleton`` says whether it is the sparse route abstraction (see :func:`plan`).
+    ``rejected_legs`` failed; ``samples`` and ``max_samples`` are the budgets in effect,
+    ``connection_radius`` the last r(n) (weighted m); ``voxel_m`` and
+    ``free_space_components`` describe the free-space map.
     """
 
     rounds: int
@@ -126,7 +239,11 @@ class PlanStats:
     rejected_legs: int
     certified_legs: int
     synthesis_calls: int
-    skeleton: bool
+    samples: int
+    max_samples: int
+    connection_radius: float
+    voxel_m: float
+    free_space_components: int
     times: Mapping[str, float]
 
 
@@ -138,12 +255,14 @@ class PlanResult:
     ----------
     realizable : bool
     result : object
-        The last synthesizer result (``.status``, ``.policy``, ``.diagnosis``).
+        The last synthesizer result (``.policy``, ``.diagnosis``); None when no synthesis ran.
     abstraction : Abstraction
-        The last abstraction (the one the policy is for when realizable).
+        The last abstraction (the one the policy is for when realizable; only certified legs).
     roadmap : Roadmap
-    diagnosis : str or None
+    diagnosis : Diagnosis or None
         Why no policy was found (None when realizable).
+    needed : tuple of str
+        Propositions every satisfying word must visit.
     stats : PlanStats
     """
 
@@ -151,154 +270,200 @@ class PlanResult:
     result: Any
     abstraction: Abstraction
     roadmap: Roadmap
-    diagnosis: str | None
+    diagnosis: Diagnosis | None
+    needed: tuple[str, ...]
     stats: PlanStats
 
+    @property
+    def diagnosis_kind(self) -> DiagnosisKind | None:
+        return None if self.diagnosis is None else self.diagnosis.kind
 
-def _visit_states(ab: Abstraction, proposition: str) -> np.ndarray:
-    """States whose every label set contains ``proposition`` (a visit is certain there)."""
-    return np.array(
-        [bool(ls) and all(proposition in s for s in ls) for ls in ab.label_sets], dtype=bool
+
+def default_synthesizer(formula) -> SynthesizeFn:
+    """barrierplan.discrete's exact synthesis, with the automaton built once for all rounds."""
+    from barrierplan.discrete.policy import reachable_states
+    from barrierplan.discrete.synthesize import (
+        Status,
+        UnusedPropositionWarning,
+        synthesize,
+    )
+    from barrierplan.discrete.transition_system import TransitionSystem
+
+    automaton = ltl.determinize(formula)
+
+    def run(system: dict, _formula) -> SynthesisOutcome:
+        ts = TransitionSystem.from_dict(system)
+        # Forbidden propositions never label the abstraction (the roadmap avoids them).
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnusedPropositionWarning)
+            res = synthesize(ts, formula, automaton=automaton)
+        if res.status is not Status.REALIZABLE:
+            return SynthesisOutcome(False, res, diagnosis=res.diagnosis)
+        used = reachable_states(ts, res.policy)
+        return SynthesisOutcome(True, res, frozenset(ts.states[i] for i in np.flatnonzero(used)))
+
+    return run
+
+
+class _Clock:
+    def __init__(self, budget: float):
+        self.start = time.perf_counter()
+        self.deadline = self.start + budget
+
+    def expired(self) -> bool:
+        return time.perf_counter() >= self.deadline
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+
+# -------------------------------------------------------------------------------------------
+# steps 1 and 2: decided before any sampling
+
+
+def _specification(problem: PlanningProblem, letters) -> Diagnosis | None:
+    if satisfiable(problem.formula, letters):
+        return None
+    spec = ltl.to_string(problem.formula)
+    if letters is None or not satisfiable(problem.formula, None):
+        return Diagnosis(
+            DiagnosisKind.SPECIFICATION,
+            f"specification: the mission {spec} is unsatisfiable: no word satisfies it (its "
+            "automaton accepts nothing), so no map and no controller can fulfil it; fix the "
+            "formula",
+        )
+    shown = ", ".join("{" + ", ".join(sorted(L)) + "}" for L in letters[:12])
+    more = f" and {len(letters) - 12} more" if len(letters) > 12 else ""
+    return Diagnosis(
+        DiagnosisKind.SPECIFICATION,
+        f"specification: no word over the label sets this map's regions can show ({shown}{more})"
+        f" satisfies {spec}, so no route and no controller can fulfil it here; make the regions "
+        "overlap as the mission needs, or fix the formula",
     )
 
 
-def diagnose(
-    roadmap: Roadmap,
-    ab: Abstraction,
-    propositions,
-    result=None,
-    *,
-    rejected: int | None = None,
-) -> str:
-    """Explain, per needed proposition, why the mission may have failed.
-
-    Checks, in order: can a ball fit inside a region carrying it; was a waypoint inside one
-    sampled; is such a waypoint connected to the start in the roadmap (tubes avoiding the
-    forbidden regions); is it reachable through certified legs in the abstraction; can the
-    visits return to each other. Falls back to the synthesizer's own diagnosis.
-    """
-    eps, w = roadmap.epsilon, roadmap.weights
-    forbidden = " or ".join(sorted(roadmap.forbidden)) or "a forbidden region"
-    comp = roadmap.components()
-    reasons = []
-    reach_visits = {}
-    for p in sorted(propositions):
-        carriers = [r for r in roadmap.regions if p in r.labels]
-        if not carriers:
-            reasons.append(f"no region carries {p}")
-            continue
-        if all(center_box(r.shape, eps, w) is None for r in carriers):
-            need = 2 * eps / np.sqrt(w)
-            sizes = "; ".join(_size(r) for r in carriers)
-            reasons.append(
-                f"no waypoint fits inside {p} (a ball of radius {eps:g} needs a box at least "
-                f"{' x '.join(f'{v:g}' for v in need)} m; {sizes}): enlarge the region or "
-                "lower epsilon"
-            )
-            continue
-        visits = roadmap.visits(p)
-        if visits.size == 0:
-            reasons.append(
-                f"no admissible waypoint inside {p} was sampled in {roadmap.n_waypoints} "
-                f"waypoints (its ball, grown by clearance {roadmap.clearance:g}, may always "
-                f"meet {forbidden} or leave the workspace)"
-            )
-            continue
-        if not np.any(comp[visits] == comp[0]):
-            reasons.append(
-                f"{p} is not connected to the start without crossing {forbidden} (no chain of "
-                f"tubes of radius {eps + roadmap.clearance:g} avoiding it was found among "
-                f"{roadmap.n_waypoints} waypoints; widen the corridor or add samples)"
-            )
-            continue
-        states = np.flatnonzero(_visit_states(ab, p))
-        if states.size == 0:
-            reasons.append(
-                f"{p} is connected to the start in the roadmap, but only through legs whose "
-                f"barrier certificate failed "
-                f"({len(ab.rejected_legs) if rejected is None else rejected} legs rejected)"
-            )
-            continue
-        reach_visits[p] = states
-    if not reasons and len(reach_visits) > 1:
-        back = _reachability(ab)
-        for p, sp in reach_visits.items():
-            for q, sq in reach_visits.items():
-                if p != q and not back[np.ix_(sp, sq)].any():
-                    reasons.append(f"no certified route leads from {p} back to {q}")
-    if not reasons:
-        inner = result.diagnosis if result is not None else None
-        return (
-            "every needed region is reachable through certified legs, yet no policy was found"
-            + (f": {inner}" if inner else "")
-        )
-    return "; ".join(reasons)
-
-
-def _size(region: Region) -> str:
-    lo, hi = region.shape.bounds()
-    return f"{region.name} is {' x '.join(f'{v:g}' for v in hi - lo)} m"
-
-
-def _reachability(ab: Abstraction) -> np.ndarray:
-    """Boolean (n, n): state t reachable from state s (reflexive), by BFS from each state."""
-    n = ab.n_states
-    succ = [[] for _ in range(n)]
-    for s, _, t in ab.transitions.tolist():
-        succ[s].append(t)
-    out = np.zeros((n, n), bool)
-    for s in range(n):
-        stack = [s]
-        out[s, s] = True
-        while stack:
-            u = stack.pop()
-            for v in succ[u]:
-                if not out[s, v]:
-                    out[s, v] = True
-                    stack.append(v)
+def _visit_boxes(roadmap: Roadmap, p: str) -> list[Box]:
+    """Boxes holding every admissible centre whose ball lies inside a region carrying p."""
+    free = roadmap._free_centers
+    out = []
+    for r in roadmap.regions:
+        if p in r.labels and not r.labels & roadmap.forbidden:
+            cb = center_box(r.shape, roadmap.epsilon, roadmap.weights)
+            if cb is None or free is None:
+                continue
+            lo, hi = cb.bounds()
+            lo, hi = np.maximum(lo, free.lower), np.minimum(hi, free.upper)
+            if np.all(lo <= hi):
+                out.append(Box(lo, hi))
     return out
 
 
-def skeleton_edges(
-    roadmap: Roadmap, legs: LegTable, required
-) -> tuple[list[tuple[int, int]], frozenset[str]]:
-    """Return the roadmap edges on shortest routes between the start and the visits.
+def _start_visits(roadmap: Roadmap, p: str) -> bool:
+    r0 = roadmap.waypoints[:1]
+    return any(
+        relations(r0, r0, roadmap.epsilon, roadmap.weights, r.shape)[0] == Relation.CONTAINED
+        for r in roadmap.regions if p in r.labels and not r.labels & roadmap.forbidden
+    )
 
-    For every required proposition the certain visit (ball inside a region carrying it)
-    closest to the start in leg time is chosen; the result is the union of the shortest routes
-    (Dijkstra on T_ij) between every ordered pair of the start and these visits (pairs without
-    a route are skipped). Routes use every directed leg not known to be rejected, so legs whose
-    certificate is still undecided may lie on them (the planner then certifies those and asks
-    again).
 
-    Returns
-    -------
-    edges : list of (int, int)
-        Undirected roadmap edges (i < j).
-    missing : frozenset of str
-        Required propositions without any certain visit reachable from the start.
-    """
-    n = roadmap.n_waypoints
-    usable = [e for e, (_, ok) in legs.legs.items() if ok is not False and max(e) < n]
-    if not usable:
-        return [], frozenset(required)
-    rows, cols = np.array(usable).T
-    cost = np.array([legs.legs[e][0] for e in usable])
-    graph = csr_matrix((cost, (rows, cols)), shape=(n, n))
-    dist0 = dijkstra(graph, indices=0)
-    hubs = [0]
-    missing = set()
-    for p in sorted(required):
-        visits = roadmap.visits(p)
-        visits = visits[np.isfinite(dist0[visits])]
-        if visits.size == 0:
-            missing.add(p)
+def _names(roadmap: Roadmap, blockers) -> tuple[str, ...]:
+    forbidden = [r for r in roadmap.regions if r.labels & roadmap.forbidden]
+    names = sorted(forbidden[b].name for b in blockers if b >= 0)
+    return tuple(names + (["workspace boundary"] if OUTSIDE in blockers else []))
+
+
+def _geometry(roadmap: Roadmap, needed) -> Diagnosis | None:
+    """Prove, independently of sampling, that some needed region cannot be reached."""
+    space = roadmap.space
+    rho = roadmap.rho
+    start_comp = int(space.component_at(roadmap.waypoints[:1])[0])
+    leaves = bool(roadmap.obstacles.balls_free(roadmap.waypoints[:1])[0])
+    reasons, regions, blockers = [], [], set()
+    how = (f"proved on a {space.cell:.2g} m voxel map of the centres whose ball of radius "
+           f"{rho:g} (epsilon + clearance) misses every forbidden region")
+    for p in needed:
+        if _start_visits(roadmap, p):
             continue
-        best = int(visits[np.argmin(dist0[visits])])
-        if best not in hubs:
-            hubs.append(best)
+        carriers = [r for r in roadmap.regions if p in r.labels and not r.labels & roadmap.forbidden]
+        boxes = _visit_boxes(roadmap, p)
+        if not boxes:
+            need = 2 * roadmap.epsilon / np.sqrt(roadmap.weights)
+            sizes = "; ".join(
+                f"{r.name} is {' x '.join(f'{v:g}' for v in r.shape.bounds()[1] - r.shape.bounds()[0])} m"
+                for r in carriers)
+            reasons.append(
+                f"no waypoint fits inside {p}: a ball of radius {roadmap.epsilon:g} needs a region "
+                f"at least {' x '.join(f'{v:g}' for v in need)} m that keeps "
+                f"{roadmap.clearance:g} m of clearance from the workspace boundary ({sizes}); "
+                "enlarge the region or lower epsilon")
+            regions.extend(r.name for r in carriers)
+            continue
+        if not leaves:
+            meet = [k for k, s in enumerate(roadmap.obstacles.shapes)
+                    if not _ball_free(roadmap, s)]
+            names = _names(roadmap, meet)
+            reasons.append(
+                f"no tube can leave the start: its ball grown by the clearance (radius {rho:g}) "
+                f"meets {', '.join(names)}, so {p} cannot be reached; move the start or lower "
+                "planner.clearance")
+            blockers.update(names)
+            regions.extend(r.name for r in carriers)
+            continue
+        comps = frozenset().union(*(space.components_meeting(b) for b in boxes))
+        if start_comp in comps:
+            continue
+        around = _names(roadmap, frozenset().union(*(space.blockers_around(comps, b) for b in boxes)))
+        blockers.update(around)
+        regions.extend(r.name for r in carriers)
+        named = [r.name for r in carriers]
+        reasons.append(
+            f"{p}{'' if named == [p] else ' (' + ', '.join(named) + ')'} is enclosed by "
+            f"{', '.join(around) or 'forbidden regions'}: no tube of radius {rho:g} joins it to "
+            f"the start ({how}); open a passage at least {2 * rho:g} m wide or lower "
+            "epsilon / planner.clearance")
+    if not reasons:
+        return None
+    return Diagnosis(DiagnosisKind.GEOMETRY, "geometry: " + "; ".join(reasons),
+                     tuple(dict.fromkeys(regions)), tuple(sorted(blockers)))
+
+
+def _ball_free(roadmap: Roadmap, shape) -> bool:
+    r0 = roadmap.waypoints[:1]
+    return relations(r0, r0, roadmap.rho, roadmap.weights, shape)[0] == Relation.DISJOINT
+
+
+# -------------------------------------------------------------------------------------------
+# step 3: candidate graphs over the roadmap
+
+
+def _lengths(roadmap: Roadmap, edges: np.ndarray) -> np.ndarray:
+    d = roadmap.waypoints[edges[:, 1]] - roadmap.waypoints[edges[:, 0]]
+    return np.sqrt(np.sum(roadmap.weights * d * d, axis=1)) + 1e-9
+
+
+def _usable(roadmap: Roadmap, legs: LegTable) -> np.ndarray:
+    """Roadmap edges with at least one direction not rejected."""
+    e = roadmap.edges
+    bad = np.array([legs.legs.get((i, j), (0, None))[1] is False
+                    and legs.legs.get((j, i), (0, None))[1] is False for i, j in e.tolist()], bool)
+    return e[~bad] if e.size else e
+
+
+def _skeleton(roadmap: Roadmap, legs: LegTable, hubs) -> list[tuple[int, int]]:
+    """Edges of the shortest routes (in leg length) between every ordered pair of hubs."""
+    n = roadmap.n_waypoints
+    e = roadmap.edges
+    if e.size == 0:
+        return []
+    fwd = np.array([legs.legs.get((i, j), (0, None))[1] is not False for i, j in e.tolist()])
+    bwd = np.array([legs.legs.get((j, i), (0, None))[1] is not False for i, j in e.tolist()])
+    w = _lengths(roadmap, e)
+    rows = np.concatenate([e[fwd, 0], e[bwd, 1]])
+    cols = np.concatenate([e[fwd, 1], e[bwd, 0]])
+    graph = csr_matrix((np.concatenate([w[fwd], w[bwd]]), (rows, cols)), shape=(n, n))
+    hubs = list(dict.fromkeys(hubs))
     dist, pred = dijkstra(graph, indices=hubs, return_predecessors=True)
-    edges: set[tuple[int, int]] = set()
+    out: set[tuple[int, int]] = set()
     for a, src in enumerate(hubs):
         for dst in hubs:
             if dst == src or not np.isfinite(dist[a, dst]):
@@ -306,205 +471,345 @@ def skeleton_edges(
             v = dst
             while v != src:
                 u = int(pred[a, v])
-                edges.add((min(u, v), max(u, v)))
+                out.add((min(u, v), max(u, v)))
                 v = u
-    return sorted(edges), frozenset(missing)
+    return sorted(out)
 
 
-def _certified_route(roadmap, legs, required, certify, duration):
-    """Certify the legs of the route abstraction lazily until its routes are all certified."""
-    while True:
-        route, missing = skeleton_edges(roadmap, legs, required)
-        todo = [e for i, j in route for e in ((i, j), (j, i)) if legs.legs[e][1] is None]
-        if not todo:
-            return route, missing, legs
-        legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs, only=todo)
+def _sparse(roadmap: Roadmap, legs: LegTable, route) -> list[tuple[int, int]]:
+    """Each waypoint's shortest usable edges, a minimum spanning tree, and the routes."""
+    e = _usable(roadmap, legs)
+    if e.size == 0:
+        return list(route)
+    n = roadmap.n_waypoints
+    w = _lengths(roadmap, e)
+    keep = set(map(tuple, route))
+    order = np.argsort(w, kind="stable")
+    count = np.zeros(n, np.int64)
+    for k in order.tolist():
+        i, j = e[k]
+        if count[i] < _SPARSE_NEIGHBOURS or count[j] < _SPARSE_NEIGHBOURS:
+            keep.add((int(i), int(j)))
+            count[i] += 1
+            count[j] += 1
+    mst = minimum_spanning_tree(coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n))).tocoo()
+    keep |= {(min(a, b), max(a, b)) for a, b in zip(mst.row.tolist(), mst.col.tolist(), strict=True)}
+    return sorted(keep)
 
 
-def plan(
-    start,
-    workspace: Box,
-    regions,
-    formula,
-    *,
-    epsilon: float,
-    weights,
-    forbidden,
-    duration: Callable[[np.ndarray, np.ndarray], float],
-    certify: Callable[[np.ndarray, np.ndarray, float], bool],
-    dwell: float,
-    goals=None,
-    required=None,
-    synthesize: SynthesizeFn | None = None,
-    seed: int = 0,
-    clearance: float = 0.0,
-    connection_radius: float | None = None,
-    max_neighbors: int = 6,
-    goal_bias: float = 0.3,
-    budget: PlannerBudget = PlannerBudget(),
-    skeleton: bool = True,
-) -> PlanResult:
-    r"""Add waypoints until the abstraction admits a policy for ``formula`` (or out of budget).
+def _hubs(roadmap: Roadmap, comp: np.ndarray, props) -> tuple[list[int], list[str]]:
+    """Waypoint 0 and, per proposition, its visit nearest the start; and the props without one."""
+    hubs, missing = [0], []
+    d0 = np.sqrt(np.sum(roadmap.weights * (roadmap.waypoints - roadmap.waypoints[0]) ** 2, axis=1))
+    for p in props:
+        if _start_visits(roadmap, p):
+            continue
+        v = roadmap.visits(p)
+        v = v[comp[v] == comp[0]]
+        if v.size == 0:
+            missing.append(p)
+            continue
+        hubs.append(int(v[np.argmin(d0[v])]))
+    return hubs, missing
+
+
+def _focus(roadmap: Roadmap, comp: np.ndarray, missing) -> np.ndarray | None:
+    """Points where the start's component comes closest to the regions it does not reach."""
+    pts = roadmap.waypoints
+    inside = pts[comp == comp[0]]
+    tree = cKDTree(inside * np.sqrt(roadmap.weights))
+    out = []
+    for p in missing:
+        targets = [0.5 * (b.lower + b.upper) for b in _visit_boxes(roadmap, p)]
+        v = roadmap.visits(p)
+        targets += list(pts[v])
+        for t in targets[:8]:
+            _, k = tree.query(t * np.sqrt(roadmap.weights))
+            a = inside[k]
+            out += [a + s * (t - a) for s in np.linspace(0.0, 1.0, 6)]
+    others = np.flatnonzero(comp != comp[0])
+    if others.size:
+        sub = pts[others]
+        dist, k = tree.query(sub * np.sqrt(roadmap.weights))
+        for idx in np.argsort(dist)[:8].tolist():
+            a, b = inside[k[idx]], sub[idx]
+            out += [a + s * (b - a) for s in np.linspace(0.0, 1.0, 4)]
+    return np.array(out) if out else None
+
+
+# -------------------------------------------------------------------------------------------
+# step 4: lazy certification
+
+
+@dataclass
+class _Run:
+    """The mutable bookkeeping of one :func:`plan` call (never leaves it)."""
+
+    problem: PlanningProblem
+    legs_model: LegModel
+    synthesize: SynthesizeFn
+    clock: _Clock
+    label_regions: tuple[Region, ...]
+    times: dict
+    legs: LegTable
+    labels: dict
+    calls: int = 0
+    certificates: int = 0
+
+    @property
+    def hopeless(self) -> bool:
+        """Every one of the first legs certified failed: more sampling will not help."""
+        return self.certificates >= _HOPELESS and len(self.legs.rejected()) == self.certificates
+
+    def timed(self, key: str, t0: float) -> None:
+        self.times[key] += time.perf_counter() - t0
+
+    def certify(self, roadmap: Roadmap, todo) -> None:
+        t0 = time.perf_counter()
+        for e in todo:
+            if self.clock.expired():
+                break
+            self.legs = certify_legs(roadmap, duration=self.legs_model.duration,
+                                     certify=self.legs_model.certify, previous=self.legs, only=[e])
+            self.certificates += 1
+        self.timed("legs", t0)
+
+    def abstract(self, roadmap: Roadmap, uncertified: bool) -> Abstraction:
+        t0 = time.perf_counter()
+        self.legs = certify_legs(roadmap, duration=self.legs_model.duration, certify=None,
+                                 previous=self.legs)
+        self.timed("legs", t0)
+        t0 = time.perf_counter()
+        ab = build_abstraction(roadmap, self.label_regions, dwell=self.problem.dwell,
+                               legs=self.legs, include_uncertified=uncertified,
+                               label_cache=self.labels)
+        self.timed("abstraction", t0)
+        return ab
+
+    def solve(self, ab: Abstraction) -> SynthesisOutcome:
+        t0 = time.perf_counter()
+        out = self.synthesize(ab.system_dict, self.problem.formula)
+        self.calls += 1
+        self.timed("synthesis", t0)
+        return out
+
+    def certify_routes(self, roadmap: Roadmap, hubs) -> None:
+        """Certify both directions of the shortest routes between the hubs until they hold.
+
+        Dijkstra is cheap and a policy mostly runs on these routes, so rerouting around a
+        failed leg here saves syntheses on the larger graphs.
+        """
+        while not self.clock.expired() and not self.hopeless:
+            self.legs = certify_legs(roadmap, duration=self.legs_model.duration, certify=None,
+                                     previous=self.legs)
+            route = _skeleton(roadmap, self.legs, hubs)
+            todo = sorted({e for i, j in route for e in ((i, j), (j, i))
+                           if self.legs.legs[e][1] is None})
+            if not todo:
+                return
+            self.certify(roadmap, todo)
+
+    def lazy(self, roadmap: Roadmap, hubs) -> tuple[Abstraction | None, SynthesisOutcome | None]:
+        """Synthesize on the candidates, certify what the policy uses, repeat (LazyPRM)."""
+        ab, out = None, None
+        self.certify_routes(roadmap, hubs)
+        while not self.clock.expired() and not self.hopeless:
+            ab = self.abstract(roadmap, uncertified=True)
+            out = self.solve(ab)
+            if not out.realizable:
+                return ab, out
+            used = [(int(ab.leg_from[k]), int(ab.leg_to[k]))
+                    for k in (ab.index(s) for s in out.used_states)]
+            todo = sorted(e for e in used if e[0] != e[1] and self.legs.legs[e][1] is None)
+            if todo:
+                self.certify(roadmap, todo)
+                self.certify_routes(roadmap, hubs)
+                continue
+            if any(self.legs.legs[(i, j)][1] is None
+                   for i, j in zip(ab.leg_from.tolist(), ab.leg_to.tolist(), strict=True) if i != j):
+                # Theorem 2's abstraction: the certified legs only. The policy just found lives
+                # on them, so the mission stays realizable; the answer is re-synthesized there.
+                ab = self.abstract(roadmap, uncertified=False)
+                out = self.solve(ab)
+            return ab, out
+        return ab, None
+
+
+# -------------------------------------------------------------------------------------------
+
+
+def _auto_samples(roadmap: Roadmap) -> int:
+    ball = 4.0 / 3.0 * math.pi * (6.0 * roadmap.rho) ** 3 if roadmap.workspace.dim == 3 else (
+        math.pi * (6.0 * roadmap.rho) ** 2)
+    return int(min(1000, max(60, math.ceil(2.0 * roadmap.free_volume / ball))))
+
+
+def plan(problem: PlanningProblem, legs: LegModel, config: PlannerConfig = PlannerConfig(),
+         synthesize: SynthesizeFn | None = None) -> PlanResult:
+    """Find a barrier-certified abstraction with a policy for the mission, or say why not.
 
     Parameters
     ----------
-    start : array_like, shape (d,)
-        Where the robot hovers at t = 0 (waypoint 0, state ξ_00).
-    workspace : Box
-    regions : sequence of Region
-    formula : object
-        Passed unchanged to ``synthesize`` (a string or the spec layer's formula).
-    epsilon : float
-        ε of eq. (13).
-    weights : array_like, shape (d,)
-    forbidden : iterable of str
-        Propositions the mission forbids everywhere (``G !p``): waypoints and tubes avoid them.
-    duration, certify : callables
-        T_ij and the reach-barrier certificate (see :func:`build_abstraction`).
-    dwell : float
-        Hold time (s) in ξ_jj.
-    goals : iterable of str, optional
-        Propositions to bias sampling toward (default: every label not forbidden).
-    required : iterable of str, optional
-        Propositions the mission certainly must visit (e.g. its GF targets). While one of them
-        has no certain visit reachable from ξ_00, synthesis is skipped (except in the last
-        round) and sampling goes on. They (default: ``goals``) are the subjects of the
-        diagnosis.
-    synthesize : callable (system_dict, formula) -> result, optional
-        Default: ``barrierplan.discrete.synthesize.synthesize`` on
-        ``TransitionSystem.from_dict(system_dict)`` (its UnusedPropositionWarning silenced:
-        forbidden propositions never label the abstraction). The result needs ``.status``
-        (REALIZABLE / UNREALIZABLE), ``.policy`` and ``.diagnosis``.
-    seed : int
-        Seeds the sampler: same inputs, same seed → same waypoints, abstraction and result.
-    clearance, connection_radius, max_neighbors, goal_bias
-        Roadmap parameters (see :func:`build_roadmap`).
-    budget : PlannerBudget
-    skeleton : bool
-        Each round, first try the route abstraction of :func:`skeleton_edges` (shortest
-        certified routes between the start and one visit per goal and required proposition);
-        only if it admits no policy although every goal is reachable, the abstraction of the
-        whole roadmap (certifying all its legs). False: the whole roadmap every round.
-
-    Notes
-    -----
-    Legs are certified lazily: a round certifies only the legs its route abstraction uses,
-    and the rest only when the whole roadmap is abstracted. What is not attempted: while some
-    (non-required) goal is unreachable, the whole roadmap is not tried, so a mission that
-    needs neither that goal nor anything beyond the routes' abstraction may be missed until
-    sampling reaches the goal.
+    problem : PlanningProblem
+    legs : LegModel
+        T_ij and the reach-barrier certificate of a leg.
+    config : PlannerConfig
+    synthesize : callable (system_dict, formula) -> SynthesisOutcome, optional
+        Default :func:`default_synthesizer` (barrierplan.discrete, exact).
 
     Returns
     -------
     PlanResult
+        Realizable: the abstraction of certified legs and the synthesizer's result for it.
+        Otherwise a :class:`Diagnosis` of kind specification, geometry or budget.
     """
-    synthesize = synthesize if synthesize is not None else _default_synthesize()
-    t_start = time.perf_counter()
-    times = {"sampling": 0.0, "legs": 0.0, "abstraction": 0.0, "synthesis": 0.0}
-    rng = np.random.default_rng(seed)
-    t = time.perf_counter()
+    clock = _Clock(config.time_budget)
+    times = {"specification": 0.0, "geometry": 0.0, "sampling": 0.0, "legs": 0.0,
+             "abstraction": 0.0, "synthesis": 0.0}
+    formula = problem.formula
+    aps = ltl.propositions(formula)
+    targets = sorted(aps - problem.forbidden)
+    t0 = time.perf_counter()
+    letters = workspace_letters(problem.regions, aps, problem.workspace)
+    diagnosis = _specification(problem, letters)
+    needed = () if diagnosis else needed_propositions(formula, letters, targets)
+    times["specification"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     roadmap = build_roadmap(
-        start,
-        workspace,
-        regions,
-        epsilon=epsilon,
-        weights=weights,
-        forbidden=forbidden,
-        goals=goals,
-        n_samples=min(budget.initial_samples, budget.max_waypoints - 1),
-        rng=rng,
-        clearance=clearance,
-        connection_radius=connection_radius,
-        max_neighbors=max_neighbors,
-        goal_bias=goal_bias,
+        problem.start, problem.workspace, problem.regions, epsilon=problem.epsilon,
+        weights=problem.weights, forbidden=problem.forbidden, goals=targets,
+        clearance=config.clearance, connection_radius=config.connection_radius,
     )
-    times["sampling"] += time.perf_counter() - t
-    # Without an explicit `required`, the goals steer the route abstraction and the diagnosis
-    # but never stop synthesis (the mission may not need every goal, e.g. F t1 | F t2).
-    strict = required is not None
-    required = frozenset(roadmap.goals if required is None else required)
-    hubs = required | roadmap.goals
-    legs: LegTable | None = None
-    ab = result = None
-    rounds = calls = 0
-
-    def attempt(rm: Roadmap):
-        nonlocal calls
-        t = time.perf_counter()
-        abstraction = build_abstraction(rm, dwell=dwell, legs=legs)
-        times["abstraction"] += time.perf_counter() - t
-        t = time.perf_counter()
-        outcome = synthesize(abstraction.system_dict, formula)
-        times["synthesis"] += time.perf_counter() - t
-        calls += 1
-        return abstraction, outcome
-
-    while True:
-        rounds += 1
-        last_round = (
-            rounds >= budget.max_rounds
-            or roadmap.n_waypoints >= budget.max_waypoints
-            or time.perf_counter() - t_start >= budget.max_seconds
-        )
-        t = time.perf_counter()
-        # Time every leg (cheap), certify lazily: first only the legs of the shortest routes
-        # between the start and the visits, the rest only if the whole roadmap is needed.
-        legs = certify_legs(roadmap, duration=duration, certify=None, previous=legs)
-        route, missing, legs = _certified_route(roadmap, legs, hubs, certify, duration)
-        times["legs"] += time.perf_counter() - t
-        hopeless = strict and bool(missing & required)
-        realizable = attempted = used_skeleton = False
-        if skeleton and not hopeless:
-            # A sparse sub-abstraction first: shortest certified routes between the start and
-            # one certain visit per goal. Sound (any sub-roadmap gives a valid abstraction),
-            # much smaller, and only its legs need certificates.
-            ab, result = attempt(roadmap.with_edges(route))
-            realizable = used_skeleton = is_realizable(result)
-            attempted = True
-        if not realizable and not hopeless and (not missing or not skeleton):
-            # Every goal is reachable, yet the routes do not suffice: the whole roadmap (all
-            # its legs certified). While a goal is unreachable, sampling more is the better
-            # use of the certificate budget.
-            t = time.perf_counter()
-            legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
-            times["legs"] += time.perf_counter() - t
-            ab, result = attempt(roadmap)
-            realizable = is_realizable(result)
-            attempted = True
-        if not attempted and last_round:
-            # A required proposition has no reachable visit, so no sub-abstraction can win;
-            # the small route abstraction still gets the synthesizer's own answer.
-            ab, result = attempt(roadmap.with_edges(route))
-            realizable = is_realizable(result)
-        if realizable or last_round:
-            break
-        t = time.perf_counter()
-        roadmap = roadmap.extend(
-            min(budget.samples_per_round, budget.max_waypoints - roadmap.n_waypoints), rng
-        )
-        times["sampling"] += time.perf_counter() - t
-    times["total"] = time.perf_counter() - t_start
-    diagnosis = None
-    if not realizable:
-        diagnosis = diagnose(roadmap, ab, required, result, rejected=len(legs.rejected()))
+    if diagnosis is None:
+        diagnosis = _geometry(roadmap, needed)
+    times["geometry"] = time.perf_counter() - t0
+    run = _Run(problem, legs, synthesize or default_synthesizer(formula), clock,
+               tuple(r for r in problem.regions if not r.labels & problem.forbidden), times,
+               LegTable({}), {})
+    n0 = config.samples or _auto_samples(roadmap)
+    n_max = config.max_samples or min(5000, max(1000, 10 * n0))
+    rng = np.random.default_rng(config.seed)
+    ab, out, rounds = None, None, 0
+    if diagnosis is None:
+        t0 = time.perf_counter()
+        roadmap = roadmap.extend(min(n0, n_max - 1), rng, deadline=clock.deadline)
+        run.timed("sampling", t0)
+        while True:
+            rounds += 1
+            comp = roadmap.components()
+            hubs, missing = _hubs(roadmap, comp, list(needed) + [p for p in targets if p not in needed])
+            if not set(missing) & set(needed):
+                route = _skeleton(roadmap, run.legs, hubs)
+                graphs = [route, _sparse(roadmap, run.legs, route)]
+                if roadmap.edges.shape[0] <= _WHOLE_ROADMAP_EDGES:
+                    graphs.append(roadmap.edges.tolist())
+                for edges in graphs:
+                    tried, out = run.lazy(roadmap.with_edges(edges), hubs)
+                    ab = tried or ab
+                    if out is not None and out.realizable:
+                        break
+                if out is not None and out.realizable:
+                    break
+            if (clock.expired() or rounds >= config.max_rounds or run.hopeless
+                    or roadmap.n_waypoints >= n_max):
+                break
+            t0 = time.perf_counter()
+            grow = min(max(n0 // 2, roadmap.n_waypoints // 2), n_max - roadmap.n_waypoints)
+            roadmap = roadmap.extend(grow, rng, focus=_focus(roadmap, comp, missing or targets),
+                                     deadline=clock.deadline)
+            run.timed("sampling", t0)
+        realizable = out is not None and out.realizable
+        if not realizable:
+            diagnosis = _budget(roadmap, run, needed, targets, out, config, n_max, rounds)
+    else:
+        realizable = False
+    if ab is None:
+        ab = run.abstract(roadmap.with_edges([]), uncertified=False)
+    times["total"] = clock.elapsed()
     stats = PlanStats(
-        rounds=rounds,
-        waypoints=roadmap.n_waypoints,
-        edges=int(roadmap.edges.shape[0]),
-        states=ab.n_states,
-        inputs=ab.n_inputs,
-        transitions=ab.n_transitions,
-        rejected_legs=len(legs.rejected()),
-        certified_legs=len(legs.certified()) + len(legs.rejected()),
-        synthesis_calls=calls,
-        skeleton=used_skeleton,
+        rounds=rounds, waypoints=roadmap.n_waypoints, edges=int(roadmap.edges.shape[0]),
+        states=ab.n_states, inputs=ab.n_inputs, transitions=ab.n_transitions,
+        rejected_legs=len(run.legs.rejected()), certified_legs=run.certificates,
+        synthesis_calls=run.calls, samples=int(n0), max_samples=int(n_max),
+        connection_radius=float(roadmap.radius(roadmap.n_waypoints)),
+        voxel_m=float(roadmap.space.cell), free_space_components=roadmap.space.n_components,
         times=MappingProxyType(times),
     )
-    return PlanResult(
-        realizable=realizable,
-        result=result,
-        abstraction=ab,
-        roadmap=roadmap,
-        diagnosis=diagnosis,
-        stats=stats,
-    )
+    return PlanResult(realizable=bool(realizable), result=None if out is None else out.result,
+                      abstraction=ab, roadmap=roadmap, diagnosis=None if realizable else diagnosis,
+                      needed=tuple(needed), stats=stats)
+
+
+def _budget(roadmap, run: _Run, needed, targets, out, config: PlannerConfig, n_max: int,
+            rounds: int) -> Diagnosis:
+    """The honest "not found": what was tried, what is missing, which keys raise the budget."""
+    spent = (f"{roadmap.n_waypoints} waypoints (max_samples {n_max}) in {rounds} round"
+             f"{'s' if rounds != 1 else ''} (max_rounds {config.max_rounds}), "
+             f"{run.clock.elapsed():.1f} s (time_budget {config.time_budget:g} s)")
+    raise_keys = "raise planner.max_samples, planner.max_rounds or planner.time_budget"
+    comp = roadmap.components()
+    _, missing = _hubs(roadmap, comp, list(needed) + [p for p in targets if p not in needed])
+    missing_needed = [p for p in missing if p in needed]
+    rejected = len(run.legs.rejected())
+    if rejected and rejected >= run.certificates:
+        msg = (f"budget: every leg tried failed its barrier certificate ({rejected} of "
+               f"{run.certificates}) within {spent}, so the planner stopped; shorter legs "
+               "(planner.connection_radius), a "
+               "slower reference ([reference] max_speed, max_acceleration) or a smaller "
+               "[disturbance] bound help")
+        return Diagnosis(DiagnosisKind.BUDGET, msg)
+    if missing_needed:
+        names = [r.name for r in roadmap.regions for p in missing_needed if p in r.labels]
+        msg = (f"budget: no route from the start to {', '.join(missing_needed)} was found within "
+               f"{spent}; the free space is not proven to separate them (they are connected on "
+               f"the {roadmap.space.cell:.2g} m voxel map), so the mission may still be possible: "
+               f"{raise_keys}")
+        return Diagnosis(DiagnosisKind.BUDGET, msg, tuple(dict.fromkeys(names)))
+    inner = out.diagnosis if out is not None and not out.realizable else ""
+    if out is None:
+        msg = (f"budget: the time budget ran out while certifying and synthesizing ({spent}); "
+               f"{raise_keys}")
+    else:
+        msg = (f"budget: every region the mission needs is reachable, but no policy was found on "
+               f"the abstraction sampled within {spent}"
+               + (f" ({rejected} legs failed their barrier certificate)" if rejected else "")
+               + (f"; the synthesizer says: {inner}" if inner else "")
+               + f"; more waypoints give more routes: {raise_keys}")
+    return Diagnosis(DiagnosisKind.BUDGET, msg)
+
+
+def planning_problem(start, workspace: Box, regions, formula, *, epsilon: float, weights,
+                     dwell: float) -> PlanningProblem:
+    """Build a :class:`PlanningProblem`, deriving the forbidden propositions from the formula."""
+    formula = ltl.parse(formula) if isinstance(formula, str) else formula
+    start = np.asarray(start, float)
+    if start.shape != (workspace.dim,):
+        raise ScenarioError(f"start must have {workspace.dim} coordinates, got {start.tolist()}")
+    return PlanningProblem(start, workspace, tuple(regions), formula,
+                           forbidden_propositions(formula), float(epsilon),
+                           np.asarray(weights, float), float(dwell))
+
+
+def forbidden_propositions(formula) -> frozenset[str]:
+    """Propositions p with a top-level conjunct ``G !p`` (or ``G !(p | q)``, ``G(!p & !q)``).
+
+    The planner keeps every waypoint ball and tube away from regions carrying them; the
+    synthesis still sees the labels, so this is only a pruning, never a change of meaning.
+    """
+    out: set[str] = set()
+    stack = [formula]
+    while stack:
+        c = stack.pop()
+        if isinstance(c, ltl.And):
+            stack.extend(c.operands)
+            continue
+        if not isinstance(c, ltl.Globally):
+            continue
+        body = [ltl.negate(c.operand)]  # G !p  <=>  G (body is false), body = p | q | ...
+        while body:
+            g = body.pop()
+            if isinstance(g, ltl.Prop):
+                out.add(g.name)
+            elif isinstance(g, ltl.Or):
+                body.extend(g.operands)
+    return frozenset(out)

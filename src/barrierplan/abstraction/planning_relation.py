@@ -88,6 +88,10 @@ class LegTable:
     def rejected(self) -> list[tuple[int, int]]:
         return sorted(e for e, (_, ok) in self.legs.items() if ok is False)
 
+    def candidates(self) -> list[tuple[int, int]]:
+        """Legs not known to fail (certified or not yet decided)."""
+        return sorted(e for e, (_, ok) in self.legs.items() if ok is not False)
+
     def unknown(self) -> list[tuple[int, int]]:
         return sorted(e for e, (_, ok) in self.legs.items() if ok is None)
 
@@ -250,6 +254,8 @@ def build_abstraction(
     certify: CertifyFn | None = None,
     dwell: float,
     legs: LegTable | None = None,
+    include_uncertified: bool = False,
+    label_cache: dict | None = None,
 ) -> Abstraction:
     r"""Build the abstraction of Section III-C from a roadmap (Theorem 2).
 
@@ -272,6 +278,14 @@ def build_abstraction(
     legs : LegTable, optional
         Precomputed :func:`certify_legs` (then duration and certify are not called for the
         legs it covers).
+    include_uncertified : bool
+        Also use the legs of ``legs`` that are timed but not yet certified (verdict None):
+        the geometric candidates on which the planner synthesizes before it certifies the
+        legs the policy uses (lazy certification). Such an abstraction is not Theorem 2's
+        until those legs are certified; the planner never returns one.
+    label_cache : dict, optional
+        ``{(i, j): label sets}`` filled and reused across calls with the same waypoints,
+        regions, ε and weights (the caller keeps them the same).
 
     Returns
     -------
@@ -280,7 +294,8 @@ def build_abstraction(
     Raises
     ------
     SolverError
-        If neither ``legs`` nor both callables are given, or ``dwell`` is not positive.
+        If a leg of the roadmap is not in ``legs`` and the callables are missing, or
+        ``dwell`` is not positive.
 
     Notes
     -----
@@ -309,16 +324,17 @@ def build_abstraction(
     w = roadmap.weights if weights is None else np.asarray(weights, float)
     if not (np.isfinite(dwell) and dwell > 0):
         raise SolverError(f"dwell must be a positive time in seconds, got {dwell}")
-    needs_callables = legs is None or any(
-        legs.legs.get(e, (0.0, None))[1] is None for e in _directed(roadmap)
-    )
-    if needs_callables and (duration is None or certify is None):
+    untimed = legs is None or any(e not in legs.legs for e in _directed(roadmap))
+    if untimed and (duration is None or certify is None):
         raise SolverError("build_abstraction needs `duration` and `certify` (or a full `legs`)")
-    if needs_callables:
+    # Undecided legs are certified here when the callables are given; otherwise (the lazy
+    # planner) they are candidates with include_uncertified and left out without it.
+    if untimed or (certify is not None and duration is not None and not include_uncertified):
         legs = certify_legs(roadmap, duration=duration, certify=certify, previous=legs)
     n_w = roadmap.n_waypoints
     in_roadmap = {(a, b) for i, j in roadmap.edges.tolist() for a, b in ((i, j), (j, i))}
-    certified = [e for e in legs.certified() if e in in_roadmap]
+    usable = legs.candidates() if include_uncertified else legs.certified()
+    certified = [e for e in usable if e in in_roadmap]
     out: list[list[int]] = [[] for _ in range(n_w)]
     for a, b in certified:
         out[a].append(b)
@@ -350,7 +366,14 @@ def build_abstraction(
     leg_to = np.array([p[1] for p in pairs], dtype=np.int64)
     r = roadmap.waypoints
     T = np.array([dwell if i == j else legs.legs[(i, j)][0] for i, j in pairs])
-    labels = label_sets_batch(r[leg_from], r[leg_to], epsilon, w, regions)
+    if label_cache is None:
+        labels = label_sets_batch(r[leg_from], r[leg_to], epsilon, w, regions)
+    else:  # the planner rebuilds abstractions over the same legs: label each leg once
+        todo = [k for k, p in enumerate(pairs) if p not in label_cache]
+        if todo:
+            fresh = label_sets_batch(r[leg_from[todo]], r[leg_to[todo]], epsilon, w, regions)
+            label_cache.update({pairs[k]: ls for k, ls in zip(todo, fresh, strict=True)})
+        labels = [label_cache[p] for p in pairs]
     input_names = tuple(input_name(j) for j in used_inputs)
     system = {
         "states": list(names),

@@ -51,6 +51,7 @@ __all__ = [
     "Shape",
     "Tube",
     "center_box",
+    "inflate",
     "intersect_shapes",
     "label_sets",
     "label_sets_batch",
@@ -433,7 +434,8 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     Parameters
     ----------
     p0, p1 : array_like, shape (n, d)
-    lower, upper : array_like, shape (d,)
+    lower, upper : array_like, shape (d,) or (n, d)
+        One box for every segment, or a box per segment.
 
     Returns
     -------
@@ -448,10 +450,10 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     """
     p0 = np.atleast_2d(np.asarray(p0, float))
     p1 = np.atleast_2d(np.asarray(p1, float))
-    lo = np.asarray(lower, float)
-    hi = np.asarray(upper, float)
     d = p1 - p0
     n = p0.shape[0]
+    lo = np.broadcast_to(np.asarray(lower, float), p0.shape)
+    hi = np.broadcast_to(np.asarray(upper, float), p0.shape)
     # a subnormal direction overflows the quotient to inf: a face never reached, as for d = 0
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         crossings = np.concatenate([(lo - p0) / d, (hi - p0) / d], axis=1)  # (n, 2d)
@@ -460,9 +462,10 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     left, right = knots[:, :-1], knots[:, 1:]  # pieces (n, k)
     mid = 0.5 * (left + right)
     pm = p0[:, None, :] + mid[..., None] * d[:, None, :]  # (n, k, d)
-    below, above = pm < lo, pm > hi
+    lo3, hi3 = lo[:, None, :], hi[:, None, :]
+    below, above = pm < lo3, pm > hi3
     active = below | above
-    target = np.where(below, lo, hi)
+    target = np.where(below, lo3, hi3)
     dd = np.where(active, d[:, None, :] ** 2, 0.0).sum(-1)
     num = -np.where(active, d[:, None, :] * (p0[:, None, :] - target), 0.0).sum(-1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -470,7 +473,7 @@ def segment_box_distance(p0, p1, lower, upper) -> np.ndarray:
     stationary = np.clip(stationary, left, right)
     candidates = np.concatenate([knots, stationary], axis=1)  # (n, c)
     points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
-    return np.sqrt(np.min(_point_box_dist_sq(points, lo, hi), axis=1))
+    return np.sqrt(np.min(_point_box_dist_sq(points, lo3, hi3), axis=1))
 
 
 # --------------------------------------------------------------------------------------------
@@ -784,3 +787,30 @@ def label_sets(tube: Tube | Ball, regions) -> frozenset[frozenset[str]]:
     """
     t = tube.as_tube()
     return label_sets_batch(t.r_from[None], t.r_to[None], t.radius, t.weights, regions)[0]
+
+
+def inflate(shape: Shape, margin: float) -> Shape:
+    r"""Return a shape containing every point within ``margin`` (Euclidean m) of ``shape``.
+
+    The vehicle's body reaches ``arm_radius`` beyond its position: the position must stay
+    out of the obstacle grown by that much. A box grows by ``margin`` per axis (it contains
+    the rounded Minkowski sum), a polytope's faces move out by ``margin`` (``b + margin ‖A_k‖``);
+    both contain the exact sum, so the tests on the grown shape stay sound.
+
+    Examples
+    --------
+    >>> g = inflate(Box([0, 0, 0], [1, 1, 1]), 0.5)
+    >>> g.lower.tolist(), g.upper.tolist()
+    ([-0.5, -0.5, -0.5], [1.5, 1.5, 1.5])
+    """
+    if not (np.isfinite(margin) and margin >= 0):
+        raise ScenarioError(f"an inflation margin must be >= 0 m, got {margin}")
+    if margin == 0:
+        return shape
+    match shape:
+        case Box():
+            return Box(shape.lower - margin, shape.upper + margin)
+        case Polytope():
+            return Polytope(shape.A, shape.b + margin * np.linalg.norm(shape.A, axis=1))
+        case _:
+            raise TypeError(f"unsupported shape {type(shape).__name__}")

@@ -1,37 +1,85 @@
-r"""Seeded sampling roadmap (PRM-like) of waypoints r_i in free space (Sections III-D and IV).
+r"""Seeded sampling roadmap (PRM*) of waypoints r_i in free space (Sections III-D and IV).
 
 A waypoint r_i is admissible when its ball X_i = {r : ‖r − r_i‖_W ≤ ε} grown by ``clearance``
-lies inside the workspace box and is disjoint from every forbidden region (a region carrying a
-proposition the mission forbids, e.g. ``obstacle`` from ``G !obstacle``). Waypoint 0 is the
-start position as given (it is where the robot is): only the forbidden-region test applies to
-it. Two waypoints are connected when they are within ``connection_radius`` (weighted norm) and
-the tube swept between their balls (grown by ``clearance``) is disjoint from every forbidden
-region; since both end balls lie in the convex workspace, so does the tube.
+(radius ρ = ε + clearance) lies inside the workspace box and misses every forbidden region (a
+region carrying a proposition the mission forbids, e.g. ``obstacle`` from ``G !obstacle``).
+Waypoint 0 is the start as given (it is where the robot is): only the forbidden-region test
+with radius ε applies to it. Two waypoints are joined when the tube of radius ρ swept between
+them misses every forbidden region; since both end balls lie in the convex workspace, so does
+the tube.
 
-Samples are biased toward the regions the mission needs (``goals``): with probability
-``goal_bias`` a sample is drawn from the centres whose ball lies inside a goal region — the only
-waypoints that count as a visit — otherwise uniformly from the workspace's admissible centres.
+**Connection** is symmetric, as in PRM* (Karaman & Frazzoli 2011): every new waypoint is
+tried against *every* waypoint within the connection radius r(n), earlier ones included, so
+the roadmap's components are those of the free space at that sampling and radius — no
+nearest-k cap can split a connected space. By default
+
+.. math:: r(n) = \max\!\big(6\rho,\; \gamma\,(\log n / n)^{1/d}\big),\qquad
+          \gamma = 1.1 \cdot 2 (1 + 1/d)^{1/d} (\mu_{free} / \zeta_d)^{1/d},
+
+with μ_free the volume of the free centres reachable from the start (from the voxel map of
+:mod:`.freespace`) and ζ_d the unit ball's volume; the floor keeps legs several tubes long.
+
+**Sampling** mixes, per candidate:
+
+* *coverage*: uniform over the voxels that may hold a free centre **in the start's component**
+  of the free space (nothing is sampled where no tube from the start can go);
+* *goals* (``goal_bias``): inside the centres whose ball lies in a region the mission names —
+  the only waypoints that count as a visit;
+* *gaps* (``gap_bias``): on the medial plane between two forbidden boxes (or a box and the
+  workspace boundary) that face each other across a gap a tube fits through, extended beyond
+  the gap's ends — doorways, slots and the space between pillars, however narrow;
+* *bridges* (``bridge_bias``): the midpoint of two nearby blocked centres (Hsu et al. 2003);
+* *focus* (when the planner asks): Gaussian around points where two roadmap components came
+  closest, i.e. at the region that blocks a needed connection.
+
 The roadmap is a value: :meth:`Roadmap.extend` returns a new, larger roadmap, and the same seed
 gives the same roadmap.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from barrierplan.errors import ScenarioError
 
-from .regions import Box, Region, Relation, Shape, center_box, relations, weighted_norm
+from .freespace import FreeSpace
+from .obstacles import ObstacleIndex
+from .regions import Box, Region, Relation, Shape, center_box, relations
 
-__all__ = ["Roadmap", "build_roadmap"]
+__all__ = ["Roadmap", "build_roadmap", "prm_star_radius"]
+
+#: Below this many voxels of the start's component the coverage sampler is exact per voxel.
+_UNIT_BALL = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}
 
 
 def _frozen(a, dtype=float) -> np.ndarray:
     a = np.array(a, dtype=dtype)
     a.setflags(write=False)
     return a
+
+
+def prm_star_radius(n: int, free_volume: float, dim: int, floor: float) -> float:
+    r"""PRM*'s connection radius for ``n`` waypoints, never below ``floor`` (weighted m).
+
+    :math:`\max(\text{floor}, \gamma (\log n / n)^{1/d})` with γ 10% above Karaman and
+    Frazzoli's bound :math:`2(1 + 1/d)^{1/d}(\mu_{free}/\zeta_d)^{1/d}`.
+
+    Examples
+    --------
+    >>> round(prm_star_radius(100, 20000.0, 3, 0.0), 2)
+    13.68
+    """
+    n = max(int(n), 2)
+    gamma = 1.1 * 2.0 * (1.0 + 1.0 / dim) ** (1.0 / dim) * (free_volume / _UNIT_BALL[dim]) ** (
+        1.0 / dim)
+    return max(float(floor), gamma * (math.log(n) / n) ** (1.0 / dim))
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,17 +103,14 @@ class Roadmap:
     weights : numpy.ndarray, shape (d,)
     clearance : float
         Extra margin (weighted m) kept from forbidden regions and the workspace boundary.
-    connection_radius : float
-        Largest edge length (weighted m).
-    max_neighbors : int
-        A new waypoint tries at most this many nearest waypoints.
-    goal_bias : float
-        Probability of sampling inside a goal region.
+    connection_radius : float or None
+        Fixed largest edge length (weighted m); None: PRM*'s r(n) (:func:`prm_star_radius`).
+    goal_bias, gap_bias, bridge_bias : float
+        Shares of goal, gap and bridge samples (the rest is coverage).
     min_separation : float
         New waypoints closer than this (weighted m) to an existing one are rejected.
-    bridge_bias : float
-        Probability of a bridge-test sample (midpoint of two nearby colliding centres), which
-        finds narrow passages between forbidden regions.
+    space : FreeSpace
+        The conservative voxel map of the free centres (components, what blocks them).
     rejected_samples : int
         Candidates drawn but not admissible (a diagnostic).
     """
@@ -79,81 +124,94 @@ class Roadmap:
     epsilon: float
     weights: np.ndarray
     clearance: float
-    connection_radius: float
-    max_neighbors: int
+    connection_radius: float | None
     goal_bias: float
+    gap_bias: float
+    bridge_bias: float
     min_separation: float
-    bridge_bias: float = 0.0
+    space: FreeSpace
+    obstacles: ObstacleIndex = field(repr=False)
     rejected_samples: int = 0
-    _forbidden_shapes: tuple[Shape, ...] = field(default=(), repr=False, compare=False)
-    _goal_centers: tuple[Shape, ...] = field(default=(), repr=False, compare=False)
-    _free_centers: Box | None = field(default=None, repr=False, compare=False)
+    _goal_centers: tuple[Box, ...] = field(default=(), repr=False)
+    _gaps: tuple[Box, ...] = field(default=(), repr=False)
+    _free_centers: Box | None = field(default=None, repr=False)
+    _voxels: np.ndarray = field(default=None, repr=False)  # flat ids of start-component voxels
 
     @property
     def n_waypoints(self) -> int:
         return self.waypoints.shape[0]
 
+    @property
+    def rho(self) -> float:
+        """ρ = ε + clearance (weighted m): what waypoint balls and tubes keep from obstacles."""
+        return self.epsilon + self.clearance
+
+    @property
+    def free_volume(self) -> float:
+        """Volume of the voxels reachable from the start (weighted m^d), for r(n)."""
+        return float(self._voxels.size * self.space.cell ** self.workspace.dim
+                     * np.sqrt(np.prod(self.weights)))
+
+    def radius(self, n: int) -> float:
+        """The connection radius (weighted m) when the roadmap has ``n`` waypoints."""
+        if self.connection_radius is not None:
+            return self.connection_radius
+        return prm_star_radius(n, self.free_volume, self.workspace.dim, 6.0 * self.rho)
+
     # ----------------------------------------------------------------------------------
     def _admissible(self, points: np.ndarray) -> np.ndarray:
-        """Return which candidate centres are admissible waypoints (ball + clearance free)."""
-        ok = (
-            self._free_centers.contains(points)
-            if self._free_centers is not None
-            else (np.zeros(points.shape[0], bool))
-        )
-        rho = self.epsilon + self.clearance
-        for shape in self._forbidden_shapes:
-            if not ok.any():
-                break
-            ok &= relations(points, points, rho, self.weights, shape) == Relation.DISJOINT
+        """Which candidate centres are admissible waypoints (ball + clearance free)."""
+        if self._free_centers is None:
+            return np.zeros(points.shape[0], bool)
+        ok = self._free_centers.contains(points)
+        ok &= self.space.component_at(points) == self._start_component
+        idx = np.flatnonzero(ok)
+        ok[idx] = self.obstacles.balls_free(points[idx])
         return ok
 
-    def _tubes_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        ok = np.ones(a.shape[0], bool)
-        rho = self.epsilon + self.clearance
-        for shape in self._forbidden_shapes:
-            if not ok.any():
-                break
-            idx = np.flatnonzero(ok)
-            ok[idx] = relations(a[idx], b[idx], rho, self.weights, shape) == Relation.DISJOINT
-        return ok
+    @property
+    def _start_component(self) -> int:
+        return int(self.space.component_at(self.waypoints[:1])[0])
 
-    def _collides(self, points: np.ndarray) -> np.ndarray:
-        """Return which centres' balls (grown by clearance) meet a forbidden region."""
-        hit = np.zeros(points.shape[0], bool)
-        rho = self.epsilon + self.clearance
-        for shape in self._forbidden_shapes:
-            hit |= relations(points, points, rho, self.weights, shape) != Relation.DISJOINT
-        return hit
-
-    def _draw(self, rng: np.random.Generator, count: int) -> np.ndarray:
+    def _draw(self, rng: np.random.Generator, count: int, focus: np.ndarray | None) -> np.ndarray:
         d = self.workspace.dim
-        out = np.empty((count, d))
         kind = rng.random(count)
-        goal = kind < self.goal_bias if self._goal_centers else np.zeros(count, bool)
-        bridge = ~goal & (kind >= 1.0 - self.bridge_bias)
-        which = rng.integers(0, max(len(self._goal_centers), 1), size=count)
         unit = rng.random((count, d))
-        offset = rng.normal(0.0, 1.0, (count, d)) * (self.epsilon + self.clearance)
-        free = self._free_centers
-        for k in range(count):
-            if goal[k]:
-                lo, hi = self._goal_centers[which[k]].bounds()
-            elif free is not None:
-                lo, hi = free.lower, free.upper
-            else:
-                lo, hi = self.workspace.lower, self.workspace.upper
-            out[k] = lo + unit[k] * (hi - lo)
-        # Bridge test (Hsu et al. 2003): the midpoint of two nearby colliding centres is
-        # likely to lie in a narrow passage; otherwise keep the uniform sample.
+        out = np.empty((count, d))
+        # coverage: a random voxel of the start's component, then uniform inside it
+        vox = np.array(np.unravel_index(rng.choice(self._voxels, count), self.space.component.shape)).T
+        out[:] = self.space.lower + (vox + unit) * self.space.cell
+        edges = np.cumsum([self.goal_bias if self._goal_centers else 0.0,
+                           self.gap_bias if self._gaps else 0.0,
+                           self.bridge_bias,
+                           0.25 if focus is not None and len(focus) else 0.0])
+        goal = kind < edges[0]
+        gap = (kind >= edges[0]) & (kind < edges[1])
+        bridge = (kind >= edges[1]) & (kind < edges[2])
+        near = (kind >= edges[2]) & (kind < edges[3])
+        for mask, boxes in ((goal, self._goal_centers), (gap, self._gaps)):
+            idx = np.flatnonzero(mask)
+            if idx.size:
+                pick = rng.integers(0, len(boxes), idx.size)
+                lo = np.array([boxes[k].lower for k in pick])
+                hi = np.array([boxes[k].upper for k in pick])
+                out[idx] = lo + unit[idx] * (hi - lo)
+        sigma = self.rho / np.sqrt(self.weights)
+        idx = np.flatnonzero(near)
+        if idx.size:
+            centre = focus[rng.integers(0, len(focus), idx.size)]
+            out[idx] = centre + rng.normal(0.0, 1.0, (idx.size, d)) * sigma
+        # Bridge test: the midpoint of two nearby blocked centres lies in a narrow passage.
         idx = np.flatnonzero(bridge)
         if idx.size:
-            x1, x2 = out[idx], out[idx] + offset[idx] / np.sqrt(self.weights)
-            both = self._collides(x1) & self._collides(x2)
+            x1 = out[idx]
+            x2 = x1 + rng.normal(0.0, 1.0, (idx.size, d)) * sigma
+            both = ~self.obstacles.balls_free(x1) & ~self.obstacles.balls_free(x2)
             out[idx[both]] = 0.5 * (x1[both] + x2[both])
         return out
 
-    def extend(self, n_new: int, rng: np.random.Generator, *, max_tries: int = 50) -> Roadmap:
+    def extend(self, n_new: int, rng: np.random.Generator, *, focus=None,
+               deadline: float | None = None, max_tries: int = 50) -> Roadmap:
         """Return a roadmap with up to ``n_new`` more admissible waypoints and their edges.
 
         Parameters
@@ -162,45 +220,43 @@ class Roadmap:
             Waypoints to add.
         rng : numpy.random.Generator
             Source of randomness (the only one: same generator state, same roadmap).
+        focus : array_like, shape (k, d), optional
+            Points to sample around (where the planner needs a connection).
+        deadline : float, optional
+            ``time.perf_counter()`` value after which no more candidates are drawn.
         max_tries : int
             Candidates drawn per requested waypoint before giving up (narrow free space).
 
         Returns
         -------
         Roadmap
-            Fewer than ``n_new`` waypoints are added only when ``n_new * max_tries``
-            candidates were not enough.
+            Fewer than ``n_new`` waypoints are added only when the tries or the time ran out.
         """
         if not isinstance(n_new, int | np.integer) or n_new < 0:
             raise ValueError(f"n_new must be a non-negative integer, got {n_new!r}")
-        points = [p for p in self.waypoints]
-        edges = [tuple(e) for e in self.edges.tolist()]
+        focus = None if focus is None else np.atleast_2d(np.asarray(focus, float))
+        points = self.waypoints
         rejected = self.rejected_samples
-        added = 0
+        sw = np.sqrt(self.weights)
         budget = n_new * max_tries
-        batch = max(16, 2 * n_new)
-        while added < n_new and budget > 0:
-            candidates = self._draw(rng, min(batch, budget))
-            budget -= candidates.shape[0]
-            ok = self._admissible(candidates)
-            for c, good in zip(candidates, ok, strict=True):
-                if added >= n_new:
-                    break
-                if good and self.min_separation > 0:
-                    near = weighted_norm(np.asarray(points) - c, self.weights)
-                    good = bool(np.min(near) >= self.min_separation)
-                if not good:
-                    rejected += 1
-                    continue
-                new = len(points)
-                points.append(c)
-                added += 1
-                edges.extend(self._connect(np.asarray(points), new))
-        edge_array = np.array(edges, dtype=np.int64).reshape(-1, 2)
+        added = 0
+        while added < n_new and budget > 0 and (deadline is None or time.perf_counter() < deadline):
+            want = n_new - added
+            batch = min(max(32, 2 * want), budget)
+            budget -= batch
+            cand = self._draw(rng, batch, focus)
+            ok = self._admissible(cand)
+            cand = cand[ok]
+            rejected += batch - cand.shape[0]
+            keep = _separated(cand * sw, points * sw, self.min_separation)[:want]
+            rejected += cand.shape[0] - keep.size
+            points = np.vstack([points, cand[keep]])
+            added += keep.size
+        new_edges = self._connect(points, self.n_waypoints)
         return replace(
             self,
-            waypoints=_frozen(np.asarray(points).reshape(-1, self.workspace.dim)),
-            edges=_frozen(edge_array, dtype=np.int64),
+            waypoints=_frozen(points),
+            edges=_frozen(np.vstack([self.edges, new_edges]), dtype=np.int64),
             rejected_samples=rejected,
         )
 
@@ -220,34 +276,34 @@ class Roadmap:
         new = np.atleast_2d(np.asarray(points, dtype=float))
         if new.shape[1] != self.workspace.dim or not np.all(np.isfinite(new)):
             raise ScenarioError(f"waypoints must be finite {self.workspace.dim}-vectors, got {new}")
-        ok = self._admissible(new)
+        ok = (self._free_centers.contains(new) if self._free_centers is not None
+              else np.zeros(new.shape[0], bool)) & self.obstacles.balls_free(new)
         if not ok.all():
             bad = new[~ok][0].tolist()
             raise ScenarioError(
-                f"waypoint {bad}: its ball of radius {self.epsilon + self.clearance:g} leaves the "
-                f"workspace or meets a region labelled {sorted(self.forbidden)}; move it"
+                f"waypoint {bad}: its ball of radius {self.rho:g} leaves the workspace or meets "
+                f"a region labelled {sorted(self.forbidden)}; move it"
             )
         pts = np.vstack([self.waypoints, new])
-        edges = [tuple(e) for e in self.edges.tolist()]
-        for k in range(self.n_waypoints, pts.shape[0]):
-            edges.extend(self._connect(pts, k))
-        return replace(
-            self,
-            waypoints=_frozen(pts),
-            edges=_frozen(np.array(edges, dtype=np.int64).reshape(-1, 2), dtype=np.int64),
-        )
+        edges = np.vstack([self.edges, self._connect(pts, self.n_waypoints)])
+        return replace(self, waypoints=_frozen(pts), edges=_frozen(edges, dtype=np.int64))
 
-    def _connect(self, points: np.ndarray, new: int) -> list[tuple[int, int]]:
-        if new == 0:
-            return []
-        dist = weighted_norm(points[:new] - points[new], self.weights)
-        order = np.argsort(dist, kind="stable")
-        order = order[dist[order] <= self.connection_radius][: self.max_neighbors]
-        if order.size == 0:
-            return []
-        a = np.repeat(points[new][None], order.size, axis=0)
-        free = self._tubes_free(points[order], a)
-        return [(int(i), new) for i in order[free]]
+    def _connect(self, points: np.ndarray, first_new: int) -> np.ndarray:
+        """Edges (i, j), i < j, j >= first_new, within r(n) whose tube is free."""
+        n = points.shape[0]
+        if n <= first_new or n < 2:
+            return np.zeros((0, 2), np.int64)
+        y = points * np.sqrt(self.weights)
+        tree = cKDTree(y)
+        pairs = tree.query_ball_point(y[first_new:], self.radius(n), return_sorted=True)
+        rows = [np.asarray(p, np.int64) for p in pairs]
+        j = np.repeat(np.arange(first_new, n), [r.size for r in rows])
+        i = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        keep = i < j
+        i, j = i[keep], j[keep]
+        free = self.obstacles.tubes_free(points[i], points[j])
+        order = np.lexsort((i[free], j[free]))
+        return np.stack([i[free][order], j[free][order]], axis=1).astype(np.int64)
 
     def with_edges(self, edges) -> Roadmap:
         """Return the same waypoints with only ``edges`` (a subset, as (i, j) pairs, i < j)."""
@@ -275,32 +331,124 @@ class Roadmap:
 
     def components(self) -> np.ndarray:
         """Return the connected-component index of every waypoint (component of 0 is 0)."""
-        parent = np.arange(self.n_waypoints)
-
-        def find(i):
-            while parent[i] != i:
-                parent[i] = parent[parent[i]]
-                i = parent[i]
-            return i
-
-        for i, j in self.edges.tolist():
-            ri, rj = find(i), find(j)
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
-        roots = np.array([find(i) for i in range(self.n_waypoints)])
-        _, labels = np.unique(roots, return_inverse=True)
-        return labels
+        n = self.n_waypoints
+        e = self.edges
+        graph = coo_matrix((np.ones(e.shape[0]), (e[:, 0], e[:, 1])), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        # renumber by first appearance so that waypoint 0's component is 0
+        _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+        rank = np.argsort(np.argsort(first))
+        return rank[inverse]
 
     def goal_fits(self) -> dict[str, bool]:
         """Return, per goal proposition, whether some region carrying it can hold a ball."""
-        fits = {}
-        for p in sorted(self.goals):
-            fits[p] = any(
-                center_box(r.shape, self.epsilon, self.weights) is not None
-                for r in self.regions
-                if p in r.labels
-            )
-        return fits
+        return {
+            p: any(center_box(r.shape, self.epsilon, self.weights) is not None
+                   for r in self.regions if p in r.labels)
+            for p in sorted(self.goals)
+        }
+
+
+def _separated(cand: np.ndarray, old: np.ndarray, gap: float) -> np.ndarray:
+    """Indices of candidates (in order) at least ``gap`` from ``old`` and from each other."""
+    if cand.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    if gap <= 0:
+        return np.arange(cand.shape[0])
+    dist, _ = cKDTree(old).query(cand, k=1)
+    idx = np.flatnonzero(dist >= gap)
+    keep: list[int] = []
+    if idx.size:
+        pairs = cKDTree(cand[idx]).query_pairs(gap, output_type="ndarray")
+        clash: dict[int, list[int]] = {}
+        for a, b in pairs.tolist():
+            clash.setdefault(max(a, b), []).append(min(a, b))
+        taken = np.zeros(idx.size, bool)
+        for k in range(idx.size):
+            if not any(taken[m] for m in clash.get(k, ())):
+                taken[k] = True
+                keep.append(int(idx[k]))
+    return np.asarray(keep, np.int64)
+
+
+def _gap_regions(boxes: list[Box], workspace: Box, rho_m: np.ndarray,
+                 free: Box | None, limit: int = 20_000) -> tuple[Box, ...]:
+    """Medial-plane sample boxes of the gaps a tube fits through between facing boxes.
+
+    Two boxes face each other along axis k when their extents overlap on every other axis
+    and a gap g separates them on k; a tube fits when g > 2ρ_k. Only gaps up to 8ρ_k wide
+    are kept (wider ones are found by coverage sampling), the narrowest first. The region is
+    the plane midway in the gap, over the overlap grown by 2ρ on each side so that it reaches
+    past the gap's ends. The workspace's faces count as boxes (a passage between a wall and
+    the boundary).
+    """
+    if free is None:
+        return ()
+    d = workspace.dim
+    span = workspace.upper - workspace.lower
+    lo_list = [b.lower for b in boxes]
+    hi_list = [b.upper for b in boxes]
+    for axis in range(d):  # the six faces of the workspace, as thick boxes outside it
+        lo, hi = workspace.lower - span, workspace.upper + span
+        lo_list.append(lo)
+        hi_list.append(np.where(np.arange(d) == axis, workspace.lower, hi))
+        lo_list.append(np.where(np.arange(d) == axis, workspace.upper, lo))
+        hi_list.append(hi)
+    lo = np.array(lo_list).reshape(-1, d)
+    hi = np.array(hi_list).reshape(-1, d)
+    n_obs = len(boxes)
+    reach = 8.0 * float(rho_m.max())
+    a, b = _near_pairs(lo, hi, reach)
+    a, b = a[(a < n_obs) | (b < n_obs)], b[(a < n_obs) | (b < n_obs)]
+    ov_lo, ov_hi = np.maximum(lo[a], lo[b]), np.minimum(hi[a], hi[b])
+    out_g, out_lo, out_hi = [], [], []
+    for k in range(d):
+        others = np.arange(d) != k
+        facing = np.all(ov_lo[:, others] <= ov_hi[:, others], axis=1)
+        first_below = hi[a, k] <= lo[b, k]
+        low = np.where(first_below, a, b)
+        high = np.where(first_below, b, a)
+        g = lo[high, k] - hi[low, k]
+        ok = facing & (g > 2.0 * rho_m[k]) & (g <= 8.0 * rho_m[k])
+        mid = 0.5 * (lo[high, k] + hi[low, k])
+        ok &= (mid >= free.lower[k]) & (mid <= free.upper[k])
+        r_lo = np.maximum(ov_lo[ok] - 2.0 * rho_m, free.lower)
+        r_hi = np.minimum(ov_hi[ok] + 2.0 * rho_m, free.upper)
+        r_lo[:, k] = r_hi[:, k] = mid[ok]
+        fine = np.all(r_lo <= r_hi, axis=1)
+        out_g.append(g[ok][fine])
+        out_lo.append(r_lo[fine])
+        out_hi.append(r_hi[fine])
+    g = np.concatenate(out_g)
+    order = np.argsort(g, kind="stable")[:limit]
+    r_lo, r_hi = np.concatenate(out_lo)[order], np.concatenate(out_hi)[order]
+    return tuple(Box(x, y) for x, y in zip(r_lo, r_hi, strict=True))
+
+
+def _near_pairs(lo: np.ndarray, hi: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (a < b) of boxes whose bounding boxes come within ``reach`` of each other.
+
+    Small boxes are paired through a k-d tree of their centres (radius: reach plus both half
+    diagonals), large ones against all boxes at once; both are then filtered exactly.
+    """
+    n = lo.shape[0]
+    centre, half = 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo, axis=1)
+    small = np.flatnonzero(half <= reach)
+    large = np.flatnonzero(half > reach)
+    pairs = []
+    if small.size > 1:
+        p = cKDTree(centre[small]).query_pairs(reach + 2.0 * half[small].max(), output_type="ndarray")
+        pairs.append(small[p])
+    for k in large.tolist():
+        others = np.arange(n)
+        pairs.append(np.stack([np.full(n, k), others], axis=1)[(others != k)
+                                                               & ((half[others] <= reach) | (others > k))])
+    if not pairs:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    pr = np.concatenate(pairs).reshape(-1, 2)
+    a, b = np.minimum(pr[:, 0], pr[:, 1]), np.maximum(pr[:, 0], pr[:, 1])
+    near = np.all((lo[b] <= hi[a] + reach) & (hi[b] >= lo[a] - reach), axis=1)
+    return a[near], b[near]
 
 
 def build_roadmap(
@@ -316,10 +464,10 @@ def build_roadmap(
     rng: np.random.Generator | int | None = 0,
     clearance: float = 0.0,
     connection_radius: float | None = None,
-    max_neighbors: int = 6,
-    goal_bias: float = 0.3,
+    goal_bias: float = 0.25,
+    gap_bias: float = 0.2,
+    bridge_bias: float = 0.1,
     min_separation: float | None = None,
-    bridge_bias: float = 0.3,
 ) -> Roadmap:
     r"""Return a roadmap with the start as waypoint 0 plus ``n_samples`` sampled waypoints.
 
@@ -329,6 +477,7 @@ def build_roadmap(
         Start position r_0 (m); its ball must be disjoint from every forbidden region.
     workspace : Box
     regions : sequence of Region
+        Forbidden ones already grown by the vehicle's size (see :func:`~.regions.inflate`).
     epsilon : float
         ε of eq. (13) (weighted m).
     weights : array_like, shape (d,)
@@ -341,16 +490,13 @@ def build_roadmap(
     rng : numpy.random.Generator or int or None
         Generator or seed.
     clearance : float
-        Extra margin kept from forbidden regions and the workspace boundary (sampled
-        waypoints only).
+        Extra margin (weighted m) kept from forbidden regions and the workspace boundary.
     connection_radius : float, optional
-        Default ``max(8 ε, 0.3 × workspace diagonal)``.
-    max_neighbors : int
-    goal_bias : float in [0, 1]
+        Fixed largest edge length (weighted m); default PRM*'s r(n) (module docstring).
+    goal_bias, gap_bias, bridge_bias : float in [0, 1], sum <= 0.75
+        Shares of goal, gap and bridge samples.
     min_separation : float, optional
         Default ε / 4.
-    bridge_bias : float in [0, 1 − goal_bias]
-        Share of bridge-test samples (narrow passages).
 
     Raises
     ------
@@ -381,13 +527,13 @@ def build_roadmap(
         raise ScenarioError(f"epsilon must be positive, got {epsilon}")
     if not (np.isfinite(clearance) and clearance >= 0):
         raise ScenarioError(f"clearance must be >= 0, got {clearance}")
-    if not (0.0 <= goal_bias <= 1.0 and 0.0 <= bridge_bias <= 1.0 - goal_bias):
+    biases = (goal_bias, gap_bias, bridge_bias)
+    if not (all(0.0 <= b <= 1.0 for b in biases) and sum(biases) <= 0.75):
         raise ScenarioError(
-            f"goal_bias {goal_bias} and bridge_bias {bridge_bias} must be >= 0 with sum <= 1"
+            f"goal_bias, gap_bias and bridge_bias {biases} must be >= 0 with sum <= 0.75"
         )
-    if connection_radius is None:
-        diag = float(weighted_norm(workspace.upper - workspace.lower, w))
-        connection_radius = max(8.0 * epsilon, 0.3 * diag)
+    if connection_radius is not None and not (np.isfinite(connection_radius) and connection_radius > 0):
+        raise ScenarioError(f"connection_radius must be positive, got {connection_radius}")
     if min_separation is None:
         min_separation = epsilon / 4.0
     r0 = np.array(start, float)
@@ -407,18 +553,24 @@ def build_roadmap(
             f"start {r0.tolist()} lies outside the workspace "
             f"{workspace.lower.tolist()}..{workspace.upper.tolist()}"
         )
+    rho = epsilon + clearance
+    shapes: tuple[Shape, ...] = tuple(r.shape for r in forbidden_regions)
+    free = center_box(workspace, rho, w)
+    space = FreeSpace.build(shapes, w, rho, workspace, free, r0)
+    start_comp = int(space.component_at(r0[None])[0])
+    voxels = np.flatnonzero(space.component.ravel() == start_comp) if start_comp else np.zeros(0, np.int64)
+    if voxels.size == 0:  # the start's own voxel is blocked: sample nowhere else
+        voxels = np.ravel_multi_index(space.voxel_of(r0[None]).T, space.component.shape)
     goal_centers = []
     for region in regions:
         if region.labels & goals and not region.labels & forbidden:
             cb = center_box(region.shape, epsilon, w)
-            if cb is not None:
-                free = center_box(workspace, epsilon + clearance, w)
-                # Sample the part of the goal's centres that also lies in the workspace.
+            if cb is not None and free is not None:
                 lo, hi = cb.bounds()
-                if free is not None:
-                    lo, hi = np.maximum(lo, free.lower), np.minimum(hi, free.upper)
+                lo, hi = np.maximum(lo, free.lower), np.minimum(hi, free.upper)
                 if np.all(lo <= hi):
                     goal_centers.append(Box(lo, hi))
+    boxes = [s for s in shapes if isinstance(s, Box)]
     roadmap = Roadmap(
         waypoints=_frozen(r0[None]),
         edges=_frozen(np.zeros((0, 2), np.int64), dtype=np.int64),
@@ -429,14 +581,17 @@ def build_roadmap(
         epsilon=float(epsilon),
         weights=w,
         clearance=float(clearance),
-        connection_radius=float(connection_radius),
-        max_neighbors=int(max_neighbors),
+        connection_radius=None if connection_radius is None else float(connection_radius),
         goal_bias=float(goal_bias),
-        min_separation=float(min_separation),
+        gap_bias=float(gap_bias),
         bridge_bias=float(bridge_bias),
-        _forbidden_shapes=tuple(r.shape for r in forbidden_regions),
+        min_separation=float(min_separation),
+        space=space,
+        obstacles=ObstacleIndex.build(shapes, w, rho, workspace),
         _goal_centers=tuple(goal_centers),
-        _free_centers=center_box(workspace, epsilon + clearance, w),
+        _gaps=_gap_regions(boxes, workspace, rho / np.sqrt(w), free),
+        _free_centers=free,
+        _voxels=_frozen(voxels, np.int64),
     )
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)

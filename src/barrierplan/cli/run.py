@@ -47,7 +47,9 @@ def _handle(args) -> int:
     s = outcome.summary
     if not s["realizable"]:
         print("UNREALIZABLE")
-        print(s.get("diagnosis") or "no policy exists on the abstraction", file=sys.stdout)
+        print(f"{s['diagnosis']['kind']}: {s['diagnosis']['message']}"
+              if not s['diagnosis']['message'].startswith(s['diagnosis']['kind'])
+              else s['diagnosis']['message'])
         print(f"-> {out}")
         return 1
     print("REALIZABLE")
@@ -84,12 +86,14 @@ def _run_rotorpy(sc, args, out: Path) -> int:
     if not planned.result.realizable:
         outcome = pipeline.Outcome(exit_code=1, summary={
             "command": "run", "plant": "rotorpy", "realizable": False,
-            "specification": sc.specification, "diagnosis": planned.result.diagnosis,
+            "specification": sc.specification,
+            "diagnosis": {"kind": planned.result.diagnosis.kind.value,
+                          "message": planned.result.diagnosis.message},
             "abstract_states": int(ab.n_states), "abstract_transitions": int(ab.n_transitions),
             "waypoints": ab.waypoints.tolist()}, abstraction=planned.system)
         pipeline.write_outputs(out, sc, outcome)
         print("UNREALIZABLE")
-        print(planned.result.diagnosis)
+        print(planned.result.diagnosis.message)
         return 1
     res = evidence.run_on_rotorpy(sc, planned)
     summary = {"command": "run", "realizable": True, "specification": sc.specification,

@@ -38,7 +38,7 @@ from .game import ProductGame, ragged_gather, unique_ints
 from .solvers import AttractorResult, GameSolution
 from .transition_system import TransitionSystem
 
-__all__ = ["Policy", "extract_policy"]
+__all__ = ["Policy", "extract_policy", "reachable_states"]
 
 _KEYS = {"memory", "initial_memory", "decide", "observe"}
 
@@ -474,3 +474,46 @@ def _fair_parity_policy(solution: GameSolution) -> Policy:
         observe_memory=om,
         memory_info=tuple(info),
     )
+
+
+def reachable_states(system: TransitionSystem, policy: Policy) -> np.ndarray:
+    """Return which states the closed loop of ``policy`` on ``system`` can visit (bool, (S,)).
+
+    The closed loop of CONTRACTS.md: from each initial state with the initial memory, a
+    decision gives (u, m'); while the step runs, any non-empty sequence of the state's label
+    sets updates the memory through ``observe``; then any successor of (s, u) is reached.
+    Undefined table entries end a branch (the independent model check reports them). This is
+    what a controller refining the policy can ever run: the planner certifies exactly these
+    states' legs.
+    """
+    labels = [tuple(ls) for ls in system.labels]
+    seen_decision: set[tuple[int, int]] = set()
+    todo = [(s, policy.initial_memory) for s in system.initial]
+    visited = np.zeros(system.n_states, bool)
+    while todo:
+        s, m = todo.pop()
+        if (s, m) in seen_decision:
+            continue
+        seen_decision.add((s, m))
+        visited[s] = True
+        d = policy.decide(m, s)
+        if d is None:
+            continue
+        u, m1 = d
+        # memories after one or more observations of the state's label sets
+        after: set[int] = set()
+        frontier = [m1]
+        while frontier:
+            nxt = []
+            for mm in frontier:
+                for L in labels[s]:
+                    m2 = policy.observe(mm, L)
+                    if m2 is not None and m2 not in after:
+                        after.add(m2)
+                        nxt.append(m2)
+            frontier = nxt
+        for t in system.successors(s, u).tolist():
+            for m2 in after:
+                if (int(t), m2) not in seen_decision:
+                    todo.append((int(t), m2))
+    return visited

@@ -160,3 +160,60 @@ def write_figures(folder, trace, scenario, *, waypoints=None, targets=(), nomina
     plot_barriers(paths["barriers"], trace, scenario, nominal_trace=nominal_trace)
     plot_inputs(paths["inputs"], trace, scenario)
     return paths
+
+
+def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None:
+    """Top view of why a plan failed: free space reachable from the start, roadmap, regions.
+
+    ``plan_map`` holds plain arrays: ``waypoints`` (n, 3), ``edges`` (m, 2), ``components``
+    (n,) of the roadmap, and the voxel map's top view ``reachable_xy`` / ``blocked_xy`` (bool
+    grids, axis 0 = x) with ``voxel_lower`` and ``voxel_m``. ``highlight`` names regions the
+    diagnosis is about (outlined).
+    """
+    fig, ax = plt.subplots(figsize=(8, 8))
+    lo = np.asarray(plan_map["voxel_lower"])[:2]
+    h = float(plan_map["voxel_m"])
+    reach = np.asarray(plan_map["reachable_xy"], float)
+    blocked = np.asarray(plan_map["blocked_xy"], float)
+    extent = (lo[0], lo[0] + h * reach.shape[0], lo[1], lo[1] + h * reach.shape[1])
+    shade = np.zeros(reach.shape + (4,))
+    shade[reach > 0] = (0.55, 0.8, 1.0, 0.45)  # centres a tube from the start may reach
+    shade[blocked > 0] = (0.3, 0.3, 0.3, 0.35)  # no free centre at any height
+    ax.imshow(np.transpose(shade, (1, 0, 2)), origin="lower", extent=extent, interpolation="nearest")
+    for r in scenario.regions:
+        if r.kind != "box":
+            continue
+        color = _region_color(r, targets)
+        ax.add_patch(plt.Rectangle(r.lower[:2], r.upper[0] - r.lower[0], r.upper[1] - r.lower[1],
+                                   facecolor=color, alpha=0.35, edgecolor=color,
+                                   lw=2.5 if r.name in highlight else 0.8))
+        ax.text((r.lower[0] + r.upper[0]) / 2, (r.lower[1] + r.upper[1]) / 2,
+                f"{r.name}\nz {r.lower[2]:g}–{r.upper[2]:g}", ha="center", va="center", fontsize=7,
+                zorder=6)
+    w = np.asarray(plan_map["waypoints"])
+    e = np.asarray(plan_map["edges"]).reshape(-1, 2)
+    comp = np.asarray(plan_map["components"])
+    if e.size:
+        segs = np.stack([w[e[:, 0], :2], w[e[:, 1], :2]], axis=1)
+        start_side = comp[e[:, 0]] == comp[0]
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(segs[start_side], colors=PATH, linewidths=0.3, alpha=0.5))
+        ax.add_collection(LineCollection(segs[~start_side], colors="orange", linewidths=0.3,
+                                         alpha=0.5))
+    if len(w):
+        main = comp == comp[0]
+        ax.scatter(w[main, 0], w[main, 1], s=5, color=PATH, label="waypoints joined to the start")
+        if (~main).any():
+            ax.scatter(w[~main, 0], w[~main, 1], s=5, color="orange", label="other roadmap components")
+        ax.scatter(w[0, 0], w[0, 1], s=40, color="k", marker="o", zorder=7, label="start")
+    ws_lo, ws_hi = scenario.workspace.lower, scenario.workspace.upper
+    ax.set(xlim=(ws_lo[0], ws_hi[0]), ylim=(ws_lo[1], ws_hi[1]), xlabel="x [m]", ylabel="y [m]",
+           aspect="equal",
+           title="Top view: free space reachable from the start (blue), blocked at every height "
+                 "(grey)")
+    ax.title.set_fontsize(9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -29,7 +29,9 @@ def write_report(folder, scenario, outcome) -> Path:
     figs = ""
     for name, caption in (("trajectory", "Fig. 5 — trajectory, obstacles (red), targets (green)"),
                           ("barriers", "Fig. 6 — barrier functions and deviation"),
-                          ("inputs", "Fig. 7 — nominal (dashed) and supervised (solid) inputs")):
+                          ("inputs", "Fig. 7 — nominal (dashed) and supervised (solid) inputs"),
+                          ("plan", "Why no plan: the free space a tube from the start can reach "
+                                   "(blue), the sampled roadmap, and the regions")):
         if (Path(folder) / "figures" / f"{name}.png").exists():
             figs += (f"<figure><img src='figures/{name}.png' alt='{name}'>"
                      f"<figcaption>{html.escape(caption)}</figcaption></figure>")
@@ -47,14 +49,17 @@ def write_report(folder, scenario, outcome) -> Path:
             comp_html += f"<tr><th>{html.escape(k)}</th><td>{_fmt(a)}</td><td>{_fmt(b)}</td></tr>"
         comp_html += "</table>"
     diag = s.get("diagnosis")
-    diag_html = f"<h2>Diagnosis</h2><pre>{html.escape(diag)}</pre>" if diag else ""
+    diag_html = ""
+    if diag:
+        diag_html = (f"<h2>Diagnosis: {html.escape(diag['kind'])}</h2>"
+                     f"<p class=diagnosis>{html.escape(diag['message'])}</p>")
     doc = f"""<!doctype html>
 <html lang=en><head><meta charset=utf-8><title>barrierplan — {html.escape(scenario.name)}</title>
 <style>
 body{{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}
 table{{border-collapse:collapse;margin:1em 0}} th,td{{border:1px solid #ccc;padding:.25em .6em;text-align:left;vertical-align:top}}
 th{{background:#f4f4f4}} .ok{{color:#2a2}} .bad{{color:#c22;font-weight:bold}} img{{max-width:100%}}
-figure{{margin:1.5em 0}} code{{background:#f4f4f4;padding:0 .3em}}
+figure{{margin:1.5em 0}} .diagnosis{{white-space:pre-wrap;overflow-wrap:anywhere}} code{{background:#f4f4f4;padding:0 .3em}}
 </style></head><body>
 <h1>barrierplan — {html.escape(scenario.name)}</h1>
 <p>Mission: <code>{html.escape(scenario.specification)}</code></p>

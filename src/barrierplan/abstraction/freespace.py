@@ -1,0 +1,192 @@
+r"""A conservative voxel map of the free ball centres: the proof behind "no route exists".
+
+A centre c is *free* when its ball of radius ρ (ε + clearance, weighted m) misses every
+forbidden shape. Every chain of tubes the planner could ever build is a continuous path of free
+centres, so if the start and every centre whose ball fits inside a target lie in different
+connected components of the free centres, no sampling can join them.
+
+This module decides that without sampling, conservatively. The domain (the workspace) is cut
+into voxels; a voxel is *blocked* only when no centre in it can be free or used:
+
+* it lies in the C-obstacle {c : ‖c − B‖_W ≤ ρ} of one forbidden box B. The distance to a box
+  is convex, so the voxel lies in it iff its eight corners do; the worst corner is chosen per
+  axis, so the test is a sum of three per-axis terms over the whole grid;
+* it lies inside one forbidden polytope (all corners inside);
+* it lies outside the box of the centres a tube can have (waypoints keep ρ from the workspace
+  boundary; the start is where it is, so the box is grown to contain it).
+
+Every other voxel *may* hold a free centre. A path of free centres crosses a chain of voxels
+that touch at faces, edges or corners, so components are taken with 26-connectivity: two
+points in different components of the unblocked voxels are proven disconnected. The converse
+does not hold (a voxel inside the union of two C-obstacles but neither one alone stays
+unblocked, and passages narrower than a voxel stay open), so "connected here" proves nothing
+and the planner then reports a budget, never an impossibility.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from .regions import Box, Polytope, Shape
+
+__all__ = ["FreeSpace", "OUTSIDE"]
+
+#: ``blocker`` value of a voxel outside the centres' box (the workspace boundary blocks it).
+OUTSIDE = -2
+_FREE = -1
+
+
+@dataclass(frozen=True, eq=False)
+class FreeSpace:
+    """Voxels of the centres' domain, which are blocked and by what, and the components.
+
+    Build with :meth:`build`.
+
+    Attributes
+    ----------
+    lower : numpy.ndarray, shape (d,)
+        Grid origin (m).
+    cell : float
+        Voxel edge (m).
+    blocker : numpy.ndarray of int32, grid shape
+        Index of the forbidden shape that blocks the voxel, ``OUTSIDE`` (the workspace
+        boundary), or -1 (may hold a free centre).
+    component : numpy.ndarray of int32, grid shape
+        26-connected component of the unblocked voxels (1, 2, ...); 0 for blocked ones.
+    """
+
+    lower: np.ndarray
+    cell: float
+    blocker: np.ndarray
+    component: np.ndarray
+
+    @classmethod
+    def build(cls, shapes, weights, radius: float, workspace: Box, centers: Box | None,
+              start, *, max_voxels: int = 2_000_000) -> FreeSpace:
+        """Voxelize ``workspace`` for balls of ``radius`` (weighted m) and label the components.
+
+        Parameters
+        ----------
+        shapes : sequence of Box or Polytope
+            Forbidden shapes (m).
+        weights : array_like, shape (d,)
+        radius : float
+            ρ, weighted m.
+        workspace : Box
+        centers : Box or None
+            Where sampled waypoints may lie (the workspace shrunk by ρ); None: nowhere.
+        start : array_like, shape (d,)
+            The start (m): tube centres may also lie between it and ``centers``.
+        max_voxels : int
+            Resolution: the voxel edge is the larger of ρ/4 (in the heaviest-weighted axis)
+            and the edge that gives this many voxels.
+        """
+        w = np.asarray(weights, float)
+        start = np.asarray(start, float)
+        span = workspace.upper - workspace.lower
+        rho_m = radius / np.sqrt(w.max())
+        h = max(rho_m / 4.0, float(np.prod(span) / max_voxels) ** (1.0 / span.size))
+        dims = np.maximum(np.ceil(span / h).astype(np.int64), 1)
+        lower = workspace.lower.copy()
+        edges = [lower[i] + h * np.arange(dims[i] + 1) for i in range(span.size)]
+        blocker = np.full(tuple(dims), _FREE, np.int32)
+        # Outside the centres' domain: the bounding box of the waypoint box and the start.
+        if centers is None:
+            d_lo = d_hi = start
+        else:
+            d_lo, d_hi = np.minimum(centers.lower, start), np.maximum(centers.upper, start)
+        for axis in range(span.size):
+            lo_v, hi_v = edges[axis][:-1], edges[axis][1:]
+            out = (hi_v < d_lo[axis]) | (lo_v > d_hi[axis])
+            index = [slice(None)] * span.size
+            index[axis] = out
+            blocker[tuple(index)] = OUTSIDE
+        for k, shape in enumerate(shapes):
+            _mark(blocker, k, shape, edges, w, radius)
+        component, _ = ndimage.label(blocker == _FREE, structure=np.ones((3,) * span.size))
+        blocker.setflags(write=False)
+        component = component.astype(np.int32)
+        component.setflags(write=False)
+        return cls(lower, float(h), blocker, component)
+
+    # ------------------------------------------------------------------------------------
+    def voxel_of(self, points) -> np.ndarray:
+        """Grid index (n, d) of the voxel holding each point (clipped to the grid)."""
+        p = np.atleast_2d(np.asarray(points, float))
+        idx = np.floor((p - self.lower) / self.cell).astype(np.int64)
+        return np.clip(idx, 0, np.array(self.component.shape) - 1)
+
+    def component_at(self, points) -> np.ndarray:
+        """Component of each point's voxel (0: the voxel is blocked)."""
+        return self.component[tuple(self.voxel_of(points).T)]
+
+    def _window(self, box: Box) -> tuple[slice, ...]:
+        first = self.voxel_of(box.lower)[0]
+        last = self.voxel_of(box.upper)[0]
+        return tuple(slice(a, b + 1) for a, b in zip(first, last, strict=True))
+
+    def components_meeting(self, box: Box) -> frozenset[int]:
+        """Components of the unblocked voxels that meet ``box`` (m)."""
+        ids = np.unique(self.component[self._window(box)])
+        return frozenset(int(i) for i in ids if i > 0)
+
+    def blockers_around(self, components, box: Box | None = None) -> frozenset[int]:
+        """Blockers of the voxels bordering ``components`` (or, if none, those in ``box``).
+
+        Returns shape indices, and ``OUTSIDE`` when the workspace boundary takes part.
+        """
+        if components:
+            mask = np.isin(self.component, list(components))
+            ring = ndimage.binary_dilation(mask, structure=np.ones((3,) * mask.ndim)) & ~mask
+            found = np.unique(self.blocker[ring])
+        elif box is not None:
+            found = np.unique(self.blocker[self._window(box)])
+        else:
+            found = np.array([], np.int32)
+        return frozenset(int(b) for b in found if b != _FREE)
+
+    @property
+    def n_components(self) -> int:
+        return int(self.component.max())
+
+
+def _mark(blocker: np.ndarray, k: int, shape: Shape, edges, w: np.ndarray, radius: float) -> None:
+    """Mark the voxels wholly inside shape k's C-obstacle (only those still unblocked)."""
+    lo, hi = shape.bounds()
+    grow = radius / np.sqrt(w) if isinstance(shape, Box) else np.zeros_like(w)
+    window = []
+    for axis, e in enumerate(edges):
+        a = max(int(np.searchsorted(e, lo[axis] - grow[axis], side="right")) - 1, 0)
+        b = min(int(np.searchsorted(e, hi[axis] + grow[axis], side="left")), e.size - 1)
+        if b <= a:
+            return
+        window.append((a, b))
+    corners = [(edges[i][a:b], edges[i][a + 1:b + 1]) for i, (a, b) in enumerate(window)]
+    match shape:
+        case Box():
+            # max over the voxel's corners of ‖c − B‖²_W, separable per axis
+            total = 0.0
+            for i, (c0, c1) in enumerate(corners):
+                g0 = np.maximum(np.maximum(lo[i] - c0, 0.0), c0 - hi[i])
+                g1 = np.maximum(np.maximum(lo[i] - c1, 0.0), c1 - hi[i])
+                term = w[i] * np.maximum(g0, g1) ** 2
+                total = np.add.outer(total, term) if i else term
+            inside = total <= radius * radius
+        case Polytope():
+            # every corner inside the polytope (a conservative test: ρ is not used)
+            inside = np.ones(tuple(b - a for a, b in window), bool)
+            for choice in np.ndindex(*(2,) * len(corners)):
+                coords = [corners[i][c] for i, c in enumerate(choice)]
+                for row, bound in zip(shape.A, shape.b, strict=True):
+                    value = row[0] * coords[0]
+                    for i in range(1, len(coords)):
+                        value = np.add.outer(value, row[i] * coords[i])
+                    inside &= value <= bound
+        case _:
+            raise TypeError(f"unsupported shape {type(shape).__name__}")
+    view = blocker[tuple(slice(a, b) for a, b in window)]
+    view[(view == _FREE) & inside] = k
+
