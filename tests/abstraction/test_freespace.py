@@ -76,10 +76,11 @@ def test_blocked_voxels_are_wholly_inside_a_c_obstacle():
     blocked = np.argwhere(space.blocker >= 0)
     pick = blocked[rng.choice(len(blocked), 200)]
     for idx in pick:
-        k = int(space.blocker[tuple(idx)])
         pts = space.lower + (idx + rng.random((30, 3))) * space.cell
-        rel = relations(pts, pts, rho, W1, boxes[k])
-        assert np.all(rel != Relation.DISJOINT)  # no free centre in a blocked voxel
+        hit = np.zeros(30, bool)  # refined voxels are covered by several C-obstacles together
+        for box in boxes:
+            hit |= relations(pts, pts, rho, W1, box) != Relation.DISJOINT
+        assert hit.all()  # no free centre in a blocked voxel
     assert np.all(space.blocker[0] == OUTSIDE)  # x < rho: outside the centres' box
 
 

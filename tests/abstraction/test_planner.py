@@ -203,6 +203,29 @@ def test_the_start_that_cannot_leave_is_named():
     assert "no tube can leave the start" in res.diagnosis.message and "o9" in res.diagnosis.message
 
 
+def _doorway(width):
+    ws = Box([0, 0, 0], [20, 40, 10])
+    a, b = 10 - width / 2, 10 + width / 2
+    regions = [Region("left", Box([0, 19, 0], [a, 21, 10]), frozenset({"obstacle"})),
+               Region("right", Box([b, 19, 0], [20, 21, 10]), frozenset({"obstacle"})),
+               Region("t1", Box([2, 2, 2], [8, 8, 8]), frozenset({"t1"})),
+               Region("t2", Box([12, 32, 2], [18, 38, 8]), frozenset({"t2"}))]
+    return regions, planning_problem([10, 10, 5], ws, regions, "G !obstacle & GF t1 & GF t2",
+                                     epsilon=2.0, weights=W1, dwell=1.0)
+
+
+@pytest.mark.parametrize("width", [4.0, 4.4])
+def test_a_doorway_narrower_than_the_tube_is_proved_closed(width):
+    # the C-obstacles of the two jambs overlap by (4.5 - width) m: no single one covers the
+    # seam, their union does (the voxel map refines the voxels both meet)
+    _, problem = _doorway(width)
+    res = plan(problem, LegModel(_duration, lambda a, b, T: True), PlannerConfig(clearance=0.25),
+               synthesize=make_standin({"obstacle"}, {"t1", "t2"}))
+    d = res.diagnosis
+    assert d.kind is DiagnosisKind.GEOMETRY and d.regions == ("t2",)
+    assert {"left", "right"} <= set(d.blockers)
+
+
 @pytest.mark.parametrize("width", [4.6, 5.0, 6.0, 8.0])
 def test_a_doorway_wider_than_the_tube_is_found_with_default_settings(width):
     ws = Box([0, 0, 0], [20, 40, 10])

@@ -104,8 +104,10 @@ class FreeSpace:
             index = [slice(None)] * span.size
             index[axis] = out
             blocker[tuple(index)] = OUTSIDE
+        meets = np.zeros(tuple(dims), np.uint8)
         for k, shape in enumerate(shapes):
-            _mark(blocker, k, shape, edges, w, radius)
+            _mark(blocker, meets, k, shape, edges, w, radius)
+        _refine(blocker, meets, shapes, edges, w, radius)
         component, _ = ndimage.label(blocker == _FREE, structure=np.ones((3,) * span.size))
         blocker.setflags(write=False)
         component = component.astype(np.int32)
@@ -153,8 +155,13 @@ class FreeSpace:
         return int(self.component.max())
 
 
-def _mark(blocker: np.ndarray, k: int, shape: Shape, edges, w: np.ndarray, radius: float) -> None:
-    """Mark the voxels wholly inside shape k's C-obstacle (only those still unblocked)."""
+def _mark(blocker: np.ndarray, meets: np.ndarray, k: int, shape: Shape, edges, w: np.ndarray,
+          radius: float) -> None:
+    """Mark the voxels wholly inside shape k's C-obstacle (only those still unblocked).
+
+    Also counts in ``meets`` the boxes whose C-obstacle a voxel meets (its nearest point is
+    within ρ), for :func:`_refine`.
+    """
     lo, hi = shape.bounds()
     grow = radius / np.sqrt(w) if isinstance(shape, Box) else np.zeros_like(w)
     window = []
@@ -167,14 +174,10 @@ def _mark(blocker: np.ndarray, k: int, shape: Shape, edges, w: np.ndarray, radiu
     corners = [(edges[i][a:b], edges[i][a + 1:b + 1]) for i, (a, b) in enumerate(window)]
     match shape:
         case Box():
-            # max over the voxel's corners of ‖c − B‖²_W, separable per axis
-            total = 0.0
-            for i, (c0, c1) in enumerate(corners):
-                g0 = np.maximum(np.maximum(lo[i] - c0, 0.0), c0 - hi[i])
-                g1 = np.maximum(np.maximum(lo[i] - c1, 0.0), c1 - hi[i])
-                term = w[i] * np.maximum(g0, g1) ** 2
-                total = np.add.outer(total, term) if i else term
-            inside = total <= radius * radius
+            far, near = _box_gaps(corners, lo, hi, w)
+            inside = far <= radius * radius
+            view = meets[tuple(slice(a, b) for a, b in window)]
+            view += (near <= radius * radius).astype(np.uint8)
         case Polytope():
             # every corner inside the polytope (a conservative test: ρ is not used)
             inside = np.ones(tuple(b - a for a, b in window), bool)
@@ -189,4 +192,63 @@ def _mark(blocker: np.ndarray, k: int, shape: Shape, edges, w: np.ndarray, radiu
             raise TypeError(f"unsupported shape {type(shape).__name__}")
     view = blocker[tuple(slice(a, b) for a, b in window)]
     view[(view == _FREE) & inside] = k
+
+
+def _box_gaps(corners, lo, hi, w):
+    """Squared weighted distance from each cell to a box: at its farthest and nearest point.
+
+    ``corners`` are per axis the cells' (lower, upper) coordinates; the distance to a box is
+    separable per axis, the farthest point of a cell is one of its corners (convexity), the
+    nearest is the clamped box point.
+    """
+    far = near = 0.0
+    for i, (c0, c1) in enumerate(corners):
+        g0 = np.maximum(np.maximum(lo[i] - c0, 0.0), c0 - hi[i])
+        g1 = np.maximum(np.maximum(lo[i] - c1, 0.0), c1 - hi[i])
+        inside_axis = (c0 <= hi[i]) & (c1 >= lo[i])
+        f = w[i] * np.maximum(g0, g1) ** 2
+        n = np.where(inside_axis, 0.0, w[i] * np.minimum(g0, g1) ** 2)
+        far = np.add.outer(far, f) if i else f
+        near = np.add.outer(near, n) if i else n
+    return far, near
+
+
+#: Open voxels that meet two or more C-obstacles are split into this many cells per axis.
+_SPLIT = 8
+#: At most this many voxels are refined (each costs _SPLIT^d cells per box it meets).
+_MAX_REFINED = 20_000
+
+
+def _refine(blocker, meets, shapes, edges, w, radius) -> None:
+    """Block the open voxels that the union of two or more C-obstacles covers.
+
+    Where the C-obstacles of two boxes overlap (a door narrower than the tube), no single one
+    contains the voxels along the seam. Such a voxel is split into _SPLIT^d cells; if every
+    cell lies wholly in the C-obstacle of one of the boxes the voxel meets, so does the voxel.
+    """
+    todo = np.argwhere((blocker == _FREE) & (meets >= 2))
+    if todo.shape[0] == 0 or todo.shape[0] > _MAX_REFINED:
+        return
+    d = len(edges)
+    boxes = [(k, s) for k, s in enumerate(shapes) if isinstance(s, Box)]
+    lo_all = np.array([s.lower for _, s in boxes]).reshape(-1, d)
+    hi_all = np.array([s.upper for _, s in boxes]).reshape(-1, d)
+    r2 = radius * radius
+    for v in todo:
+        cell_lo = np.array([edges[i][v[i]] for i in range(d)])
+        cell_hi = np.array([edges[i][v[i] + 1] for i in range(d)])
+        # boxes whose C-obstacle meets this voxel
+        gap = np.maximum(np.maximum(lo_all - cell_hi, 0.0), cell_lo - hi_all)
+        near = np.flatnonzero(np.sum(w * gap * gap, axis=1) <= r2)
+        if near.size < 2:
+            continue
+        ticks = [np.linspace(cell_lo[i], cell_hi[i], _SPLIT + 1) for i in range(d)]
+        corners = [(t[:-1], t[1:]) for t in ticks]
+        covered = np.zeros((_SPLIT,) * d, bool)
+        for b in near.tolist():
+            far, _ = _box_gaps(corners, lo_all[b], hi_all[b], w)
+            covered |= far <= r2
+            if covered.all():
+                blocker[tuple(v)] = boxes[b][0]
+                break
 
