@@ -447,6 +447,7 @@ def plan_map(result) -> dict:
         "voxel_lower": space.lower, "voxel_m": space.cell,
         # top view: a column is reachable if any voxel in it is, blocked if all are
         "reachable_xy": reach.any(axis=2), "blocked_xy": (space.component == 0).all(axis=2),
+        "free_xy": (space.component > 0).any(axis=2),
     }
 
 

@@ -166,8 +166,8 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
     """Top view of why a plan failed: free space reachable from the start, roadmap, regions.
 
     ``plan_map`` holds plain arrays: ``waypoints`` (n, 3), ``edges`` (m, 2), ``components``
-    (n,) of the roadmap, and the voxel map's top view ``reachable_xy`` / ``blocked_xy`` (bool
-    grids, axis 0 = x) with ``voxel_lower`` and ``voxel_m``. ``highlight`` names regions the
+    (n,) of the roadmap, and the voxel map's top view ``reachable_xy`` / ``free_xy`` /
+    ``blocked_xy`` (bool grids, axis 0 = x) with ``voxel_lower`` and ``voxel_m``. ``highlight`` names regions the
     diagnosis is about (outlined).
     """
     fig, ax = plt.subplots(figsize=(8, 8))
@@ -176,7 +176,9 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
     reach = np.asarray(plan_map["reachable_xy"], float)
     blocked = np.asarray(plan_map["blocked_xy"], float)
     extent = (lo[0], lo[0] + h * reach.shape[0], lo[1], lo[1] + h * reach.shape[1])
+    pocket = np.asarray(plan_map.get("free_xy", reach), float)
     shade = np.zeros(reach.shape + (4,))
+    shade[pocket > 0] = (1.0, 0.75, 0.3, 0.45)  # free centres no tube from the start reaches
     shade[reach > 0] = (0.55, 0.8, 1.0, 0.45)  # centres a tube from the start may reach
     shade[blocked > 0] = (0.3, 0.3, 0.3, 0.35)  # no free centre at any height
     ax.imshow(np.transpose(shade, (1, 0, 2)), origin="lower", extent=extent, interpolation="nearest")
@@ -210,8 +212,8 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
     ws_lo, ws_hi = scenario.workspace.lower, scenario.workspace.upper
     ax.set(xlim=(ws_lo[0], ws_hi[0]), ylim=(ws_lo[1], ws_hi[1]), xlabel="x [m]", ylabel="y [m]",
            aspect="equal",
-           title="Top view: free space reachable from the start (blue), blocked at every height "
-                 "(grey)")
+           title="Top view: free space reachable from the start (blue),\nfree but cut off from it "
+                 "(orange), blocked at every height (grey)")
     ax.title.set_fontsize(9)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()
