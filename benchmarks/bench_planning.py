@@ -344,10 +344,11 @@ def _report(selected, seeds, runs, peers, verdicts, ompl_version, args) -> None:
                   f"| {_median([r.cpu for r in rs]):.2f} | {_fmt(_median([r.legs for r in rs]), 'g')} "
                   f"| {_fmt(_median([r.waypoints for r in rs]), 'g')} | {_fmt(med_samp)} "
                   f"| {' | '.join(cols)} | {ratio_plan} | {ratio_samp} | {flag} |")
-    print("(plan / PRM*: barrierplan's whole planning time, certification and synthesis "
-          "included, over OMPL's route time; roadmap / PRM*: barrierplan's roadmap time alone, "
-          "the like-for-like ratio. On blocked maps OMPL can only time out: it cannot prove that "
-          "no route exists.)")
+    print("(plan / PRM*: barrierplan's median planning time over its realizable seeds, "
+          "certification and synthesis included, over PRM*'s median route time over the seeds "
+          "it routed; roadmap / PRM*: the same with barrierplan's roadmap time alone, the "
+          "like-for-like ratio. On blocked maps OMPL can only time out: it cannot prove that no "
+          "route exists.)")
     print()
     missed_runs = {run for run, _ in misses}
     print(f"targets: {len(runs) - len(missed_runs)} of {len(runs)} runs met every target; "
