@@ -28,6 +28,7 @@ from rotorpy_peer import rotorpy_seconds_per_step
 
 from barrierplan._jax import jax, jnp  # noqa: E402
 from barrierplan.barriers.quadrotor import BarrierParams  # noqa: E402
+from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings  # noqa: E402
 from barrierplan.controllers.geometric import TrackerGains  # noqa: E402
 from barrierplan.controllers.safety_filter import InputBounds, filter_input, solve_qp  # noqa: E402
 from barrierplan.simulation.simulate import (  # noqa: E402
@@ -37,10 +38,16 @@ from barrierplan.simulation.simulate import (  # noqa: E402
     simulate_batch,
     stack,
 )
-from barrierplan.systems.disturbances import Gust, Turbulence, WindModel  # noqa: E402
+from barrierplan.systems.disturbances import (  # noqa: E402
+    DisturbanceSet,
+    Gust,
+    Turbulence,
+    WindModel,
+)
 from barrierplan.systems.quadrotor import QuadrotorParams, make_state  # noqa: E402
 
 Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
+LOOP = ClosedLoop(Q, B, G, FilterSettings(), DisturbanceSet(30.0))
 WAYPOINTS = [(5, 5, 5), (25, 8, 6), (25, 25, 8)]
 
 
@@ -70,23 +77,23 @@ def compile_only(duration):
     """Child process: time the first call minus a second one (= compile with the warm persistent cache)."""
     x0, sup, wind = _scenario()
     t0 = time.perf_counter()
-    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
+    simulate(LOOP, sup, wind, x0, duration)
     first = time.perf_counter() - t0
     t0 = time.perf_counter()
-    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
+    simulate(LOOP, sup, wind, x0, duration)
     print(f"{first - (time.perf_counter() - t0):.3f}")
 
 
 def bench_closed_loop(duration):
     x0, sup, wind = _scenario()
     t0 = time.perf_counter()
-    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration)
+    simulate(LOOP, sup, wind, x0, duration)
     first = time.perf_counter() - t0
-    run = _median_time(lambda: simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration))
+    run = _median_time(lambda: simulate(LOOP, sup, wind, x0, duration))
     cpu = LAST_CPU[0]
-    simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration, use_barrier=False)
-    run_nom = _median_time(lambda: simulate(x0, sup, wind, quad=Q, barrier=B, gains=G,
-                                            duration=duration, use_barrier=False))
+    simulate(LOOP, sup, wind, x0, duration, use_barrier=False)
+    run_nom = _median_time(lambda: simulate(LOOP, sup, wind, x0, duration,
+                                            use_barrier=False))
     steps = duration / 1e-3
     return first - run, run, run / steps * 1e6, run_nom / steps * 1e6, cpu / steps * 1e6
 
@@ -96,9 +103,8 @@ def bench_batch(n_runs, duration):
     winds = [WindModel(profiles=(Gust.paper(), Turbulence(8.0, 2.0, i)), bound=30.0) for i in range(n_runs)]
     x0s = jnp.stack([x0 + jnp.zeros(12).at[0].set(0.01 * i) for i in range(n_runs)])
     w = stack(winds)
-    simulate_batch(x0s, sup, w, quad=Q, barrier=B, gains=G, duration=duration)
-    run = _median_time(lambda: simulate_batch(x0s, sup, w, quad=Q, barrier=B, gains=G,
-                                              duration=duration), repeats=2)
+    simulate_batch(LOOP, sup, w, x0s, duration)
+    run = _median_time(lambda: simulate_batch(LOOP, sup, w, x0s, duration), repeats=2)
     steps = n_runs * duration / 1e-3
     return steps / run, steps / LAST_CPU[0]
 

@@ -48,22 +48,22 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
 
     Returns ``(flight, index)``, index as from :func:`barrierplan.pipeline.hybrid_supervisor`.
     """
+    from barrierplan.controllers.closed_loop import Timing
     from barrierplan.simulation.campaign import Flight, RegionTable
 
     supervisor, index = pipeline.hybrid_supervisor(sc, planned)
     s = sc.simulation
     dt = s.dt if dt is None else dt
     scale = max(1, int(round(s.dt / dt)))
+    loop = pipeline.closed_loop(sc)
+    loop = replace(loop, timing=Timing(dt=float(dt), control_every=s.control_every * scale,
+                                       log_every=(s.log_every * scale) if log_every is None
+                                       else log_every))
     flight = Flight(
-        supervisor=supervisor, quad=pipeline.quad_params(sc), barrier=pipeline.barrier_params(sc),
-        gains=pipeline.tracker_gains(sc), bound=sc.disturbance.bound,
-        duration=float(sc.duration if duration is None else duration), dt=float(dt),
-        control_every=s.control_every * scale,
-        log_every=(s.log_every * scale) if log_every is None else log_every,
+        supervisor=supervisor, loop=loop,
+        duration=float(sc.duration if duration is None else duration),
         regions=RegionTable.from_regions(sc.body_regions),
-        obstacles=tuple("obstacle" in r.labels for r in sc.body_regions),
-        lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc), max_events=max_events,
-        margin=sc.filter.sampled_data_margin,
+        obstacles=tuple("obstacle" in r.labels for r in sc.body_regions), max_events=max_events,
     )
     return flight, index
 
@@ -94,7 +94,7 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
     out = []
     states = index["states"]
     durations = np.asarray(planned.result.abstraction.T, float)
-    tick = flight.dt * flight.control_every
+    tick = flight.loop.timing.control_period
     for i in range(len(columns["run"])):
         n_ev, cap = int(columns["n_events"][i]), columns["ev_sample"].shape[1]
         if n_ev > cap:
@@ -107,7 +107,7 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
             continue
         letters, modes = expanded_word(columns, i, flight.regions)
         # Sample times exactly as the loop computes them (t = i dt with i the step count).
-        t = (np.arange(len(modes)) * flight.log_every).astype(float) * flight.dt
+        t = (np.arange(len(modes)) * flight.loop.timing.log_every).astype(float) * flight.loop.timing.dt
         try:
             v = pipeline.spec_on_trace(planned.formula, letters, modes, planned.policy, states,
                                        t=t, durations=durations, dt=tick)
@@ -138,18 +138,23 @@ def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = 
 
     horizon = min(float(flight.duration), float(t_min) + 5.0)
 
+    from barrierplan.controllers.closed_loop import Timing
+
+    timing = flight.loop.timing
+
     def fly(dt_div, ctrl_div):
-        f = replace(flight, duration=horizon, dt=flight.dt / dt_div,
-                    control_every=max(1, flight.control_every * dt_div // ctrl_div),
-                    log_every=flight.log_every * dt_div)
+        finer = Timing(dt=timing.dt / dt_div,
+                       control_every=max(1, timing.control_every * dt_div // ctrl_div),
+                       log_every=timing.log_every * dt_div)
+        f = replace(flight, duration=horizon, loop=replace(flight.loop, timing=finer))
         return float(fly_chunk(f, [run_spec])["min_h0"][0])
 
     h_dt = float(min_h0_dt) if min_h0_dt is not None else fly(1, 1)
     h_half = fly(2, 1)
     h_fast = fly(2, 2)
     bound = 2.0 * abs(h_dt - h_half)
-    return {"run": int(run_spec.index), "horizon_s": horizon, "dt_s": flight.dt,
-            "control_period_s": flight.dt * flight.control_every,
+    return {"run": int(run_spec.index), "horizon_s": horizon, "dt_s": timing.dt,
+            "control_period_s": timing.control_period,
             "min_h0_dt": h_dt, "min_h0_dt_half": h_half, "error_bound": bound,
             "richardson_limit": 2.0 * h_half - h_dt,
             "min_h0_control_period_half": h_fast,
@@ -267,7 +272,8 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         "runs_requested": spec.runs, "runs": n, "complete": bool(result.complete),
         "wind": wind, "seed": seed, "chunk": spec.chunk, "executor": executor,
         "workers": workers if executor == "local" else None,
-        "duration_s": flight.duration, "dt_s": flight.dt, "log_every": flight.log_every,
+        "duration_s": flight.duration, "dt_s": flight.loop.timing.dt,
+        "log_every": flight.loop.timing.log_every,
         "disturbance_bound_n": flight.bound, "abstract_states": int(planned.result.abstraction.n_states),
     }
     messages: list[str] = []
@@ -302,7 +308,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
                                             min(horizon, flight.duration))
         f = summary["falsification"]
         fe = f["integration_error"]
-        f_tol = fe["error_bound"] if (fe["error_bound"] <= 0.01 * float(flight.barrier.epsilon) ** 2
+        f_tol = fe["error_bound"] if (fe["error_bound"] <= 0.01 * float(flight.loop.barrier.epsilon) ** 2
                                       and fe["min_h0_dt_half"] >= fe["min_h0_dt"] - 1e-12) else 0.0
         checks["falsification_worst_case_safe"] = {
             "ok": f["min_h0"] >= -(f_tol + H0_TOLERANCE)
@@ -400,7 +406,7 @@ def _statistics(cols: dict, flight, planned, index, spec) -> dict:
                    "family": str(cols["family"][k]), "t_s": float(cols["t_min_h0"][k])},
         "min_h1": float(np.min(cols["min_h1"])),
         "max_deviation_m": float(np.max(cols["max_deviation"])),
-        "epsilon": float(flight.barrier.epsilon),
+        "epsilon": float(flight.loop.barrier.epsilon),
         "min_clearance_m": float(np.min(cols["clearance"])),
         "obstacle_hits": {"runs": int(np.sum(obst > 0)), "samples": int(obst.sum()),
                           "runs_list": [int(r) for r in cols["run"][obst > 0][:20]]},
@@ -416,9 +422,9 @@ def _statistics(cols: dict, flight, planned, index, spec) -> dict:
             "note": "statuses of the logged filter calls (one every log_every integration steps)",
         },
         "nonfinite_runs": int(np.sum(~np.asarray(cols["all_finite"], bool))),
-        "diverged_runs": int(np.sum(~(np.asarray(cols["max_deviation"]) <= 10 * flight.barrier.epsilon))),
+        "diverged_runs": int(np.sum(~(np.asarray(cols["max_deviation"]) <= 10 * flight.loop.barrier.epsilon))),
         "diverged_runs_list": [int(r) for r in
-                               cols["run"][~(np.asarray(cols["max_deviation"]) <= 10 * flight.barrier.epsilon)][:20]],
+                               cols["run"][~(np.asarray(cols["max_deviation"]) <= 10 * flight.loop.barrier.epsilon)][:20]],
         "controller_faults": int(np.asarray(cols["faults"]).sum()),
         "max_disturbance_n": float(np.max(cols["max_disturbance"])),
         "max_drawn_peak_n": float(np.max(cols["wind_peak"])),
@@ -429,14 +435,14 @@ def _statistics(cols: dict, flight, planned, index, spec) -> dict:
 
 def _checks(s: dict, flight) -> dict:
     ie = s["integration_error"]
-    eps2 = float(flight.barrier.epsilon) ** 2
+    eps2 = float(flight.loop.barrier.epsilon) ** 2
     # The error bound excuses a dip below 0 only when it is a credible numerical error: small
     # (at most 1 % of h0's range eps^2) and the dip not deeper at dt/2 than at dt.
     credible = (ie["error_bound"] <= 0.01 * eps2
                 and ie["min_h0_dt_half"] >= ie["min_h0_dt"] - 1e-12)
     tol = (ie["error_bound"] if credible else 0.0) + H0_TOLERANCE
     m = s["mission"]
-    eps = float(flight.barrier.epsilon)
+    eps = float(flight.loop.barrier.epsilon)
     return {
         "deviation_within_epsilon": {
             "ok": s["max_deviation_m"] <= eps * (1 + 1e-3),
@@ -527,12 +533,9 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
     supervisor, index = pipeline.hybrid_supervisor(sc, planned)
     t0 = time.perf_counter()
     trace, info = fly_rotorpy(
-        supervisor, pipeline.wind_model(sc), quad=pipeline.quad_params(sc),
-        barrier=pipeline.barrier_params(sc), gains=pipeline.tracker_gains(sc),
-        x0=pipeline.hover_state(sc.start.position), duration=duration, dt=sc.simulation.dt,
-        control_every=sc.simulation.control_every, log_every=sc.simulation.log_every,
-        lambda_f=sc.filter.lambda_f, input_bounds=pipeline.input_bounds(sc),
-        margin=sc.filter.sampled_data_margin, motor_time_constant=motor_time_constant, aero=aero)
+        pipeline.closed_loop(sc), supervisor, pipeline.wind_model(sc),
+        pipeline.hover_state(sc.start.position), duration,
+        motor_time_constant=motor_time_constant, aero=aero)
     wall = time.perf_counter() - t0
     metrics = pipeline.flight_metrics(sc, trace, planned.formula)
     spec, faults = pipeline.mission_on_trace(sc, planned, trace, index["states"])

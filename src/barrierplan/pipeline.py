@@ -112,6 +112,21 @@ def wind_model(sc: Scenario, winds=None):
     return WindModel(profiles=tuple(wind_profile(w) for w in winds), bound=sc.disturbance.bound)
 
 
+def closed_loop(sc: Scenario):
+    """The scenario's closed loop: plant, barrier, tracker, filter, D and timing, built once."""
+    from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
+    from barrierplan.systems.disturbances import DisturbanceSet
+
+    f, s = sc.filter, sc.simulation
+    return ClosedLoop(
+        plant=quad_params(sc), barrier=barrier_params(sc), tracker=tracker_gains(sc),
+        filter=FilterSettings(lambda_f=f.lambda_f, input_bounds=input_bounds(sc),
+                              margin=f.sampled_data_margin),
+        disturbance=DisturbanceSet(sc.disturbance.bound),
+        timing=Timing(dt=s.dt, control_every=s.control_every, log_every=s.log_every),
+    )
+
+
 def hover_state(position) -> np.ndarray:
     x0 = np.zeros(12)
     x0[:3] = position
@@ -131,14 +146,8 @@ def leg_duration(sc: Scenario, r_from, r_to) -> float:
 def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, winds=None):
     from barrierplan.simulation.simulate import simulate
 
-    return simulate(
-        hover_state(sc.start.position), supervisor, wind_model(sc, winds),
-        quad=quad_params(sc), barrier=barrier_params(sc), gains=tracker_gains(sc),
-        duration=duration, dt=sc.simulation.dt, control_every=sc.simulation.control_every,
-        log_every=sc.simulation.log_every, use_barrier=use_barrier,
-        lambda_f=sc.filter.lambda_f, input_bounds=input_bounds(sc),
-        margin=sc.filter.sampled_data_margin,
-    )
+    return simulate(closed_loop(sc), supervisor, wind_model(sc, winds),
+                    hover_state(sc.start.position), duration, use_barrier=use_barrier)
 
 
 def parse_waypoints(text: str) -> np.ndarray:
@@ -376,12 +385,11 @@ def leg_certifier(sc: Scenario):
     """
     from barrierplan.barriers.verify import certify_leg
 
-    bp, qp = barrier_params(sc), quad_params(sc)
-    bound = sc.disturbance.bound
+    loop = closed_loop(sc)
 
     def certify(r_from, r_to, duration) -> bool:
-        return bool(certify_leg(bp, qp, np.asarray(r_from, float), np.asarray(r_to, float),
-                                float(duration), bound).ok)
+        return bool(certify_leg(loop, np.asarray(r_from, float), np.asarray(r_to, float),
+                                float(duration)).ok)
 
     return certify
 
@@ -609,7 +617,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                                 "blockers": list(diagnosis.blockers)}
         summary["timings_s"] = timings
         return Outcome(exit_code=1, summary=summary, abstraction=planned.system,
-                       waypoints=ab.waypoints, extra={"plan_map": plan_map(planned.result)})
+                       waypoints=ab.waypoints,
+                       extra={"plan_map": plan_map(planned.result), "scenario": sc})
 
     t0 = time.perf_counter()
     check = verify_policy(planned.system, planned.formula, planned.policy)
@@ -665,5 +674,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     ok = all(c["ok"] for c in checks.values())
     # --no-barrier is the comparison the paper motivates: its failed checks are the answer
     # (reported in summary.json and on stderr), not an error of the run.
+    # scenario.toml is the scenario as run: --duration and --seed included
     return Outcome(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,
-                   abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints)
+                   abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints,
+                   extra={"scenario": sc})

@@ -9,6 +9,7 @@ from barrierplan._jax import jax, jnp
 from barrierplan.barriers.barrier import lie_derivatives, relative_degree, second_order_barrier
 from barrierplan.barriers.quadrotor import BarrierParams, h0, h1
 from barrierplan.barriers.reference import Leg, reference_derivatives
+from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.double_integrator import DoubleIntegrator, DoubleIntegratorParams
 from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, dynamics
 
@@ -94,4 +95,10 @@ def test_double_integrator_h1_has_the_closed_form():
     assert float(L.drift_term()) == pytest.approx(float(-2 * g1 * e @ ev - 2 * ev @ ev))
     np.testing.assert_allclose(np.asarray(L.lgu), np.asarray(-2 * e / m), atol=1e-14)
     np.testing.assert_allclose(np.asarray(L.lgd), np.asarray(-2 * e / m), atol=1e-14)
-    assert float(L.worst_disturbance_term(4.0)) == pytest.approx(float(-4.0 * jnp.abs(2 * e / m).sum()))
+    D = DisturbanceSet(bound=4.0)
+    assert float(D.robust_term(L.lgd)) == pytest.approx(float(-4.0 * jnp.abs(2 * e / m).sum()))
+    # the robust term is the value at D's extreme point, and no point of D does worse
+    assert float(L.lgd @ D.extreme_point(L.lgd)) == pytest.approx(float(D.robust_term(L.lgd)))
+    rng = np.random.default_rng(0)
+    for d in rng.uniform(-4.0, 4.0, (200, 3)):
+        assert float(L.lgd @ d) >= float(D.robust_term(L.lgd)) - 1e-12

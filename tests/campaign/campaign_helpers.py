@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from barrierplan.barriers.quadrotor import BarrierParams
+from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
 from barrierplan.controllers.geometric import TrackerGains
 from barrierplan.scenario import RegionSpec
 from barrierplan.simulation.campaign import CampaignSpec, Flight, RegionTable
 from barrierplan.simulation.simulate import ScheduleSupervisor
+from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.quadrotor import QuadrotorParams
 
 #: Every test flies chunks of this size and this flight, so JAX compiles the batch once.
@@ -27,12 +29,11 @@ REGIONS = (
 def flight(duration: float = DURATION) -> Flight:
     sup = ScheduleSupervisor.from_waypoints([(5.0, 5.0, 5.0), (9.0, 5.0, 5.0)], max_speed=2.5,
                                             max_acceleration=1.0)
-    return Flight(
-        supervisor=sup, quad=QuadrotorParams.paper(), barrier=BarrierParams.paper(),
-        gains=TrackerGains(kx=4.0, kv=4.0, kR=0.3, kOmega=0.05), bound=30.0,
-        duration=duration, dt=1e-3, control_every=1, log_every=10,
-        regions=RegionTable.from_regions(REGIONS), obstacles=(True, False, False),
-    )
+    loop = ClosedLoop(QuadrotorParams.paper(), BarrierParams.paper(),
+                      TrackerGains(kx=4.0, kv=4.0, kR=0.3, kOmega=0.05), FilterSettings(),
+                      DisturbanceSet(30.0), Timing(dt=1e-3, control_every=1, log_every=10))
+    return Flight(supervisor=sup, loop=loop, duration=duration,
+                  regions=RegionTable.from_regions(REGIONS), obstacles=(True, False, False))
 
 
 def spec(runs: int = 2 * CHUNK + 1, seed: int = 7, wind: str = "both") -> CampaignSpec:

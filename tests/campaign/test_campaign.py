@@ -35,13 +35,11 @@ def test_reductions_agree_with_the_full_traces(fl):
     """Every per-run number is recomputed from the raw batched trace in NumPy."""
     runs = C.draw_runs(spec(), fl, range(CHUNK))
     cols = C.fly_chunk(fl, runs, pad_to=CHUNK)
-    tr = simulate_batch(np.array([r.x0 for r in runs]), fl.supervisor,
-                        stack([r.wind.model(fl.bound) for r in runs]), quad=fl.quad,
-                        barrier=fl.barrier, gains=fl.gains, duration=fl.duration, dt=fl.dt,
-                        control_every=fl.control_every, log_every=fl.log_every)
+    tr = simulate_batch(fl.loop, fl.supervisor, stack([r.wind.model(fl.bound) for r in runs]),
+                        np.array([r.x0 for r in runs]), fl.duration)
     for i in range(CHUNK):
         pos = tr.position[i]
-        h0 = h0_numpy(pos, tr.euler[i], tr.reference[i], fl.barrier)
+        h0 = h0_numpy(pos, tr.euler[i], tr.reference[i], fl.loop.barrier)
         np.testing.assert_allclose(h0, tr.h0[i], atol=1e-12)  # the logged h0 is eq. (13)
         assert cols["min_h0"][i] == tr.h0[i].min()
         assert cols["t_min_h0"][i] == tr.t[i][np.argmin(tr.h0[i])]
@@ -74,7 +72,7 @@ def test_reductions_agree_with_the_full_traces(fl):
         # Expanded back, it is the per-sample sequence; the sample times are i dt exactly.
         full_letters, full_modes = C.expanded_word(cols, i, fl.regions)
         assert full_letters == letters and full_modes.tolist() == mode.tolist()
-        t = (np.arange(len(pos)) * fl.log_every).astype(float) * fl.dt
+        t = (np.arange(len(pos)) * fl.loop.timing.log_every).astype(float) * fl.loop.timing.dt
         assert np.array_equal(t, tr.t[i])
     # The draws really exercise the regions: some run visits t1 or the polytope t2.
     assert cols["region_samples"][:, 1:].sum() > 0

@@ -57,7 +57,7 @@ def test_initial_states_hover_inside_the_initial_barrier_set(fl):
     runs = C.draw_runs(spec, fl, range(40))
     x0 = np.array([r.x0 for r in runs])
     r0 = np.tile([5.0, 5.0, 5.0], (len(runs), 1))
-    h0 = h0_numpy(x0[:, :3], x0[:, 6:9], r0, fl.barrier)
+    h0 = h0_numpy(x0[:, :3], x0[:, 6:9], r0, fl.loop.barrier)
     assert (h0 >= 0).all()
     assert all(fl.barrier_values(x)[1] >= 0 for x in x0)
     assert np.all(x0[:, 3:6] == 0) and np.all(x0[:, 9:12] == 0)

@@ -16,13 +16,13 @@ from barrierplan.systems.disturbances import ConstantWind, WindModel
 
 def test_missing_rotorpy_gives_the_install_command(monkeypatch):
     monkeypatch.setitem(sys.modules, "rotorpy.vehicles.multirotor", None)
-    with pytest.raises(Error, match="pip install rotorpy"):
+    with pytest.raises(Error, match=r'pip install "barrierplan\[rotorpy\]"'):
         rotorpy_plant._require_rotorpy()
 
 
 def test_parameters_map_table_one():
     fl = flight()
-    p = rotorpy_plant.rotorpy_params(fl.quad)
+    p = rotorpy_plant.rotorpy_params(fl.loop.plant)
     assert p["mass"] == 5.0 and (p["Ixx"], p["Iyy"], p["Izz"]) == (0.01, 0.01, 0.01)
     max_thrust = 4 * p["k_eta"] * p["rotor_speed_max"] ** 2
     assert max_thrust == pytest.approx(3 * 5.0 * 9.81)
@@ -36,10 +36,8 @@ def test_rotorpy_flight_follows_our_model_closely():
     wind = WindModel(profiles=(ConstantWind(direction=(0.0, 1.0, 0.0), amplitude=10.0),), bound=30.0)
     x0 = np.zeros(12)
     x0[:3] = (5.0, 5.0, 5.0)
-    kw = dict(quad=fl.quad, barrier=fl.barrier, gains=fl.gains, duration=1.0, dt=1e-3,
-              control_every=1, log_every=10)
-    ours = simulate(x0, fl.supervisor, wind, **kw)
-    theirs, info = rotorpy_plant.fly_rotorpy(fl.supervisor, wind, x0=x0, **kw)
+    ours = simulate(fl.loop, fl.supervisor, wind, x0, 1.0)
+    theirs, info = rotorpy_plant.fly_rotorpy(fl.loop, fl.supervisor, wind, x0, 1.0)
     assert info["version"].startswith("3.")
     np.testing.assert_array_equal(theirs.t, ours.t)
     # Same controller, different integrator, motor lag and attitude parametrization: the

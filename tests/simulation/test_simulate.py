@@ -1,30 +1,39 @@
 """The jitted closed loop: the paper's behaviour in a short flight, certificates from raw arrays."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from barrierplan._jax import jnp
 from barrierplan.barriers.quadrotor import BarrierParams, h0_numpy
 from barrierplan.barriers.reference import Leg, reference
+from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
 from barrierplan.controllers.geometric import TrackerGains
 from barrierplan.controllers.safety_filter import FilterStatus
 from barrierplan.errors import ScenarioError
 from barrierplan.simulation.simulate import ScheduleSupervisor, simulate, simulate_batch, stack
 from barrierplan.simulation.trace import Trace
-from barrierplan.systems.disturbances import ConstantWind, Gust, WindModel, WorstCase
+from barrierplan.systems.disturbances import (
+    ConstantWind,
+    DisturbanceSet,
+    Gust,
+    WindModel,
+    WorstCase,
+)
 from barrierplan.systems.quadrotor import QuadrotorParams, make_state
 
 Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
+LOOP = ClosedLoop(Q, B, G, FilterSettings(), DisturbanceSet(30.0))
 GUST = Gust(start=8.0, end=18.0, direction=(-1.0, 0.0, 0.0), amplitude=30.0, rise=1.0)
 SUP = ScheduleSupervisor.from_waypoints([(5, 5, 5), (15, 8, 6)], max_speed=1.0, max_acceleration=0.5)
-KW = dict(quad=Q, barrier=B, gains=G, duration=30.0)
 
 
 @pytest.fixture(scope="module")
 def flights():
     wind = WindModel(profiles=(GUST,), bound=30.0)
     x0 = make_state((5.0, 5.0, 5.0))
-    return simulate(x0, SUP, wind, **KW), simulate(x0, SUP, wind, use_barrier=False, **KW)
+    return simulate(LOOP, SUP, wind, x0, 30.0), simulate(LOOP, SUP, wind, x0, 30.0, use_barrier=False)
 
 
 def test_trace_shapes_and_times(flights):
@@ -87,8 +96,8 @@ def test_npz_round_trip(flights, tmp_path):
 def test_worst_case_wind_keeps_h0_up_to_integration_error():
     wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
     x0 = make_state((0.5, -0.3, 5.2), velocity=(0.4, 0.2, 0.0))
-    tr = simulate(x0, ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0),
-                  wind, quad=Q, barrier=B, gains=G, duration=12.0)
+    tr = simulate(LOOP, ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0,
+                                                          max_acceleration=1.0), wind, x0, 12.0)
     assert np.abs(tr.disturbance).max() == pytest.approx(30.0)
     assert tr.h0.min() > -1e-3 and tr.h1.min() > -1e-2
     assert np.mean(tr.filter_status == FilterStatus.ACTIVE) > 0.5
@@ -98,10 +107,10 @@ def test_batch_equals_single_runs():
     winds = [WindModel(profiles=(ConstantWind((1.0, 0.5, 0.0), a),), bound=30.0) for a in (0.0, 10.0, 25.0)]
     x0s = jnp.stack([make_state((0.2 * i, 0.0, 5.0)) for i in range(3)])
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (4, 0, 5)], max_speed=1.0, max_acceleration=1.0)
-    batch = simulate_batch(x0s, sup, stack(winds), quad=Q, barrier=B, gains=G, duration=3.0)
+    batch = simulate_batch(LOOP, sup, stack(winds), x0s, 3.0)
     assert batch.is_batched and batch.position.shape == (3, 301, 3)
     for i in (0, 2):
-        one = simulate(x0s[i], sup, winds[i], quad=Q, barrier=B, gains=G, duration=3.0)
+        one = simulate(LOOP, sup, winds[i], x0s[i], 3.0)
         np.testing.assert_allclose(batch.select(i).position, one.position, atol=1e-10)
         np.testing.assert_array_equal(batch.select(i).filter_status, one.filter_status)
 
@@ -110,12 +119,27 @@ def test_batch_equals_single_runs():
     (dict(dt=0.0), "dt"),
     (dict(log_every=10, control_every=3), "log_every"),
     (dict(control_every=0), "control_every"),
-    (dict(duration=float("nan")), "duration"),
 ])
-def test_bad_configuration(kwargs, key):
-    base = dict(quad=Q, barrier=B, gains=G, duration=1.0) | kwargs
+def test_bad_timing(kwargs, key):
     with pytest.raises(ScenarioError, match=key):
-        simulate(make_state((0, 0, 5)), SUP, WindModel.calm(30.0), **base)
+        Timing(**kwargs)
+
+
+@pytest.mark.parametrize("build,key", [
+    (lambda: FilterSettings(lambda_f=0.0), "lambda_f"),
+    (lambda: FilterSettings(margin=-1.0), "margin"),
+    (lambda: ClosedLoop(Q, B, G, FilterSettings(), 30.0), "disturbance"),
+])
+def test_bad_closed_loop(build, key):
+    with pytest.raises(ScenarioError, match=key):
+        build()
+
+
+def test_bad_flight_arguments():
+    with pytest.raises(ScenarioError, match="duration"):
+        simulate(LOOP, SUP, WindModel.calm(30.0), make_state((0, 0, 5)), float("nan"))
+    with pytest.raises(ScenarioError, match="loop"):
+        simulate(Q, SUP, WindModel.calm(30.0), make_state((0, 0, 5)), 1.0)
 
 
 def _largest_unfused_buffer(hlo_text):
@@ -145,7 +169,8 @@ def test_control_update_keeps_every_buffer_small():
     leg = Leg(r_from=(5.0, 5.0, 5.0), r_to=(15.0, 8.0, 6.0), t_start=0.0, duration=12.0)
 
     def update(t, x):
-        return _control(t, x, leg, jnp.int32(0), 30.0, Q, B, G, 1.0, None, True, 0.1)
+        return _control(t, x, leg, jnp.int32(0), replace(LOOP, filter=FilterSettings(margin=0.1)),
+                        True)
 
     text = jax.jit(update).lower(0.5, make_state((5.0, 5.0, 5.0))).compile().as_text()
     assert 0 < _largest_unfused_buffer(text) <= _SMALL_BUFFER

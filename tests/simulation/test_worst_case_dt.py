@@ -8,12 +8,19 @@ import numpy as np
 import pytest
 
 from barrierplan.barriers.quadrotor import BarrierParams
+from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
 from barrierplan.controllers.geometric import TrackerGains
 from barrierplan.simulation.simulate import ScheduleSupervisor, simulate
-from barrierplan.systems.disturbances import WindModel, WorstCase
+from barrierplan.systems.disturbances import DisturbanceSet, WindModel, WorstCase
 from barrierplan.systems.quadrotor import QuadrotorParams, make_state
 
 Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
+
+
+def _loop(dt, margin=0.0):
+    """The paper's loop at integration step dt, logging every step."""
+    return ClosedLoop(Q, B, G, FilterSettings(margin=margin), DisturbanceSet(30.0),
+                      Timing(dt=dt, control_every=1, log_every=1))
 
 
 def min_h0_under_worst_case(dt, duration=12.0):
@@ -21,7 +28,7 @@ def min_h0_under_worst_case(dt, duration=12.0):
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (6, 2, 6)], max_speed=1.0, max_acceleration=0.5)
     wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
     x0 = make_state((0.8, -0.5, 5.3), velocity=(0.5, 0.3, 0.0))
-    tr = simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=duration, dt=dt, log_every=1)
+    tr = simulate(_loop(dt), sup, wind, x0, duration)
     return float(tr.h0.min()), float(np.mean(tr.filter_status == 1))
 
 
@@ -50,11 +57,11 @@ def test_the_sampled_data_margin_closes_the_gap():
     wind = WindModel(profiles=(WorstCase(amplitude=30.0),), bound=30.0)
     x0 = make_state((0.8, -0.5, 5.3), velocity=(0.5, 0.3, 0.0))
     for dt in (2e-3, 1e-3):
-        run = [simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=12.0, dt=dt, log_every=1,
-                        margin=m) for m in (0.0, SAMPLED_DATA_MARGIN_RATE * dt)]
+        run = [simulate(_loop(dt, m), sup, wind, x0, 12.0)
+               for m in (0.0, SAMPLED_DATA_MARGIN_RATE * dt)]
         assert run[0].h0.min() < 0.0 < run[1].h0.min()  # the dip is real, and closed
         assert run[1].h1.min() > 0.0
         # the margin costs little: the tube is still used (h0 stays small), not abandoned
         assert run[1].h0.min() < 0.1
     with pytest.raises(Exception, match="margin must be a finite number >= 0"):
-        simulate(x0, sup, wind, quad=Q, barrier=B, gains=G, duration=1.0, margin=-1.0)
+        _loop(1e-3, -1.0)

@@ -15,12 +15,16 @@ into voxels; a voxel is *blocked* only when no centre in it can be free or used:
 * it lies outside the box of the centres a tube can have (waypoints keep ρ from the workspace
   boundary; the start is where it is, so the box is grown to contain it).
 
+* it is covered by the union of the C-obstacles it meets: an open voxel that meets two or
+  more is split into 8 × 8 × 8 cells, and blocked when every cell lies wholly in one of them
+  (a door narrower than the tube: the jambs' C-obstacles overlap, neither covers the seam).
+
 Every other voxel *may* hold a free centre. A path of free centres crosses a chain of voxels
 that touch at faces, edges or corners, so components are taken with 26-connectivity: two
 points in different components of the unblocked voxels are proven disconnected. The converse
-does not hold (a voxel inside the union of two C-obstacles but neither one alone stays
-unblocked, and passages narrower than a voxel stay open), so "connected here" proves nothing
-and the planner then reports a budget, never an impossibility.
+does not hold (passages narrower than a refined cell, or unions the refinement does not
+resolve, stay open), so "connected here" proves nothing and the planner then reports a
+budget, never an impossibility.
 """
 
 from __future__ import annotations

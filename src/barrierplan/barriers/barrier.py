@@ -53,9 +53,6 @@ class LieDerivatives:
         r"""Return :math:`\partial_t h + L_f h`, the input- and disturbance-free part of :math:`\mathcal{L}h`."""
         return self.dh_dt + self.lf
 
-    def worst_disturbance_term(self, d_max):
-        r"""Return :math:`\min_{|d_i| \le d_{max}} L_{g_d}h\, d = -d_{max}\|L_{g_d}h\|_1`."""
-        return -d_max * jnp.sum(jnp.abs(self.lgd))
 
     def derivative(self, u, d):
         r"""Return :math:`\mathcal{L}h(t, x, u, d)` for an input u (m,) and disturbance d (q,)."""

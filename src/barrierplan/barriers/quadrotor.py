@@ -30,6 +30,7 @@ from barrierplan.barriers.reference import Leg, reference
 from barrierplan.errors import ScenarioError
 from barrierplan.systems._pytree import pytree_dataclass
 from barrierplan.systems._validate import finite_array, finite_scalar, is_concrete, positive
+from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, thrust_axis
 
 
@@ -144,13 +145,15 @@ def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams) 
     return lie_derivatives(h1, Quadrotor, t, x, ((b, leg), quad), quad)
 
 
-def barrier_constraint(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams, d_max):
+def barrier_constraint(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams,
+                       D: DisturbanceSet):
     r"""Return ``(a, c, lie)``: the QP constraint :math:`a^T u \ge c` of Section IV and h1's derivatives.
 
-    :math:`a = L_{g_u}h_1` (4,), :math:`c = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 - d_{max}\|L_{g_d}h_1\|_1)`.
+    :math:`a = L_{g_u}h_1` (4,), :math:`c = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 + \min_{d \in D} L_{g_d}h_1 d)`
+    with the minimum in closed form (:meth:`DisturbanceSet.robust_term`).
     """
     lie = h1_lie_derivatives(t, x, b, leg, quad)
-    c = -(b.gamma2 * lie.h + lie.drift_term() + lie.worst_disturbance_term(d_max))
+    c = -(b.gamma2 * lie.h + lie.drift_term() + D.robust_term(lie.lgd))
     return lie.lgu, c, lie
 
 

@@ -44,8 +44,9 @@ from barrierplan.barriers.quadrotor import (
 )
 from barrierplan.barriers.reference import Leg, LocalReference, reference_derivatives
 from barrierplan.errors import ScenarioError
-from barrierplan.systems._validate import finite_array, positive
-from barrierplan.systems.quadrotor import QuadrotorParams, thrust_axis
+from barrierplan.systems._validate import finite_array, nonnegative
+from barrierplan.systems.disturbances import DisturbanceSet
+from barrierplan.systems.quadrotor import thrust_axis
 from barrierplan.systems.trig import library_calls
 
 #: Below this (in the QP's unit metric) L_gu h1 counts as zero.
@@ -106,7 +107,7 @@ def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
     # The leg's second-order expansion about t has the value, r0' and r0'' of the leg at t,
     # all that h1 and its Lie derivatives use there (as in the simulator); differentiating the
     # clipped phase itself three times over made this kernel's compile several seconds longer.
-    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), quad, d_max)
+    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), quad, DisturbanceSet(d_max))
     base = -c  # gamma2 h1 + drift - d_max ||L_gd h1||_1
     gain = jnp.sqrt(jnp.sum(a * a))
     best = jnp.sum(jnp.maximum(a * lower, a * upper))
@@ -227,32 +228,49 @@ def check_implication(b: BarrierParams, *, n_samples: int = 20000, seed: int = 0
     return float(dev[ok].max()) if ok.any() else 0.0
 
 
-def certify_leg(barrier_params: BarrierParams, quad_params: QuadrotorParams, r_from, r_to,
-                duration: float, disturbance_bound: float, *, input_bounds=None,
-                n_samples: int = 3000, seed: int = 0, velocity_bound: float = 3.0,
-                tilt_bound: float = math.radians(45.0), rate_bound: float = 3.0) -> Certificate:
+@dataclasses.dataclass(frozen=True)
+class CertifierSettings:
+    """Where and how densely :func:`certify_leg` samples the safe set C.
+
+    Attributes
+    ----------
+    n_samples : int
+        States sampled in C.
+    seed : int
+    velocity_bound : float
+        |v − ṙ0| sampled up to this, m/s.
+    tilt_bound : float
+        |φ|, |θ| sampled up to this, rad.
+    rate_bound : float
+        |ω_i| sampled up to this, rad/s.
+    """
+
+    n_samples: int = 3000
+    seed: int = 0
+    velocity_bound: float = 3.0
+    tilt_bound: float = math.radians(45.0)
+    rate_bound: float = 3.0
+
+
+def certify_leg(loop, r_from, r_to, duration: float,
+                settings: CertifierSettings = CertifierSettings()) -> Certificate:
     r"""Check (9a)–(9c) numerically for the reach barrier from ``r_from`` to ``r_to`` in ``duration`` s.
 
     An invariance barrier is ``r_from == r_to`` ((7a), (7b)). See the module docstring for
-    the sampling and the margin.
+    the sampling and the margin. The condition checked is the one the safety filter enforces:
+    with the loop's disturbance set D, input bounds and sampled-data margin δ, some admissible
+    u must give :math:`\gamma_2 h_1 + \min_{d \in D}\mathcal{L}h_1 \ge \delta`.
 
     Parameters
     ----------
-    barrier_params : BarrierParams
-    quad_params : QuadrotorParams
+    loop : barrierplan.controllers.closed_loop.ClosedLoop
+        Read: ``plant``, ``barrier``, ``disturbance``, ``filter.input_bounds``,
+        ``filter.margin`` (the same value the simulator flies).
     r_from, r_to : array_like, shape (3,)
         Waypoints, m.
     duration : float
         T_ij, s (> 0 unless r_from == r_to).
-    disturbance_bound : float
-        d_max, N.
-    input_bounds : InputBounds-like, optional
-        Anything with ``lower`` and ``upper`` (4,); None: the unbounded input of the paper.
-    n_samples : int
-        States sampled in C.
-    seed : int
-    velocity_bound, tilt_bound, rate_bound : float
-        Sampling region: |v − ṙ0| (m/s), |φ|, |θ| (rad), |ω_i| (rad/s).
+    settings : CertifierSettings
 
     Returns
     -------
@@ -265,8 +283,12 @@ def certify_leg(barrier_params: BarrierParams, quad_params: QuadrotorParams, r_f
 
     Examples
     --------
-    >>> c = certify_leg(BarrierParams.paper(), QuadrotorParams.paper(), (0, 0, 5), (10, 0, 5),
-    ...                 20.0, 30.0, n_samples=300)
+    >>> from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings
+    >>> from barrierplan.controllers.geometric import TrackerGains
+    >>> loop = ClosedLoop(QuadrotorParams.paper(), BarrierParams.paper(),
+    ...                   TrackerGains(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36), FilterSettings(),
+    ...                   DisturbanceSet(30.0))
+    >>> c = certify_leg(loop, (0, 0, 5), (10, 0, 5), 20.0, CertifierSettings(n_samples=300))
     >>> c.ok, c.implications_ok
     (True, True)
     """
@@ -275,16 +297,19 @@ def certify_leg(barrier_params: BarrierParams, quad_params: QuadrotorParams, r_f
     T = float(duration)
     if not math.isfinite(T) or T < 0 or (T == 0 and not np.array_equal(a, bvec)):
         raise ScenarioError(f"certify_leg: duration must be > 0 s for a reach leg, got {duration!r}")
-    d_max = positive("disturbance.bound", disturbance_bound)
-    if input_bounds is None:
+    d_max = nonnegative("disturbance.bound", loop.disturbance.bound)
+    bounds = loop.filter.input_bounds
+    if bounds is None:
         lo = hi = None
     else:
-        lo = tuple(float(v) for v in np.asarray(input_bounds.lower))
-        hi = tuple(float(v) for v in np.asarray(input_bounds.upper))
-    key = (tuple((bvec - a).round(12).tolist()), round(T, 12), _params_key(barrier_params),
-           _params_key(quad_params), d_max, lo, hi, int(n_samples), int(seed),
-           float(velocity_bound), float(tilt_bound), float(rate_bound))
-    return _certify_cached(key, barrier_params, quad_params)
+        lo = tuple(float(v) for v in np.asarray(bounds.lower))
+        hi = tuple(float(v) for v in np.asarray(bounds.upper))
+    st = settings
+    key = (tuple((bvec - a).round(12).tolist()), round(T, 12), _params_key(loop.barrier),
+           _params_key(loop.plant), d_max, lo, hi, int(st.n_samples), int(st.seed),
+           float(st.velocity_bound), float(st.tilt_bound), float(st.rate_bound),
+           float(loop.filter.margin))
+    return _certify_cached(key, loop.barrier, loop.plant)
 
 
 def _params_key(p):
@@ -298,7 +323,7 @@ def _certify_cached(key, b, quad) -> Certificate:
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
-    disp, T, _, _, d_max, lo, hi, n, seed, vel, tilt, rate = key
+    disp, T, _, _, d_max, lo, hi, n, seed, vel, tilt, rate, delta = key
     leg = Leg(r_from=(0.0, 0.0, 0.0), r_to=disp, t_start=0.0, duration=T)
     bounded = lo is not None
     lower = jnp.asarray(lo if bounded else (0.0,) * 4)
@@ -311,7 +336,7 @@ def _certify_cached(key, b, quad) -> Certificate:
     ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = map(np.asarray, out)
     in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
     inside = in_c & ~deg
-    ok_pts = margin >= -1e-9
+    ok_pts = margin >= delta - 1e-9
     count = int(inside.sum())
     frac = float(ok_pts[inside].mean()) if count else 1.0
     if count:

@@ -46,14 +46,13 @@ from pathlib import Path
 import numpy as np
 
 from barrierplan._jax import jax, jnp
-from barrierplan.barriers.quadrotor import BarrierParams, h0_value, h1_lie_derivatives
+from barrierplan.barriers.quadrotor import h0_value, h1_lie_derivatives
 from barrierplan.barriers.reference import reference
-from barrierplan.controllers.geometric import TrackerGains
-from barrierplan.controllers.safety_filter import FilterStatus, InputBounds
+from barrierplan.controllers.closed_loop import ClosedLoop
+from barrierplan.controllers.safety_filter import FilterStatus
 from barrierplan.errors import Error, ScenarioError
 from barrierplan.simulation import simulate as _sim
 from barrierplan.systems import disturbances as dist
-from barrierplan.systems.quadrotor import QuadrotorParams
 
 #: Wind families a run can be drawn from.
 FAMILIES = ("random", "worst_case")
@@ -300,39 +299,29 @@ class Flight:
     ----------
     supervisor : AbstractSupervisor
         The hybrid controller (``controllers.hybrid.HybridSupervisor``) or a schedule.
-    quad, barrier, gains : parameters of eq. (12), eq. (13)/(14) and the tracker
-    bound : float
-        d_max of D, N.
-    duration, dt : float
-        Flight time and integration step, s.
-    control_every, log_every : int
-        As in :func:`~barrierplan.simulation.simulate.simulate`; reductions are over the logged
-        samples (every ``log_every`` integration steps).
+    loop : ClosedLoop
+        Plant, barrier, tracker, filter, D and timing (as flown by
+        :func:`~barrierplan.simulation.simulate.simulate`); reductions are over the logged
+        samples (every ``loop.timing.log_every`` integration steps). Random winds are drawn
+        inside ``loop.disturbance``.
+    duration : float
+        Flight time, s.
     regions : RegionTable
     obstacles : tuple of bool
         Which regions count as obstacles (hits and clearance).
-    lambda_f, input_bounds, use_barrier, margin : the safety filter's settings (``margin``: δ of
-        :func:`~barrierplan.simulation.simulate.simulate`)
+    use_barrier : bool
+        False: the nominal tracker alone.
     max_events : int
         Capacity of the observed-label word per run (an overflow is flagged, never silent).
     """
 
     supervisor: object
-    quad: QuadrotorParams
-    barrier: BarrierParams
-    gains: TrackerGains
-    bound: float
+    loop: ClosedLoop
     duration: float
-    dt: float
-    control_every: int
-    log_every: int
     regions: RegionTable
     obstacles: tuple
-    lambda_f: float = 1.0
-    input_bounds: InputBounds | None = None
     use_barrier: bool = True
     max_events: int = 4096
-    margin: float = 0.0
 
     def __post_init__(self):
         if len(self.obstacles) != len(self.regions.names):
@@ -340,19 +329,27 @@ class Flight:
                 f"Flight: obstacles has {len(self.obstacles)} flags for {len(self.regions.names)} regions")
         if not (isinstance(self.max_events, int) and self.max_events >= 2):
             raise ScenarioError(f"Flight: max_events must be an integer >= 2, got {self.max_events!r}")
-        if not (self.bound > 0 and math.isfinite(self.bound)):
-            raise ScenarioError(f"Flight: bound must be a positive number of N, got {self.bound!r}")
-        _sim._config(self.duration, self.dt, self.control_every, self.log_every, self.use_barrier, 0.0)
+        if not isinstance(self.loop, ClosedLoop):
+            raise ScenarioError(f"Flight: loop must be a ClosedLoop, got {type(self.loop).__name__}")
+        if not (float(self.loop.disturbance.bound) > 0 and math.isfinite(self.loop.disturbance.bound)):
+            raise ScenarioError("Flight: the disturbance set's bound must be a positive number of N, "
+                                f"got {self.loop.disturbance.bound!r}")
+        self.loop.timing.samples(self.duration)
+
+    @property
+    def bound(self) -> float:
+        """d_max of D, N (winds are drawn inside it)."""
+        return float(self.loop.disturbance.bound)
 
     @property
     def samples_per_run(self) -> int:
         """Logged samples per run (t = 0, Δ, ..., duration with Δ = dt log_every)."""
-        return int(math.floor(self.duration / (self.dt * self.log_every) + 1e-9)) + 1
+        return self.loop.timing.samples(self.duration)
 
     @property
     def steps_per_run(self) -> int:
         """Closed-loop integration steps per run."""
-        return self.samples_per_run * self.log_every
+        return self.samples_per_run * self.loop.timing.log_every
 
     def initial_leg(self):
         """The supervisor's leg at t = 0 from hover at its start (defines the initial barrier set)."""
@@ -368,20 +365,21 @@ class Flight:
     def barrier_values(self, x0) -> tuple[float, float]:
         """(h0, h1) at t = 0 in state x0 for the initial leg."""
         leg = self.initial_leg()
-        h0, h1 = _initial_barriers(jnp.asarray(x0, float), reference(leg, 0.0), leg, self.barrier,
-                                   self.quad)
+        h0, h1 = _initial_barriers(jnp.asarray(x0, float), reference(leg, 0.0), leg,
+                                   self.loop.barrier, self.loop.plant)
         return float(h0), float(h1)
 
     def fingerprint(self) -> str:
         """A hash of every array and number of the flight (a resume must fly the same thing)."""
         h = hashlib.sha256()
-        leaves = jax.tree_util.tree_leaves((self.supervisor, self.quad, self.barrier, self.gains,
-                                            self.input_bounds))
+        loop = self.loop
+        leaves = jax.tree_util.tree_leaves((self.supervisor, loop.plant, loop.barrier, loop.tracker,
+                                            loop.filter.input_bounds, loop.disturbance))
         for leaf in leaves:
             a = np.ascontiguousarray(np.asarray(leaf))
             h.update(str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
-        for v in (self.bound, self.duration, self.dt, self.control_every, self.log_every,
-                  self.lambda_f, self.use_barrier, self.max_events, self.obstacles, self.margin,
+        for v in (self.duration, loop.timing, loop.filter.lambda_f, loop.filter.margin,
+                  self.use_barrier, self.max_events, self.obstacles,
                   self.regions.names, self.regions.labels):
             h.update(repr(v).encode())
         for a in (self.regions.A, self.regions.b):
@@ -482,7 +480,7 @@ def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpe
     family = spec.family(i)
     leg = flight.initial_leg() if _leg is None else _leg
     r0 = np.asarray(reference(leg, 0.0))
-    eps = float(flight.barrier.epsilon)
+    eps = float(flight.loop.barrier.epsilon)
     for _ in range(1000):
         v = rng.normal(size=3)
         v = v / max(np.linalg.norm(v), 1e-12) * spec.position_radius * eps * rng.uniform() ** (1 / 3)
@@ -490,7 +488,7 @@ def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpe
         x0[:3] = r0 + v
         x0[6:9] = rng.uniform(-spec.tilt, spec.tilt, 3)
         h0, h1 = (float(v) for v in _initial_barriers(jnp.asarray(x0), jnp.asarray(r0), leg,
-                                                       flight.barrier, flight.quad))
+                                                       flight.loop.barrier, flight.loop.plant))
         if h0 >= 0.0 and h1 >= 0.0:
             break
     else:
@@ -597,7 +595,7 @@ def _tables(flight: Flight):
             jnp.asarray(np.nan_to_num(reg.upper, nan=0.0)), jnp.asarray(reg.is_box),
             jnp.asarray(reg.prop_matrix()).reshape(len(reg.names), P),
             jnp.asarray(np.asarray(flight.obstacles, bool)).reshape(len(reg.names)),
-            jnp.asarray(flight.barrier.norm_weights, float))
+            jnp.asarray(flight.loop.barrier.norm_weights, float))
 
 
 def fly_chunk(flight: Flight, runs: Sequence[RunSpec], pad_to: int | None = None) -> dict:
@@ -613,11 +611,8 @@ def fly_chunk(flight: Flight, runs: Sequence[RunSpec], pad_to: int | None = None
     padded = runs + [runs[-1]] * (B - len(runs))
     x0 = jnp.asarray(np.array([r.x0 for r in padded], float))
     winds = _sim.stack([r.wind.model(flight.bound) for r in padded])
-    trace = _sim.simulate_batch(
-        x0, flight.supervisor, winds, quad=flight.quad, barrier=flight.barrier, gains=flight.gains,
-        duration=float(flight.duration), dt=float(flight.dt), control_every=int(flight.control_every),
-        log_every=int(flight.log_every), use_barrier=bool(flight.use_barrier),
-        lambda_f=float(flight.lambda_f), input_bounds=flight.input_bounds, margin=float(flight.margin))
+    trace = _sim.simulate_batch(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
+                                use_barrier=bool(flight.use_barrier))
     rec = {k: getattr(trace, k) for k in _TRACE_FIELDS}
     del trace
     out = _reduce_fn(int(flight.max_events))(rec, _tables(flight))

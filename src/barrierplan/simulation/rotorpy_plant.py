@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from barrierplan._jax import jax, jnp
+from barrierplan._jax import jax
 from barrierplan.errors import Error
 from barrierplan.simulation import simulate as _sim
 from barrierplan.simulation.trace import FIELDS, Trace
@@ -61,8 +61,7 @@ def _require_rotorpy():
     try:
         from rotorpy.vehicles.multirotor import Multirotor
     except ImportError:
-        raise Error("the RotorPy plant needs rotorpy: .venv/bin/pip install rotorpy==3.0.0 "
-                    "(the optional extra barrierplan[rotorpy])") from None
+        raise Error('the RotorPy plant needs rotorpy: pip install "barrierplan[rotorpy]"') from None
     return Multirotor
 
 
@@ -119,24 +118,20 @@ def _quat_of(euler) -> np.ndarray:
     return Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_quat()  # [i, j, k, w]
 
 
-def _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin=0.0):
+def _control_fn(loop, supervisor, wind):
     """The loop's control update (simulate._control) jitted with everything but (t, x, carry) closed over."""
-    lam = jnp.asarray(lambda_f, jnp.float64)
 
     def control(t, x, carry):
         carry, leg, mode = supervisor.step(carry, t, x)
-        u, lgd, record = _sim._control(t, x, leg, mode, wind.bound, quad, barrier, gains, lam,
-                                       bounds, True, float(margin))
+        u, lgd, record = _sim._control(t, x, leg, mode, loop, True)
         record["disturbance"] = wind.force(t, lgd)  # held over the control period on RotorPy
         return carry, u, record
 
     return jax.jit(control)
 
 
-def fly_rotorpy(supervisor, wind, *, quad, barrier, gains, x0, duration: float, dt: float = 1e-3,
-                control_every: int = 1, log_every: int = 10, lambda_f: float = 1.0,
-                input_bounds=None, margin: float = 0.0, motor_time_constant: float = 0.005,
-                aero: bool = False,
+def fly_rotorpy(loop, supervisor, wind, x0, duration: float, *,
+                motor_time_constant: float = 0.005, aero: bool = False,
                 progress=None) -> tuple[Trace, dict]:
     r"""Fly ``supervisor`` on RotorPy and log a :class:`Trace` like :func:`~barrierplan.simulation.simulate.simulate`.
 
@@ -158,6 +153,8 @@ def fly_rotorpy(supervisor, wind, *, quad, barrier, gains, x0, duration: float, 
     Multirotor = _require_rotorpy()
     import rotorpy
 
+    quad = loop.plant
+    dt, control_every, log_every = loop.timing.dt, loop.timing.control_every, loop.timing.log_every
     params = rotorpy_params(quad, motor_time_constant=motor_time_constant, aero=aero)
     x0 = np.asarray(x0, float)
     hover_speed = math.sqrt(float(quad.mass) * float(quad.gravity) / 4.0 / params["k_eta"])
@@ -165,7 +162,7 @@ def fly_rotorpy(supervisor, wind, *, quad, barrier, gains, x0, duration: float, 
              "wind": np.zeros(3), "rotor_speeds": np.full(4, hover_speed)}
     plant = _forced_plant(Multirotor)(params, initial_state=state, control_abstraction="cmd_ctbm",
                                       aero=aero, enable_ground=False)
-    ctrl = _control_fn(supervisor, wind, quad, barrier, gains, lambda_f, input_bounds, margin)
+    ctrl = _control_fn(loop, supervisor, wind)
     period = dt * control_every
     n_updates = int(math.floor(duration / period + 1e-9)) + 1
     per_log = max(1, log_every // control_every)

@@ -21,16 +21,11 @@ import numpy as np
 
 from barrierplan._jax import jax, jnp
 from barrierplan.barriers.barrier import isolated, materialize
-from barrierplan.barriers.quadrotor import BarrierParams, barrier_constraint, h0_value
+from barrierplan.barriers.quadrotor import barrier_constraint, h0_value
 from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
-from barrierplan.controllers.geometric import TrackerGains, track
-from barrierplan.controllers.safety_filter import (
-    DEFAULT_LAMBDA_F,
-    FilterResult,
-    FilterStatus,
-    InputBounds,
-    filter_input,
-)
+from barrierplan.controllers.closed_loop import ClosedLoop
+from barrierplan.controllers.geometric import track
+from barrierplan.controllers.safety_filter import FilterResult, FilterStatus, filter_input
 from barrierplan.errors import ScenarioError
 from barrierplan.simulation.trace import Trace
 from barrierplan.systems._pytree import pytree_dataclass
@@ -137,16 +132,18 @@ def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
     return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, quad)
 
 
-def _control(t, x, leg, mode, d_max, quad, barrier, gains, lambda_f, bounds, use_barrier, margin=0.0):
+def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
+    quad, barrier, bounds = loop.plant, loop.barrier, loop.filter.input_bounds
     local = materialize(t, LocalReference.of(leg, t))
-    u_nom = materialize(t, track(t, x, local, gains, quad))
-    a, c, lie = barrier_constraint(t, x, barrier, local, quad, d_max)
+    u_nom = materialize(t, track(t, x, local, loop.tracker, quad))
+    a, c, lie = barrier_constraint(t, x, barrier, local, quad, loop.disturbance)
     a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
-        res = filter_input(u_nom, a, c + margin, lambda_f=lambda_f, bounds=bounds)
+        res = filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
+                           bounds=bounds)
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
@@ -164,8 +161,9 @@ def _control(t, x, leg, mode, d_max, quad, barrier, gains, lambda_f, bounds, use
     return res.u, lgd, record
 
 
-def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, margin, dt, t0):
+def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
     control_every, updates_per_log, n_log, use_barrier = cfg
+    quad = loop.plant
 
     def integrate(x, u, lgd, i, wstate):
         """control_every RK4 steps with u held; returns the state, the wind state and d at the first step."""
@@ -180,8 +178,7 @@ def _run(cfg, x0, supervisor, wind, quad, barrier, gains, lambda_f, bounds, marg
         return x, wstate, d_first
 
     def fly(t, x, leg, mode, i, wstate):
-        u, lgd, record = _control(t, x, leg, mode, wind.bound, quad, barrier, gains, lambda_f,
-                                  bounds, use_barrier, margin)
+        u, lgd, record = _control(t, x, leg, mode, loop, use_barrier)
         x, wstate, record["disturbance"] = integrate(x, u, lgd, i, wstate)
         return x, wstate, record
 
@@ -282,27 +279,20 @@ def _chunked_vmap(run, batch_supervisor):
     return batched
 
 
-def _leaf_key(tree):
-    leaves, treedef = jax.tree_util.tree_flatten(tree)
-    return treedef, tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)
-
-
-def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bounds, margin=0.0):
-    """Return the jitted loop with the vehicle, barrier, gains, λ_f and bounds baked in as constants.
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
+    """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
     step is about 2x cheaper than with traced parameters. One compilation per distinct
-    parameter set (and per configuration, pytree structure and shapes); the persistent cache
+    closed loop (and per configuration, pytree structure and shapes); the persistent cache
     keeps them between processes.
     """
-    key = (cfg, batched, batch_supervisor,
-           _leaf_key((quad, barrier, gains, float(lambda_f), bounds, float(margin))))
+    key = (cfg, batched, batch_supervisor, loop.key())
     fn = _COMPILED.get(key)
     if fn is None:
-        lam, delta = float(lambda_f), float(margin)
 
         def run(x0, supervisor, wind, dt, t0):
-            return _run(cfg, x0, supervisor, wind, quad, barrier, gains, lam, bounds, delta, dt, t0)
+            return _run(cfg, x0, supervisor, wind, loop, dt, t0)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
@@ -311,81 +301,45 @@ def _compiled(cfg, batched, batch_supervisor, quad, barrier, gains, lambda_f, bo
     return fn
 
 
-def _config(duration, dt, control_every, log_every, use_barrier, t0):
-    for key, val in (("duration", duration), ("dt", dt), ("t0", t0)):
-        if not (isinstance(val, int | float) and math.isfinite(val)):
-            raise ScenarioError(f"simulate: {key} must be a finite number, got {val!r}")
-    if not dt > 0:
-        raise ScenarioError(f"simulate: dt must be > 0 s, got {dt!r}")
-    if not duration >= 0:
-        raise ScenarioError(f"simulate: duration must be >= 0 s, got {duration!r}")
-    for key, val in (("control_every", control_every), ("log_every", log_every)):
-        if not (isinstance(val, int) and val >= 1):
-            raise ScenarioError(f"simulate: {key} must be a positive integer, got {val!r}")
-    if log_every % control_every:
-        raise ScenarioError(
-            f"simulate: log_every ({log_every}) must be a multiple of control_every ({control_every})"
-        )
-    n_log = int(math.floor(duration / (dt * log_every) + 1e-9)) + 1
-    return (int(control_every), log_every // control_every, n_log, bool(use_barrier))
+def _config(loop: ClosedLoop, duration, use_barrier, t0):
+    if not (isinstance(t0, int | float) and math.isfinite(t0)):
+        raise ScenarioError(f"simulate: t0 must be a finite number, got {t0!r}")
+    timing = loop.timing
+    n_log = timing.samples(duration)
+    return (timing.control_every, timing.log_every // timing.control_every, n_log, bool(use_barrier))
 
 
-def _check_inputs(x0, quad, barrier, gains, wind, bounds):
-    for name, val, cls in (("quad", quad, QuadrotorParams), ("barrier", barrier, BarrierParams),
-                           ("gains", gains, TrackerGains), ("wind", wind, WindModel)):
-        if not isinstance(val, cls):
-            raise ScenarioError(f"simulate: {name} must be a {cls.__name__}, got {type(val).__name__}")
-    if bounds is not None and not isinstance(bounds, InputBounds):
-        raise ScenarioError(f"simulate: input_bounds must be an InputBounds, got {type(bounds).__name__}")
+def _check_inputs(loop, x0, wind):
+    if not isinstance(loop, ClosedLoop):
+        raise ScenarioError(f"simulate: loop must be a ClosedLoop, got {type(loop).__name__}")
+    if not isinstance(wind, WindModel):
+        raise ScenarioError(f"simulate: wind must be a WindModel, got {type(wind).__name__}")
     if not np.isfinite(np.asarray(x0)).all():
         raise ScenarioError("simulate: x0 must be finite")
 
 
-def _check_filter(lambda_f, margin):
-    """λ_f must be finite and > 0, the margin δ finite and >= 0."""
-    for key, val, ok, bound in (("lambda_f", lambda_f, lambda v: v > 0, "> 0"),
-                                ("margin", margin, lambda v: v >= 0, ">= 0")):
-        if isinstance(val, bool) or not (isinstance(val, int | float | np.floating)
-                                         and math.isfinite(val) and ok(val)):
-            raise ScenarioError(f"simulate: {key} must be a finite number {bound}, got {val!r}")
-
-
-def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier: BarrierParams,
-             gains: TrackerGains, duration: float, dt: float = 1e-3, control_every: int = 1,
-             log_every: int = 10, use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
-             input_bounds: InputBounds | None = None, t0: float = 0.0, margin: float = 0.0) -> Trace:
+def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
+             use_barrier: bool = True, t0: float = 0.0) -> Trace:
     r"""Fly the closed loop for ``duration`` s and return the logged :class:`Trace`.
 
     Parameters
     ----------
-    x0 : array, shape (12,)
-        Initial state (r, v, ξ, ω).
+    loop : ClosedLoop
+        Plant, barrier, tracker, filter (λ_f, input bounds, the sampled-data margin δ), the
+        disturbance set D of the robust condition, and the timing (dt, control and log
+        periods).
     supervisor : AbstractSupervisor
         Gives the leg per control update (:class:`ScheduleSupervisor`, the hybrid controller).
     wind : WindModel
-        The applied wind; its ``bound`` is the d_max of the robust barrier condition.
-    quad, barrier, gains : parameters
+        The applied wind (clipped to its own bound).
+    x0 : array, shape (12,)
+        Initial state (r, v, ξ, ω).
     duration : float
         s; the trace holds samples t0, t0 + Δ, ..., up to t0 + duration (Δ = dt log_every).
-    dt : float
-        Integration step, s.
-    control_every : int
-        Integration steps per control update (the control is held in between).
-    log_every : int
-        Integration steps per logged sample; a multiple of ``control_every``.
     use_barrier : bool
         False: the nominal tracker alone (h0, h1 still logged, ``slack`` = the violation).
-    lambda_f : float
-        Thrust weight of the QP.
-    input_bounds : InputBounds, optional
-        Box on (f_z, tau); the filter solves the bounded QP exactly.
     t0 : float
         Start time, s.
-    margin : float
-        δ >= 0 of the filter's constraint :math:`\gamma_2 h_1 + \min_{d \in D}\mathcal{L}h_1 \ge \delta`
-        (0: the paper's QP). The QP is enforced at the control updates only, with u and the
-        worst-case d held in between; δ covers that sampled-data gap (scenarios default to
-        ``filter.sampled_data_margin``, 100/s times the control period).
 
     Returns
     -------
@@ -396,21 +350,17 @@ def simulate(x0, supervisor, wind: WindModel, *, quad: QuadrotorParams, barrier:
     barrierplan.errors.ScenarioError
         An argument is of the wrong kind or out of range.
     """
-    _check_inputs(x0, quad, barrier, gains, wind, input_bounds)
-    cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
-    _check_filter(lambda_f, margin)
-    fn = _compiled(cfg, False, False, quad, barrier, gains, lambda_f, input_bounds, margin)
-    records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind, jnp.asarray(dt, jnp.float64),
-                 jnp.asarray(t0, jnp.float64))
+    _check_inputs(loop, x0, wind)
+    cfg = _config(loop, duration, use_barrier, t0)
+    fn = _compiled(cfg, False, False, loop)
+    records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind,
+                 jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 
-def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = False,
-                   quad: QuadrotorParams, barrier: BarrierParams, gains: TrackerGains,
-                   duration: float, dt: float = 1e-3, control_every: int = 1, log_every: int = 10,
-                   use_barrier: bool = True, lambda_f: float = DEFAULT_LAMBDA_F,
-                   input_bounds: InputBounds | None = None, t0: float = 0.0,
-                   margin: float = 0.0) -> Trace:
+def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
+                   batch_supervisor: bool = False, use_barrier: bool = True,
+                   t0: float = 0.0) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
     ``x0`` is (B, 12); ``wind`` is a WindModel whose leaves all have a leading batch axis B
@@ -420,11 +370,11 @@ def simulate_batch(x0, supervisor, wind: WindModel, *, batch_supervisor: bool = 
     x0 = jnp.asarray(x0, jnp.float64)
     if x0.ndim != 2 or x0.shape[1] != 12:
         raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
-    cfg = _config(duration, dt, control_every, log_every, use_barrier, t0)
-    _check_inputs(x0[0], quad, barrier, gains, wind, input_bounds)
-    _check_filter(lambda_f, margin)
-    fn = _compiled(cfg, True, batch_supervisor, quad, barrier, gains, lambda_f, input_bounds, margin)
-    records = fn(x0, supervisor, wind, jnp.asarray(dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+    _check_inputs(loop, x0[0], wind)
+    cfg = _config(loop, duration, use_barrier, t0)
+    fn = _compiled(cfg, True, batch_supervisor, loop)
+    records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
+                 jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
 
 

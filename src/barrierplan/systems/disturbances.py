@@ -31,6 +31,46 @@ from barrierplan.systems.trig import sin, sin_cos
 _KEY = "disturbance.wind"
 
 
+@pytree_dataclass
+class DisturbanceSet:
+    r"""The disturbance set :math:`D = \{d : |d_i| \le d_{max}\}` the barrier is designed against.
+
+    One definition gives the robust term of the barrier condition, the adversary's choice and
+    the clip of the applied wind (hj_reachability keeps D on the dynamics the same way).
+
+    Parameters
+    ----------
+    bound : float
+        :math:`d_{max}`, N (>= 0).
+
+    Examples
+    --------
+    >>> D = DisturbanceSet(bound=30.0)
+    >>> D.extreme_point(jnp.array([1.0, -2.0, 0.0])).tolist()
+    [-30.0, 30.0, -0.0]
+    >>> float(D.robust_term(jnp.array([1.0, -2.0, 0.0])))
+    -90.0
+    """
+
+    bound: float
+
+    def __post_init__(self):
+        if is_concrete(self.bound):
+            object.__setattr__(self, "bound", nonnegative("disturbance.bound", self.bound))
+
+    def extreme_point(self, direction):
+        r"""The d in D minimising :math:`\text{direction} \cdot d` (a vertex: :math:`-d_{max}\,\mathrm{sign}`)."""
+        return -self.bound * jnp.sign(jnp.asarray(direction))
+
+    def robust_term(self, lgd):
+        r""":math:`\min_{d \in D} L_{g_d}h\,d = -d_{max}\|L_{g_d}h\|_1`."""
+        return -self.bound * jnp.sum(jnp.abs(jnp.asarray(lgd)))
+
+    def clip(self, d):
+        """The nearest point of D to the force d (componentwise clip), N."""
+        return jnp.clip(d, -self.bound, self.bound)
+
+
 def _unit_direction(key, direction):
     d = finite_array(f"{key}.direction", direction, (3,))
     n = float(np.linalg.norm(d))
@@ -268,7 +308,7 @@ class WorstCase:
         """Return the worst force for the barrier gradient ``lgd_h1`` (shape (3,))."""
         if lgd_h1 is None:
             raise TypeError("WorstCase.force needs lgd_h1, the barrier's L_gd h1 from the loop")
-        return -self.amplitude * jnp.sign(jnp.asarray(lgd_h1))
+        return DisturbanceSet(self.amplitude).extreme_point(lgd_h1)
 
 
 Profile = ConstantWind | Gust | SinusoidWind | Turbulence | WorstCase
@@ -283,7 +323,9 @@ class WindModel:
     profiles : tuple
         Profiles (any of this module's classes); may be empty (no wind).
     bound : float
-        d_max in N (> 0): the box D the robust barrier condition assumes (``disturbance.bound``).
+        d_max in N (>= 0): the applied force is clipped to D = {|d_i| <= bound}. The design's
+        D (the robust term of the filter and the certificate) is the closed loop's own
+        :class:`DisturbanceSet`; a scenario sets both from ``disturbance.bound``.
 
     Examples
     --------
@@ -305,7 +347,7 @@ class WindModel:
                 )
         object.__setattr__(self, "profiles", profiles)
         if is_concrete(self.bound):
-            object.__setattr__(self, "bound", positive("disturbance.bound", self.bound))
+            object.__setattr__(self, "bound", nonnegative("disturbance.bound", self.bound))
 
     @classmethod
     def calm(cls, bound: float) -> WindModel:
@@ -317,7 +359,7 @@ class WindModel:
         total = jnp.zeros(3) + 0.0 * t
         for prof in self.profiles:
             total = total + prof.force(t, lgd_h1)
-        return jnp.clip(total, -self.bound, self.bound)
+        return DisturbanceSet(self.bound).clip(total)
 
     def loop_state(self, t, dt):
         """Return the simulator's wind state at time t for steps of dt (a pytree; () for stateless profiles)."""
@@ -343,7 +385,8 @@ class WindModel:
                 forces = tuple(prof.force(s, lgd_h1) for s in (t, t + 0.5 * dt, t + dt))
             totals = [a + b for a, b in zip(totals, forces)]
             new.append(st)
-        return tuple(jnp.clip(a, -self.bound, self.bound) for a in totals), tuple(new)
+        D = DisturbanceSet(self.bound)
+        return tuple(D.clip(a) for a in totals), tuple(new)
 
     @property
     def has_worst_case(self) -> bool:

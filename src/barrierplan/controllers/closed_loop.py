@@ -1,0 +1,152 @@
+r"""The closed loop as one value: plant, barrier, tracker, safety filter, D and timing.
+
+Every stage that flies or certifies the controller reads the same :class:`ClosedLoop`: the
+simulator (:func:`barrierplan.simulation.simulate.simulate` and its batch), the RotorPy plant,
+the campaigns and the leg certifier. So the certificate of a leg and the filter that enforces
+it see the same disturbance set D, the same input bounds and the same sampled-data margin,
+and a new knob changes this module, not five signatures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from barrierplan._jax import jax
+from barrierplan.barriers.quadrotor import BarrierParams
+from barrierplan.errors import ScenarioError
+from barrierplan.systems.disturbances import DisturbanceSet
+from barrierplan.systems.quadrotor import QuadrotorParams
+
+from .geometric import TrackerGains
+from .safety_filter import DEFAULT_LAMBDA_F, InputBounds
+
+__all__ = ["ClosedLoop", "FilterSettings", "Timing"]
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    r"""The CBF-QP's settings (Section IV).
+
+    Attributes
+    ----------
+    lambda_f : float
+        Weight of thrust against torque changes in the QP's objective (> 0).
+    input_bounds : InputBounds or None
+        Box on (f_z N, τ N m); None: the paper's unbounded input.
+    margin : float
+        δ >= 0 of :math:`\gamma_2 h_1 + \min_{d \in D}\mathcal{L}h_1 \ge \delta`, the
+        sampled-data margin (0: the paper's QP).
+    """
+
+    lambda_f: float = DEFAULT_LAMBDA_F
+    input_bounds: InputBounds | None = None
+    margin: float = 0.0
+
+    def __post_init__(self):
+        for key, val, ok, bound in (("lambda_f", self.lambda_f, lambda v: v > 0, "> 0"),
+                                    ("margin", self.margin, lambda v: v >= 0, ">= 0")):
+            if isinstance(val, bool) or not (isinstance(val, int | float | np.floating)
+                                             and math.isfinite(val) and ok(val)):
+                raise ScenarioError(f"filter: {key} must be a finite number {bound}, got {val!r}")
+        if self.input_bounds is not None and not isinstance(self.input_bounds, InputBounds):
+            raise ScenarioError(
+                f"filter: input_bounds must be an InputBounds, got {type(self.input_bounds).__name__}")
+        object.__setattr__(self, "lambda_f", float(self.lambda_f))
+        object.__setattr__(self, "margin", float(self.margin))
+
+
+@dataclass(frozen=True)
+class Timing:
+    """The loop's clock.
+
+    Attributes
+    ----------
+    dt : float
+        Integration step, s (> 0).
+    control_every : int
+        Integration steps per control update (u is held in between).
+    log_every : int
+        Integration steps per logged sample; a multiple of ``control_every``.
+    """
+
+    dt: float = 1e-3
+    control_every: int = 1
+    log_every: int = 10
+
+    def __post_init__(self):
+        if not (isinstance(self.dt, int | float) and math.isfinite(self.dt) and self.dt > 0):
+            raise ScenarioError(f"timing: dt must be a finite number > 0 s, got {self.dt!r}")
+        for key in ("control_every", "log_every"):
+            val = getattr(self, key)
+            if not (isinstance(val, int | np.integer) and not isinstance(val, bool) and val >= 1):
+                raise ScenarioError(f"timing: {key} must be a positive integer, got {val!r}")
+        if self.log_every % self.control_every:
+            raise ScenarioError(f"timing: log_every ({self.log_every}) must be a multiple of "
+                                f"control_every ({self.control_every})")
+        object.__setattr__(self, "dt", float(self.dt))
+        object.__setattr__(self, "control_every", int(self.control_every))
+        object.__setattr__(self, "log_every", int(self.log_every))
+
+    @property
+    def control_period(self) -> float:
+        """Seconds between control updates."""
+        return self.dt * self.control_every
+
+    def samples(self, duration: float) -> int:
+        """Logged samples of a flight of ``duration`` s (t = 0, Δ, ..., Δ = dt log_every)."""
+        if not (isinstance(duration, int | float) and math.isfinite(duration) and duration >= 0):
+            raise ScenarioError(f"duration must be a finite number >= 0 s, got {duration!r}")
+        return int(math.floor(duration / (self.dt * self.log_every) + 1e-9)) + 1
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Everything the closed loop of Theorem 1 is made of, but the supervisor and the wind.
+
+    Attributes
+    ----------
+    plant : QuadrotorParams
+        The 12-D model of eq. (12), Table I.
+    barrier : BarrierParams
+        Eqs. (13)–(14), Table I.
+    tracker : TrackerGains
+        The nominal SE(3) tracker.
+    filter : FilterSettings
+    disturbance : DisturbanceSet
+        D, what the robust barrier condition guards against (the design, not the wind).
+    timing : Timing
+
+    Examples
+    --------
+    >>> loop = ClosedLoop(QuadrotorParams.paper(), BarrierParams.paper(),
+    ...                   TrackerGains(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
+    ...                   FilterSettings(margin=0.1), DisturbanceSet(30.0))
+    >>> loop.timing.control_period
+    0.001
+    """
+
+    plant: QuadrotorParams
+    barrier: BarrierParams
+    tracker: TrackerGains
+    filter: FilterSettings
+    disturbance: DisturbanceSet
+    timing: Timing = field(default_factory=Timing)
+
+    def __post_init__(self):
+        for name, cls in (("plant", QuadrotorParams), ("barrier", BarrierParams),
+                          ("tracker", TrackerGains), ("filter", FilterSettings),
+                          ("disturbance", DisturbanceSet), ("timing", Timing)):
+            val = getattr(self, name)
+            if not isinstance(val, cls):
+                raise ScenarioError(
+                    f"closed loop: {name} must be a {cls.__name__}, got {type(val).__name__}")
+
+    def key(self) -> tuple:
+        """A hashable value of every number in the loop (the compilation cache's key)."""
+        leaves, treedef = jax.tree_util.tree_flatten(
+            (self.plant, self.barrier, self.tracker, self.filter.input_bounds, self.disturbance))
+        values = tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)
+        return (treedef, values, self.filter.lambda_f, self.filter.margin, self.timing)
