@@ -1,14 +1,13 @@
-"""Run the barrierplan CLI and the shared flight checker as separate processes (for end-to-end tests)."""
+"""Run the barrierplan CLI and the project's flight checker as separate processes (for end-to-end tests)."""
 
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
-CHECKER = ROOT.parent / "shared" / "checks" / "check_flight.py"
+#: The independent re-check of an output folder (imports nothing from barrierplan).
+CHECKER = ROOT / "tests" / "flight_check.py"
 EXAMPLES = ROOT / "examples"
 
 
@@ -20,7 +19,6 @@ def run_cli(*args, timeout=1200):
 
 
 def check_flight(folder, *flags):
-    """The shared checker on an output folder (skips the test when shared/ is not beside the checkout)."""
-    if not CHECKER.exists():
-        pytest.skip("shared/checks/check_flight.py is not beside the checkout")
-    return subprocess.run([sys.executable, str(CHECKER), str(folder), *flags], capture_output=True, text=True)
+    """``tests/flight_check.py FOLDER FLAGS`` in its own process; the CompletedProcess (exit 0: no problem)."""
+    return subprocess.run([sys.executable, str(CHECKER), str(folder), *map(str, flags)],
+                          capture_output=True, text=True)
