@@ -1,8 +1,9 @@
 """The paper's mission end to end (Section IV), and the example missions, re-checked from outside.
 
-Each flight is checked by the shared checker (h0 recomputed by eq. 13 from the raw arrays,
-obstacles, target entries, the gust) and its policy by `barrierplan synth --check-policy`
-on the written abstraction: neither shares code with the run that produced them.
+Each flight is checked by the project's flight checker, tests/flight_check.py (h0 recomputed
+by eq. 13 from the raw arrays, obstacles, target entries, the gust) and its policy by
+`barrierplan synth --check-policy` on the written abstraction: neither shares code with the
+run that produced them.
 """
 
 import json
@@ -29,8 +30,9 @@ def paper_run(tmp_path_factory):
     return out
 
 
-def test_paper_mission_passes_the_shared_checker(paper_run):
-    code, out = _checker(paper_run, "--mission", "--require-gust")
+def test_paper_mission_passes_the_flight_checker(paper_run):
+    # --paper and --min-visits 2: the paper's shape and a mission flown more than once around.
+    code, out = _checker(paper_run, "--mission", "--require-gust", "--paper", "--min-visits", "2")
     assert code == 0, out
 
 
