@@ -7,7 +7,9 @@ Run: ``.venv/bin/python benchmarks/bench_discrete.py [--quick]``.
    whole ``synthesize`` call (determinization, product game, generalized Büchi fixpoint and
    policy extraction). The peer is TuLiP 1.4.0's omega GR(1) solver (BDDs, integer
    encoding of the same grid), run in the same run through a subprocess when
-   ``/tmp/tulipenv`` (or ``$TULIP_PYTHON``) has TuLiP installed (see PEERS.md).
+   ``/tmp/tulipenv`` (or ``$TULIP_PYTHON``) has TuLiP installed: ``python -m venv /tmp/tulipenv && /tmp/tulipenv/bin/pip install
+   "setuptools>=65.5.1,<70" "wheel<0.44" && /tmp/tulipenv/bin/pip install --no-build-isolation
+   tulip==1.4.0`` (omega's sdist needs ``pkg_resources``).
 2. Time versus number of edges on growing gridworlds (a table; linear growth expected).
 3. An abstraction-shaped system with about 10^5 states: states ξ_ij (tube from waypoint i to
    j, and ξ_ii holding at i), inputs μ_k, transitions ξ_ij →μ_k ξ_jk (paper, Section III-C),
@@ -222,7 +224,7 @@ def main() -> int:
     print(f"independent check of that policy: {'ok' if ok.ok else 'FAILED: ' + ok.reason} ({time.perf_counter() - t:.2f} s, {ok.closed_loop_nodes} nodes)")
     py = None if args.quick else tulip_python()
     if py is None:
-        print("TuLiP/omega: not available (install it in /tmp/tulipenv as PEERS.md says); no ratio")
+        print("TuLiP/omega: not available (install it in /tmp/tulipenv as this file's docstring says); no ratio")
     else:
         for with_strategy in (False, True):
             out, err = run_tulip(py, n, with_strategy)

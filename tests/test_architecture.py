@@ -1,4 +1,4 @@
-"""Imports flow down the pipeline (DESIGN.md): a subpackage never imports a later stage."""
+"""Imports flow down the pipeline (docs/design.md): a subpackage never imports a later stage."""
 
 import ast
 import pathlib

@@ -1,4 +1,4 @@
-"""End to end through the CLI: outputs per CONTRACTS.md, re-checked by the independent checker."""
+"""End to end through the CLI: outputs per docs/formats.md, re-checked by the independent checker."""
 
 import json
 import re

@@ -4,7 +4,7 @@ r"""plan → synthesize → execute → report: the only place that chains the s
 last waypoint). ``plan`` builds the barrier-certified abstraction over sampled waypoints and
 synthesizes a policy on it (Sections III-C, II-E); ``execute`` refines the policy into the
 hybrid controller of Theorem 1 and flies it on the 12-D model; ``run`` does all of it and
-writes the outputs of CONTRACTS.md. Every claim in ``summary.json`` is re-derived here from the
+writes the outputs of docs/formats.md. Every claim in ``summary.json`` is re-derived here from the
 raw trace and the scenario's regions, independently of the controller that produced it.
 """
 

@@ -8,7 +8,7 @@ eq. (9) that steers X_i to X_j in time T_ij — the abstraction has
 * inputs μ_j ("mu_j": go to / stay at X_j);
 * transitions ξ_ij →(μ_k) ξ_jk for every certified leg (j, k), and ξ_ij →(μ_j) ξ_jj (so
   also ξ_jj →(μ_j) ξ_jj and ξ_jj →(μ_k) ξ_jk). Section III-C's text writes ξ_ki →(μ_j) ξ_kj;
-  the proof of Theorem 2 and Fig. 4 show the transition implemented here (DESIGN.md);
+  the proof of Theorem 2 and Fig. 4 show the transition implemented here (docs/design.md);
 * the single initial state ξ_00 (the robot starts hovering at waypoint 0, so
   𝒳₀ ⊆ 𝓡⁻¹(ξ_00) as Theorem 2 assumes), and only the part reachable from it (Remark 3);
 * labels h_𝕏(ξ) of eq. (11), over-approximated soundly from position space: ξ_ii by the
@@ -212,7 +212,7 @@ class Abstraction:
 
     @property
     def system_dict(self) -> dict:
-        """The transition system in the JSON format of CONTRACTS.md, plus ``"durations"``.
+        """The transition system in the JSON format of docs/formats.md, plus ``"durations"``.
 
         A fresh dict on every access (the abstraction itself is immutable).
         """

@@ -1,1 +1,1 @@
-"""barriers stage (see DESIGN.md)."""
+"""barriers stage (see docs/design.md)."""

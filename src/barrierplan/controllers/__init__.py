@@ -1,1 +1,1 @@
-"""controllers stage (see DESIGN.md)."""
+"""controllers stage (see docs/design.md)."""

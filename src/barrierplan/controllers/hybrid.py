@@ -162,17 +162,17 @@ class HybridSupervisor:
 
 
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
-    """Build the jitted tables from the abstraction, its legs and the policy (CONTRACTS.md JSON).
+    """Build the jitted tables from the abstraction, its legs and the policy (docs/formats.md JSON).
 
     Parameters
     ----------
     abstraction_dict : dict
-        The transition system in CONTRACTS.md's JSON form.
+        The transition system in docs/formats.md's JSON form.
     legs : dict
         ``{"r_from": (S, 3), "r_to": (S, 3), "duration": (S,)}`` aligned with
         ``abstraction_dict["states"]``.
     policy : dict
-        The policy in CONTRACTS.md's JSON form.
+        The policy in docs/formats.md's JSON form.
     regions : sequence of RegionSpec-like objects with ``lower``, ``upper``, ``labels``
         (boxes; the labels of x(t) are computed from them).
 

@@ -1,1 +1,1 @@
-"""report stage (see DESIGN.md)."""
+"""report stage (see docs/design.md)."""

@@ -1,7 +1,7 @@
 """The paper's figures, drawn from a trace: Fig. 5 (trajectory), Fig. 6 (barriers), Fig. 7 (inputs).
 
 Algorithms return data; this module only draws it. Every function takes plain arrays (a trace
-with the fields of CONTRACTS.md's ``trace.npz``) and writes a PNG.
+with the fields of docs/formats.md's ``trace.npz``) and writes a PNG.
 """
 
 from __future__ import annotations

@@ -1,1 +1,1 @@
-"""simulation stage (see DESIGN.md)."""
+"""simulation stage (see docs/design.md)."""

@@ -1,4 +1,4 @@
-"""The record of one simulated flight: time-first NumPy arrays (CONTRACTS.md's trace.npz)."""
+"""The record of one simulated flight: time-first NumPy arrays (docs/formats.md's trace.npz)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from barrierplan.errors import ScenarioError
 
-#: Arrays of trace.npz in CONTRACTS.md order, then the filter's extras, with their trailing shapes.
+#: Arrays of trace.npz in docs/formats.md order, then the filter's extras, with their trailing shapes.
 FIELDS = {
     "t": (),
     "position": (3,),

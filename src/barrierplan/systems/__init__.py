@@ -1,1 +1,1 @@
-"""systems stage (see DESIGN.md)."""
+"""systems stage (see docs/design.md)."""

@@ -1,6 +1,6 @@
 """Frozen dataclasses that are also JAX pytrees.
 
-Parameters and profiles are frozen dataclasses (STYLE.md) whose array fields are pytree
+Parameters and profiles are frozen dataclasses (docs/design.md, "Style") whose array fields are pytree
 leaves, so that they pass through ``jax.jit`` / ``jax.vmap`` and can be batched. Validation
 happens in ``__post_init__`` when a user builds one; JAX rebuilds them with
 :func:`object.__new__` (no validation), because inside a trace the leaves are tracers.
