@@ -22,7 +22,8 @@ and per seed (default 20; the seed drives the planner and, for seeded maps, the 
    inflated obstacle boxes, numpy/scipy only): "connected" or "blocked", both sound;
 2. ``pipeline.plan(scenario.from_dict(raw))``, the stable entry point: realizable?, wall and
    CPU time (``time.process_time``, all threads of this process), certified legs, waypoints,
-   the roadmap's own time (``stats.times['sampling']``, when the planner reports it) and
+   the roadmap's own time (``stats.times['geometry'] + ['sampling']``: the free-space map and the
+   sampled roadmap, when the planner reports them) and
    ``diagnosis_kind`` (when the planner has one). One plan of a small map first warms the
    JAX compilation cache (persistent, ``BARRIERPLAN_JAX_CACHE``) and the compiled kernels;
    the leg certifier's in-process verdict cache is cleared before every timed plan, since a
@@ -31,7 +32,7 @@ and per seed (default 20; the seed drives the planner and, for seeded maps, the 
    state validity checker and motion validator that use barrierplan's exact tube-vs-box
    distance (``segment_box_distance`` > rho), timing a route from the start to every target's
    centre box. barrierplan's time also covers leg certification, the abstraction and the
-   synthesis; its roadmap time ('sampling') is the like-for-like figure next to OMPL's.
+   synthesis; its roadmap time (geometry + sampling) is the like-for-like figure next to OMPL's.
 
 Prints a line per run, then a table per map and mission: free space (independent), success,
 median and max planning time, CPU time, certified legs, waypoints, OMPL's success and time,
@@ -66,6 +67,23 @@ import planning_maps as maps  # noqa: E402
 from barrierplan import errors, pipeline, scenario  # noqa: E402
 
 TARGET_S = {"surveillance": 10.0, "ordering": 20.0}
+
+
+def _roadmap_s(times):
+    """barrierplan's geometric roadmap time: the free-space map and the sampling (no legs)."""
+    if "sampling" not in times:
+        return None
+    return times["sampling"] + times.get("geometry", 0.0)
+
+
+def _kind(kind):
+    """The diagnosis kind as text (an enum's value, or whatever the planner gave)."""
+    return getattr(kind, "value", kind)
+
+
+def _message(diagnosis):
+    """The diagnosis as text (its ``message`` when it is a value, else itself)."""
+    return getattr(diagnosis, "message", diagnosis)
 
 
 @dataclass
@@ -150,8 +168,8 @@ def _plan(raw: dict, key: str, mission: str, seed: int, verdict: str) -> Run:
     times = getattr(stats, "times", None) or {}
     return Run(key, mission, seed, verdict, bool(res.realizable), wall, cpu,
                getattr(stats, "certified_legs", None), getattr(stats, "waypoints", None),
-               times.get("sampling"), getattr(res, "diagnosis_kind", None),
-               diagnosis=None if res.realizable else getattr(res, "diagnosis", None))
+               _roadmap_s(times), _kind(getattr(res, "diagnosis_kind", None)),
+               diagnosis=None if res.realizable else _message(getattr(res, "diagnosis", None)))
 
 
 def _peer_instance(geom: maps.Geometry, fs: maps.FreeSpace) -> dict:
@@ -285,7 +303,7 @@ def _report(selected, seeds, runs, peers, verdicts, ompl_version, args) -> None:
     print()
     print(f"Planning per map and mission, {len(seeds)} seeds (free space: the independent "
           f"flood fill; time: pipeline.plan wall s, which includes leg certification, "
-          f"abstraction and synthesis; 'roadmap' is its stats.times['sampling']; OMPL: "
+          f"abstraction and synthesis; 'roadmap' is its stats.times['geometry'] + ['sampling']; OMPL: "
           f"time to routes from the start to all targets, summed, medians over the seeds where "
           f"all were found, {args.ompl_time:g} s limit per query):")
     print("| map | mission | free space | realizable | median s | max s | median CPU s "

@@ -32,10 +32,13 @@ import numpy as np
 from barrierplan import pipeline
 from barrierplan import scenario as scenario_mod
 from barrierplan.errors import ScenarioError
+from barrierplan.pipeline import MissionVerdict
 from barrierplan.scenario import Scenario
 
 #: A min h0 this far below 0 (beyond the quantified integration error) counts as unsafe.
-H0_TOLERANCE = 1e-9
+H0_TOLERANCE = pipeline.H0_TOLERANCE
+#: Verdicts that decide nothing about the mission (the flight was too short, or not recorded).
+_UNDECIDED = frozenset({MissionVerdict.TOO_SHORT, MissionVerdict.OVERFLOW})
 STATUS_NAMES = ("inactive", "active", "infeasible", "degenerate")
 
 
@@ -98,11 +101,11 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
     for i in range(len(columns["run"])):
         n_ev, cap = int(columns["n_events"][i]), columns["ev_sample"].shape[1]
         if n_ev > cap:
-            out.append({"holds": False, "monitor": "n/a", "undecided": True,
+            out.append({"holds": False, "monitor": "n/a", "verdict": MissionVerdict.OVERFLOW.value,
                         "detail": f"observed-label word overflowed ({n_ev} > {cap} changes)"})
             continue
         if int(columns["faults"][i]):
-            out.append({"holds": False, "monitor": "n/a", "undecided": False,
+            out.append({"holds": False, "monitor": "n/a", "verdict": MissionVerdict.FAULTED.value,
                         "detail": f"{int(columns['faults'][i])} samples where the controller faulted"})
             continue
         letters, modes = expanded_word(columns, i, flight.regions)
@@ -111,10 +114,9 @@ def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
         try:
             v = pipeline.spec_on_trace(planned.formula, letters, modes, planned.policy, states,
                                        t=t, durations=durations, dt=tick)
-        except ScenarioError as exc:
-            v = {"holds": False, "monitor": "n/a", "detail": str(exc)}
-        v["undecided"] = (not v["holds"]) and v.get("monitor") != "VIOLATED" and "cycle" in v["detail"] \
-            and "too short" in v["detail"]
+        except ScenarioError as exc:  # the replayed memory left the policy's tables
+            v = {"holds": False, "monitor": "n/a", "verdict": MissionVerdict.FAULTED.value,
+                 "detail": str(exc)}
         out.append(v)
     return out
 
@@ -282,7 +284,7 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
         summary.update(_statistics(cols, flight, planned, index, spec))
         verdicts = mission_verdicts(cols, flight, planned, index)
         holds = np.array([v["holds"] for v in verdicts])
-        undecided = np.array([bool(v.get("undecided")) for v in verdicts])
+        undecided = np.array([MissionVerdict(v["verdict"]) in _UNDECIDED for v in verdicts])
         summary["mission"] = {
             "holds": int(holds.sum()), "violations": int((~holds & ~undecided).sum()),
             "undecided_too_short": int(undecided.sum()),

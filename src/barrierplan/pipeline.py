@@ -10,6 +10,7 @@ raw trace and the scenario's regions, independently of the controller that produ
 
 from __future__ import annotations
 
+import enum
 import json
 import math
 import time
@@ -23,6 +24,29 @@ from barrierplan import spec as ltl
 from barrierplan.abstraction.planner import forbidden_propositions
 from barrierplan.errors import ScenarioError
 from barrierplan.scenario import Scenario
+
+# ----------------------------------------------------------------------------- verdicts
+
+
+class MissionVerdict(enum.Enum):
+    """The mission checked on the labels observed along one flight."""
+
+    HOLDS = "holds"
+    """The lasso closed at the policy's cycle satisfies the mission (exact LTL\\X semantics)."""
+    VIOLATED = "violated"
+    """The lasso, or already the finite prefix (monitor), violates it."""
+    TOO_SHORT = "too_short"
+    """The flight ended before the policy closed a cycle: undecided, not a violation."""
+    FAULTED = "faulted"
+    """The hybrid controller left the abstraction (a label set or memory it has no entry for)."""
+    OVERFLOW = "overflow"
+    """A campaign's observed-label word outgrew its buffer: undecided."""
+
+
+#: h0 may be this far below 0 (the float64 rounding of eq. 13 near the tube's boundary); one
+#: tolerance for `run` and for campaigns (which may excuse a credible integration error on top).
+H0_TOLERANCE = 1e-9
+
 
 # ----------------------------------------------------------------------------- mission shape
 
@@ -558,7 +582,8 @@ def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durati
         monitor.step(a)
     verdict = monitor.verdict.name
     if cycle is None:
-        return {"holds": False, "monitor": verdict,
+        kind = MissionVerdict.VIOLATED if verdict == "VIOLATED" else MissionVerdict.TOO_SHORT
+        return {"holds": False, "monitor": verdict, "verdict": kind.value,
                 "detail": "the flight is too short for the policy to close a cycle"}
     a_idx, b_idx = cycle
     ka, kb = pts[a_idx][0], pts[b_idx][0]
@@ -566,7 +591,9 @@ def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durati
     loop = _stutter_free(letters[ka:kb]) or [letters[ka]]
     holds = bool(ltl.evaluate(formula, prefix, loop)) and verdict != "VIOLATED"
     cyc_states = [states[int(abstract_state[pts[i][0]])] for i in range(a_idx, b_idx)]
-    return {"holds": holds, "monitor": verdict, "cycle_samples": [int(ka), int(kb)],
+    kind = MissionVerdict.HOLDS if holds else MissionVerdict.VIOLATED
+    return {"holds": holds, "monitor": verdict, "verdict": kind.value,
+            "cycle_samples": [int(ka), int(kb)],
             "cycle_states": cyc_states,
             "detail": f"lasso closed at t-samples {ka}..{kb}, {len(prefix)} + {len(loop)} letters"}
 
@@ -579,7 +606,7 @@ def mission_on_trace(sc: Scenario, planned: PlanOutcome, trace, states) -> tuple
     """
     faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
     if faults:
-        return {"holds": False, "monitor": "n/a",
+        return {"holds": False, "monitor": "n/a", "verdict": MissionVerdict.FAULTED.value,
                 "detail": f"{faults} samples where the hybrid controller faulted"}, faults
     letters = observed_labels(sc, np.asarray(trace.position))
     spec = spec_on_trace(planned.formula, letters, np.asarray(trace.abstract_state), planned.policy,
@@ -648,7 +675,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     summary["controller_faults"] = faults
     summary["policy_cycle"] = spec.get("cycle_states")
     eps = sc.barrier.epsilon
-    checks["min_h0_nonnegative"] = {"ok": metrics["min_h0"] >= -1e-3, "detail": f"min h0 = {metrics['min_h0']:.4g}"}
+    checks["min_h0_nonnegative"] = {"ok": metrics["min_h0"] >= -H0_TOLERANCE,
+                                    "detail": f"min h0 = {metrics['min_h0']:.4g}"}
     checks["deviation_within_epsilon"] = {"ok": metrics["max_deviation_m"] <= eps * (1 + 1e-3),
                                           "detail": f"max |r - r0| = {metrics['max_deviation_m']:.4g} m, epsilon = {eps}"}
     checks["no_obstacle_samples"] = {"ok": metrics["obstacle_samples"] == 0,
