@@ -16,7 +16,9 @@ written down here (DESIGN.md, "Where the paper is silent").
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
+import re
 import tomllib
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -300,6 +302,53 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "simulation": dict(dt=1e-3, control_every=1, log_every=10),
 }
 
+#: The top-level scalars and their defaults (``name`` defaults to the file's stem).
+_TOP_DEFAULTS: dict[str, Any] = dict(name=None, specification="G !obstacle", duration=300.0, seed=0)
+
+#: Keys whose default does not tell their type: a number or "auto" (None: a number, no default).
+_VALUE_TYPES = {
+    "planner.samples": "integer", "planner.max_samples": "integer",
+    "planner.connection_radius": "number", "filter.sampled_data_margin": "number",
+}
+
+#: Ranges, as JSON Schema keywords (the loader checks them and the schema states them).
+#: Keys not listed are any finite number (or integer). Vectors: the range of each entry.
+_RANGES: dict[str, dict[str, float]] = {
+    "duration": {"exclusiveMinimum": 0}, "seed": {"minimum": 0},
+    "barrier.epsilon": {"exclusiveMinimum": 0},
+    "barrier.beta": {"exclusiveMinimum": 0, "exclusiveMaximum": 1},
+    "barrier.a1": {"minimum": -1, "exclusiveMaximum": 1},
+    "barrier.gamma1": {"exclusiveMinimum": 0}, "barrier.gamma2": {"exclusiveMinimum": 0},
+    "barrier.norm_weights": {"exclusiveMinimum": 0},
+    "vehicle.mass": {"exclusiveMinimum": 0}, "vehicle.inertia": {"exclusiveMinimum": 0},
+    "vehicle.gravity": {"minimum": 0}, "vehicle.arm_radius": {"minimum": 0},
+    "tracker.kx": {"exclusiveMinimum": 0}, "tracker.kv": {"exclusiveMinimum": 0},
+    "tracker.kR": {"exclusiveMinimum": 0}, "tracker.kOmega": {"exclusiveMinimum": 0},
+    "filter.lambda_f": {"exclusiveMinimum": 0}, "filter.thrust_min": {"minimum": 0},
+    "filter.thrust_max": {"exclusiveMinimum": 0}, "filter.torque_max": {"exclusiveMinimum": 0},
+    "filter.sampled_data_margin": {"minimum": 0},
+    "reference.max_speed": {"exclusiveMinimum": 0},
+    "reference.max_acceleration": {"exclusiveMinimum": 0},
+    "reference.dwell": {"exclusiveMinimum": 0},
+    "planner.samples": {"minimum": 1}, "planner.max_samples": {"minimum": 1},
+    "planner.connection_radius": {"exclusiveMinimum": 0}, "planner.clearance": {"minimum": 0},
+    "planner.max_rounds": {"minimum": 1}, "planner.time_budget": {"exclusiveMinimum": 0},
+    "simulation.dt": {"exclusiveMinimum": 0, "maximum": 0.02},
+    "simulation.control_every": {"minimum": 1}, "simulation.log_every": {"minimum": 1},
+    "disturbance.bound": {"minimum": 0},
+    "wind.amplitude": {"minimum": 0}, "wind.start": {"minimum": 0}, "wind.end": {"minimum": 0},
+    "wind.rise": {"exclusiveMinimum": 0}, "wind.period": {"exclusiveMinimum": 0},
+    "wind.correlation_time": {"exclusiveMinimum": 0}, "wind.seed": {"minimum": 0},
+}
+#: Why a range is what it is (said in the error message).
+_WHY = {
+    "barrier.beta": "eq. 13",
+    "barrier.a1": "eq. 13: a1 < 1, and a1 >= -1 so that h0 >= 0 implies ||r - r0|| <= epsilon",
+    "simulation.dt": "coarser steps are too coarse for the 12-D model; default 0.001",
+}
+#: Numbers that may be ``inf`` (TOML's ``inf``).
+_INF_OK = {"filter.thrust_max", "filter.torque_max", "wind.end"}
+
 #: Default δ of the filter per second of control period (FilterSpec.sampled_data_margin).
 SAMPLED_DATA_MARGIN_RATE = 100.0
 
@@ -318,22 +367,59 @@ _WIND_REQUIRED = {
     "worst_case": set(),
 }
 
+#: Region kinds: their keys and the keys each needs (``kind`` defaults to "box").
+_REGION_KEYS = {
+    "box": {"name", "kind", "labels", "lower", "upper"},
+    "polytope": {"name", "kind", "labels", "A", "b"},
+}
+_REGION_REQUIRED = {"box": {"name", "lower", "upper"}, "polytope": {"name", "A", "b"}}
+
 _TOP_KEYS = {
     "name", "specification", "duration", "seed", "workspace", "regions", "start", "barrier",
     "vehicle", "disturbance", "tracker", "filter", "reference", "planner", "simulation",
 }
+#: The order of the top-level keys in the schema and in written scenarios.
+_TOP_ORDER = ("name", "specification", "duration", "seed", "workspace", "start", "regions", "barrier",
+              "vehicle", "disturbance", "tracker", "filter", "reference", "planner", "simulation")
+_TABLE_KEYS = {
+    "workspace": {"lower", "upper"}, "start": {"position"}, "disturbance": {"bound", "wind"},
+}
+
+#: A scenario's name names its output folder (``out/<name>``): a safe file name only.
+NAME_PATTERN = r"[A-Za-z0-9_][A-Za-z0-9_.-]*"
+NAME_MAX_LENGTH = 100
+_PROP_PATTERN = r"[a-z_][a-zA-Z0-9_]*"
 
 # ----------------------------------------------------------------------------- checking
 
 
-def _check_keys(table: dict, known: set[str], where: str) -> None:
+def _did_you_mean(word, choices) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices`` to ``word``, or ''."""
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, sorted(choices), n=1, cutoff=0.6)
+    if not close:
+        close = [c for c in sorted(choices) if c.lower() == word.lower()]
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _check_keys(table: dict, known: set[str], where: str, *, elsewhere: dict | None = None) -> None:
+    """Reject keys not in ``known``, suggesting the closest known key.
+
+    ``elsewhere`` maps keys valid in a sibling form (another wind kind) to where they belong.
+    """
     if not isinstance(table, dict):
         raise ScenarioError(f"{where} must be a table, got {type(table).__name__}")
     unknown = sorted(set(table) - known)
     if unknown:
+        def hint(k):
+            if elsewhere and k in elsewhere:
+                return f" ({k!r} belongs to {elsewhere[k]})"
+            return _did_you_mean(k, known)
+
         raise ScenarioError(
-            f"{where}: unknown key{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
-            f"known keys are {', '.join(sorted(known))}"
+            f"{where}: unknown key{'s' if len(unknown) > 1 else ''} "
+            f"{', '.join(f'{k!r}{hint(k)}' for k in unknown)}; known keys are {', '.join(sorted(known))}"
         )
 
 
@@ -358,13 +444,64 @@ def _integer(value, key: str, *, minimum: int | None = None) -> int:
     return int(value)
 
 
-def _auto(value, key: str, parse, **checks):
-    """``"auto"`` (the planner derives it) as None, else ``parse(value, key, **checks)``."""
-    if value == "auto":
+def _range_text(rng: dict) -> str:
+    lo = ("(", rng["exclusiveMinimum"]) if "exclusiveMinimum" in rng else ("[", rng.get("minimum"))
+    hi = (")", rng["exclusiveMaximum"]) if "exclusiveMaximum" in rng else ("]", rng.get("maximum"))
+    if lo[1] is not None and hi[1] is not None:
+        return f"in {lo[0]}{lo[1]:g}, {hi[1]:g}{hi[0]}"
+    if lo[1] is not None:
+        return f"{'>' if lo[0] == '(' else '>='} {lo[1]:g}"
+    return f"{'<' if hi[0] == ')' else '<='} {hi[1]:g}"
+
+
+def _in_range(x: float, rng: dict) -> bool:
+    return not (("minimum" in rng and not x >= rng["minimum"])
+                or ("exclusiveMinimum" in rng and not x > rng["exclusiveMinimum"])
+                or ("maximum" in rng and not x <= rng["maximum"])
+                or ("exclusiveMaximum" in rng and not x < rng["exclusiveMaximum"]))
+
+
+def _ranged(value, key: str, rule: str, kind: str):
+    """``value`` checked as a ``kind`` ("number" / "integer") in the range ``_RANGES[rule]``."""
+    if kind == "integer":
+        x = _integer(value, key)
+    else:
+        x = _number(value, key, allow_inf=rule in _INF_OK)
+    rng = _RANGES.get(rule, {})
+    if not _in_range(x, rng):
+        why = f" ({_WHY[rule]})" if rule in _WHY else ""
+        raise ScenarioError(f"{key} must be {_range_text(rng)}{why}, got {value!r}")
+    return x
+
+
+def _kind_of(rule: str, default) -> str:
+    """The value type of a table key, from its default: number, integer, vector or auto-X."""
+    if rule in _VALUE_TYPES:
+        return ("auto-" if default == "auto" else "") + _VALUE_TYPES[rule]
+    if isinstance(default, tuple):
+        return "vector"
+    if isinstance(default, int) and not isinstance(default, bool):
+        return "integer"
+    return "number"
+
+
+def _value(value, section: str, key: str):
+    """One key of a defaults section, checked against its type and range."""
+    rule = f"{section}.{key}"
+    kind = _kind_of(rule, _DEFAULTS[section][key])
+    if kind == "vector":
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise ScenarioError(f"{rule} must be a list of 3 numbers, got {value!r}")
+        return tuple(_ranged(v, f"{rule}[{i}]", rule, "number") for i, v in enumerate(value))
+    if kind.startswith("auto-"):
+        if value == "auto":
+            return None
+        if isinstance(value, str):
+            raise ScenarioError(f'{rule} must be "auto" or a number, got {value!r}')
+        kind = kind.removeprefix("auto-")
+    if value is None:
         return None
-    if isinstance(value, str):
-        raise ScenarioError(f'{key} must be "auto" or a number, got {value!r}')
-    return parse(value, key, **checks)
+    return _ranged(value, rule, rule, kind)
 
 
 def _vector(value, key: str, n: int = 3, *, positive=False) -> tuple[float, ...]:
@@ -379,32 +516,64 @@ def _string(value, key: str) -> str:
     return value
 
 
-def _section(raw: dict, name: str, defaults: dict) -> dict:
+def _section(raw: dict, name: str) -> dict:
+    """The ``[name]`` table with its defaults filled in, every key checked (None: derived later)."""
+    defaults = _DEFAULTS[name]
     table = raw.get(name, {})
     _check_keys(table, set(defaults), f"[{name}]")
     merged = dict(defaults)
     merged.update(table)
-    return merged
+    return {k: _value(v, name, k) for k, v in merged.items()}
+
+
+def safe_name(text: str) -> str:
+    """``text`` made a valid scenario name: other characters become '_', no leading '.'/'-'."""
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", str(text)).lstrip(".-")[:NAME_MAX_LENGTH]
+    return name or "scenario"
+
+
+def check_name(name) -> str:
+    """The scenario name, if it is a safe folder name (it names ``out/<name>``); else ScenarioError."""
+    name = _string(name, "name")
+    if len(name) > NAME_MAX_LENGTH or re.fullmatch(NAME_PATTERN, name) is None:
+        raise ScenarioError(
+            f"name {name!r} cannot name an output folder: use letters, digits, '_', '.' and '-' "
+            f"only, not starting with '.' or '-', at most {NAME_MAX_LENGTH} characters "
+            f"(e.g. name = {safe_name(name)!r})"
+        )
+    return name
+
+
+def _choice(value, choices, key: str) -> str:
+    if value not in choices:
+        raise ScenarioError(
+            f"{key} must be one of {', '.join(sorted(choices))}, got {value!r}{_did_you_mean(value, choices)}"
+        )
+    return value
 
 
 def _parse_region(raw: dict, i: int) -> RegionSpec:
     where = f"regions[{i}]"
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where} must be a table ([[regions]]), got {raw!r}")
-    name = _string(raw.get("name"), f"{where}.name")
-    where = f"region '{name}'"
+    if isinstance(raw.get("name"), str) and raw["name"].strip():
+        where = f"region '{raw['name']}'"
     kind = raw.get("kind", "box")
+    if kind not in _REGION_KEYS:
+        raise ScenarioError(f"{where}: kind must be 'box' or 'polytope', got {kind!r}"
+                            f"{_did_you_mean(kind, _REGION_KEYS)}")
+    _check_keys(raw, _REGION_KEYS[kind], where)
+    name = _string(raw.get("name"), f"{where}.name")
     labels = raw.get("labels", [name])
     if not isinstance(labels, list) or not all(isinstance(x, str) and x for x in labels):
         raise ScenarioError(f"{where}: labels must be a list of proposition names, got {labels!r}")
     for lab in labels:
         if not _is_prop_name(lab):
             raise ScenarioError(
-                f"{where}: label {lab!r} is not a proposition name ([a-z_][a-zA-Z0-9_]*); rename it"
+                f"{where}: label {lab!r} is not a proposition name ({_PROP_PATTERN}); rename it"
             )
     match kind:
         case "box":
-            _check_keys(raw, {"name", "kind", "labels", "lower", "upper"}, where)
             if "lower" not in raw or "upper" not in raw:
                 raise ScenarioError(f"{where}: a box needs 'lower' and 'upper' (3 numbers each)")
             lo = _vector(raw["lower"], f"{where}.lower")
@@ -414,8 +583,7 @@ def _parse_region(raw: dict, i: int) -> RegionSpec:
                     f"{where}: lower {_fmt(lo)} must be below upper {_fmt(hi)} in every axis"
                 )
             return RegionSpec(name=name, kind="box", labels=tuple(labels), lower=lo, upper=hi)
-        case "polytope":
-            _check_keys(raw, {"name", "kind", "labels", "A", "b"}, where)
+        case _:  # polytope
             A = raw.get("A")
             b = raw.get("b")
             if not isinstance(A, list) or not isinstance(b, list) or len(A) != len(b) or len(A) < 4:
@@ -426,44 +594,42 @@ def _parse_region(raw: dict, i: int) -> RegionSpec:
             rows = tuple(_vector(row, f"{where}.A[{k}]") for k, row in enumerate(A))
             bs = tuple(_number(x, f"{where}.b[{k}]") for k, x in enumerate(b))
             return RegionSpec(name=name, kind="polytope", labels=tuple(labels), A=rows, b=bs)
-        case _:
-            raise ScenarioError(f"{where}: kind must be 'box' or 'polytope', got {kind!r}")
+
+
+def _wind_elsewhere(kind: str) -> dict[str, str]:
+    """Keys of other wind kinds, and which kinds they belong to (for the unknown-key hint)."""
+    other: dict[str, list[str]] = {}
+    for k, keys in _WIND_KEYS.items():
+        for key in keys - _WIND_KEYS[kind]:
+            other.setdefault(key, []).append(k)
+    return {key: " / ".join(sorted(ks)) + " winds" for key, ks in other.items()}
 
 
 def _parse_wind(raw: dict, i: int, bound: float, seed: int) -> WindSpec:
     where = f"disturbance.wind[{i}]"
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where} must be a table ([[disturbance.wind]]), got {raw!r}")
-    kind = raw.get("kind")
-    if kind not in _WIND_KEYS:
-        raise ScenarioError(
-            f"{where}.kind must be one of {', '.join(sorted(_WIND_KEYS))}, got {kind!r}"
-        )
-    _check_keys(raw, _WIND_KEYS[kind], f"{where} ({kind})")
+    kind = _choice(raw.get("kind"), _WIND_KEYS, f"{where}.kind")
+    _check_keys(raw, _WIND_KEYS[kind], f"{where} ({kind})", elsewhere=_wind_elsewhere(kind))
     missing = sorted(_WIND_REQUIRED[kind] - set(raw))
     if missing:
         raise ScenarioError(f"{where} ({kind}) needs {', '.join(missing)}")
     values: dict[str, Any] = {"kind": kind}
-    values["amplitude"] = _number(raw.get("amplitude", bound), f"{where}.amplitude", nonneg=True)
+    values["amplitude"] = _ranged(raw.get("amplitude", bound), f"{where}.amplitude", "wind.amplitude", "number")
     if "direction" in raw:
         d = _vector(raw["direction"], f"{where}.direction")
         n = math.sqrt(sum(x * x for x in d))
         if n == 0:
             raise ScenarioError(f"{where}.direction must be a non-zero vector")
         values["direction"] = tuple(x / n for x in d)
-    for k in ("start", "end"):
+    for k in ("start", "end", "rise", "period", "correlation_time", "phase"):
         if k in raw:
-            values[k] = _number(raw[k], f"{where}.{k}", nonneg=True, allow_inf=(k == "end"))
+            values[k] = _ranged(raw[k], f"{where}.{k}", f"wind.{k}", "number")
     if values.get("start", 0.0) >= values.get("end", math.inf):
         raise ScenarioError(f"{where}: start must be before end")
-    for k in ("rise", "period", "correlation_time"):
-        if k in raw:
-            values[k] = _number(raw[k], f"{where}.{k}", positive=True)
     if kind == "gust" and 2 * values.get("rise", 2.0) > values["end"] - values["start"]:
         raise ScenarioError(f"{where}: 2 * rise must fit between start and end")
-    if "phase" in raw:
-        values["phase"] = _number(raw["phase"], f"{where}.phase")
-    values["seed"] = _integer(raw.get("seed", seed), f"{where}.seed", minimum=0)
+    values["seed"] = _ranged(raw.get("seed", seed), f"{where}.seed", "wind.seed", "integer")
     if values["amplitude"] > bound * math.sqrt(3) + 1e-12 and kind != "worst_case":
         raise ScenarioError(
             f"{where}.amplitude {values['amplitude']} exceeds what D = {{|d_i| <= {bound}}} can hold; "
@@ -473,13 +639,19 @@ def _parse_wind(raw: dict, i: int, bound: float, seed: int) -> WindSpec:
 
 
 def _is_prop_name(s: str) -> bool:
-    import re
-
-    return re.fullmatch(r"[a-z_][a-zA-Z0-9_]*", s) is not None
+    return re.fullmatch(_PROP_PATTERN, s) is not None
 
 
 def _fmt(v) -> str:
     return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
+def _table(raw: dict, name: str, default=None) -> dict:
+    table = raw.get(name, default)
+    if table is None:
+        return None
+    _check_keys(table, _TABLE_KEYS[name], f"[{name}]")
+    return table
 
 
 def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
@@ -488,20 +660,20 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     Raises
     ------
     ScenarioError
-        Naming the key and the fix, for unknown keys, bad types, non-finite numbers,
-        out-of-range parameters, regions outside the workspace, a start inside an obstacle,
-        or a mission that names a proposition no region defines.
+        Naming the key and the fix, for unknown keys (with the closest known one), bad types,
+        non-finite numbers, out-of-range parameters, a name unusable as a folder name, regions
+        outside the workspace, a start inside an obstacle, or a mission that names a
+        proposition no region defines.
     """
     _check_keys(raw, _TOP_KEYS, source)
-    name = _string(raw.get("name", Path(source).stem or "scenario"), "name")
-    spec = _string(raw.get("specification", "G !obstacle"), "specification")
-    duration = _number(raw.get("duration", 300.0), "duration", positive=True)
-    seed = _integer(raw.get("seed", 0), "seed", minimum=0)
+    name = check_name(raw["name"]) if "name" in raw else safe_name(Path(source).stem or "scenario")
+    spec = _string(raw.get("specification", _TOP_DEFAULTS["specification"]), "specification")
+    duration = _ranged(raw.get("duration", _TOP_DEFAULTS["duration"]), "duration", "duration", "number")
+    seed = _ranged(raw.get("seed", _TOP_DEFAULTS["seed"]), "seed", "seed", "integer")
 
-    ws = raw.get("workspace")
+    ws = _table(raw, "workspace")
     if ws is None:
         raise ScenarioError("[workspace] is missing: give lower = [x, y, z] and upper = [x, y, z] in m")
-    _check_keys(ws, {"lower", "upper"}, "[workspace]")
     if "lower" not in ws or "upper" not in ws:
         raise ScenarioError("[workspace] needs both lower and upper")
     wlo, whi = _vector(ws["lower"], "workspace.lower"), _vector(ws["upper"], "workspace.upper")
@@ -518,44 +690,18 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     if dup:
         raise ScenarioError(f"region names must be unique; repeated: {', '.join(dup)}")
 
-    st = raw.get("start")
+    st = _table(raw, "start")
     if st is None:
         raise ScenarioError("[start] is missing: give position = [x, y, z] (hovering at rest)")
-    _check_keys(st, {"position"}, "[start]")
     if "position" not in st:
         raise ScenarioError("[start] needs position = [x, y, z]")
     start = Start(_vector(st["position"], "start.position"))
 
-    b = _section(raw, "barrier", _DEFAULTS["barrier"])
-    barrier = BarrierSpec(
-        epsilon=_number(b["epsilon"], "barrier.epsilon", positive=True),
-        beta=_number(b["beta"], "barrier.beta"),
-        a1=_number(b["a1"], "barrier.a1"),
-        a2=_number(b["a2"], "barrier.a2"),
-        a3=_number(b["a3"], "barrier.a3"),
-        gamma1=_number(b["gamma1"], "barrier.gamma1", positive=True),
-        gamma2=_number(b["gamma2"], "barrier.gamma2", positive=True),
-        norm_weights=_vector(b["norm_weights"], "barrier.norm_weights", positive=True),
-    )
-    if not 0.0 < barrier.beta < 1.0:
-        raise ScenarioError(f"barrier.beta must be in (0, 1) (eq. 13), got {barrier.beta}")
-    # The paper asks a1 < 1; with a1 < -1 the arctan term can outweigh the margin and
-    # h0 >= 0 no longer implies ||r - r0|| <= epsilon (a property test found one), so -1 <= a1.
-    if not -1.0 <= barrier.a1 < 1.0:
-        raise ScenarioError(f"barrier.a1 must be in [-1, 1) (eq. 13: a1 < 1, and a1 >= -1 so that h0 >= 0 "
-                            f"implies ||r - r0|| <= epsilon), got {barrier.a1}")
+    barrier = BarrierSpec(**_section(raw, "barrier"))
+    vehicle = VehicleSpec(**_section(raw, "vehicle"))
 
-    v = _section(raw, "vehicle", _DEFAULTS["vehicle"])
-    vehicle = VehicleSpec(
-        mass=_number(v["mass"], "vehicle.mass", positive=True),
-        inertia=_vector(v["inertia"], "vehicle.inertia", positive=True),
-        gravity=_number(v["gravity"], "vehicle.gravity", nonneg=True),
-        arm_radius=_number(v["arm_radius"], "vehicle.arm_radius", nonneg=True),
-    )
-
-    d = raw.get("disturbance", {"bound": 0.0})
-    _check_keys(d, {"bound", "wind"}, "[disturbance]")
-    bound = _number(d.get("bound", 0.0), "disturbance.bound", nonneg=True)
+    d = _table(raw, "disturbance", {"bound": 0.0})
+    bound = _ranged(d.get("bound", 0.0), "disturbance.bound", "disturbance.bound", "number")
     raw_wind = d.get("wind", [])
     if not isinstance(raw_wind, list):
         raise ScenarioError("disturbance.wind must be an array of tables ([[disturbance.wind]])")
@@ -563,47 +709,25 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
         bound=bound, wind=tuple(_parse_wind(w, i, bound, seed) for i, w in enumerate(raw_wind))
     )
 
-    t = _section(raw, "tracker", _DEFAULTS["tracker"])
-    tracker = TrackerSpec(**{k: _number(t[k], f"tracker.{k}", positive=True) for k in _DEFAULTS["tracker"]})
-    f = _section(raw, "filter", _DEFAULTS["filter"])
-    filt = FilterSpec(
-        lambda_f=_number(f["lambda_f"], "filter.lambda_f", positive=True),
-        thrust_min=_number(f["thrust_min"], "filter.thrust_min", nonneg=True),
-        thrust_max=_number(f["thrust_max"], "filter.thrust_max", positive=True, allow_inf=True),
-        torque_max=_number(f["torque_max"], "filter.torque_max", positive=True, allow_inf=True),
-    )
+    tracker = TrackerSpec(**_section(raw, "tracker"))
+    f = _section(raw, "filter")
+    margin = f.pop("sampled_data_margin")
+    filt = FilterSpec(**f)
     if filt.thrust_max <= vehicle.mass * vehicle.gravity:
         raise ScenarioError(
             f"filter.thrust_max {filt.thrust_max} N cannot even hover the {vehicle.mass} kg vehicle "
             f"({vehicle.mass * vehicle.gravity:.2f} N); raise it"
         )
-    r = _section(raw, "reference", _DEFAULTS["reference"])
-    reference = ReferenceSpec(
-        max_speed=_number(r["max_speed"], "reference.max_speed", positive=True),
-        max_acceleration=_number(r["max_acceleration"], "reference.max_acceleration", positive=True),
-        dwell=_number(r["dwell"], "reference.dwell", positive=True),
-    )
-    p = _section(raw, "planner", _DEFAULTS["planner"])
-    planner = PlannerSpec(
-        samples=_auto(p["samples"], "planner.samples", _integer, minimum=1),
-        max_samples=_auto(p["max_samples"], "planner.max_samples", _integer, minimum=1),
-        connection_radius=_auto(p["connection_radius"], "planner.connection_radius", _number,
-                                positive=True),
-        clearance=_number(p["clearance"], "planner.clearance", nonneg=True),
-        max_rounds=_integer(p["max_rounds"], "planner.max_rounds", minimum=1),
-        time_budget=_number(p["time_budget"], "planner.time_budget", positive=True),
-    )
-    s = _section(raw, "simulation", _DEFAULTS["simulation"])
-    simulation = SimulationSpec(
-        dt=_number(s["dt"], "simulation.dt", positive=True),
-        control_every=_integer(s["control_every"], "simulation.control_every", minimum=1),
-        log_every=_integer(s["log_every"], "simulation.log_every", minimum=1),
-    )
-    if simulation.dt > 0.02:
-        raise ScenarioError(f"simulation.dt {simulation.dt} s is too coarse for the 12-D model; use <= 0.02 (default 0.001)")
-    margin = f["sampled_data_margin"]
-    margin = (SAMPLED_DATA_MARGIN_RATE * simulation.dt * simulation.control_every if margin is None
-              else _number(margin, "filter.sampled_data_margin", nonneg=True))
+    reference = ReferenceSpec(**_section(raw, "reference"))
+    planner = PlannerSpec(**_section(raw, "planner"))
+    simulation = SimulationSpec(**_section(raw, "simulation"))
+    if simulation.log_every % simulation.control_every:
+        raise ScenarioError(
+            f"simulation.log_every ({simulation.log_every}) must be a multiple of "
+            f"simulation.control_every ({simulation.control_every}); change one of them"
+        )
+    if margin is None:
+        margin = SAMPLED_DATA_MARGIN_RATE * simulation.dt * simulation.control_every
     filt = dataclasses.replace(filt, sampled_data_margin=margin)
 
     scenario = Scenario(
@@ -656,15 +780,146 @@ def check_specification(sc: Scenario):
     return formula
 
 
+# ----------------------------------------------------------------------------- static checks
+
+
+def _support(region: RegionSpec, a: np.ndarray) -> float:
+    """max a·r over the region (a box in closed form, a polytope by a linear program)."""
+    if region.kind == "box":
+        return float(np.sum(np.maximum(a * np.asarray(region.lower), a * np.asarray(region.upper))))
+    from scipy.optimize import linprog
+
+    res = linprog(-a, A_ub=np.asarray(region.A), b_ub=np.asarray(region.b), bounds=[(None, None)] * 3,
+                  method="highs")
+    return float(-res.fun) if res.status == 0 else math.inf
+
+
+def _faces(region: RegionSpec) -> tuple[np.ndarray, np.ndarray]:
+    if region.kind == "box":
+        eye = np.eye(3)
+        return np.vstack([eye, -eye]), np.concatenate([region.upper, -np.asarray(region.lower)])
+    return np.asarray(region.A, float), np.asarray(region.b, float)
+
+
+def _inside(inner: RegionSpec, outer: RegionSpec) -> bool:
+    """Whether ``inner`` lies wholly inside ``outer`` (every face of outer bounds inner)."""
+    A, b = _faces(outer)
+    return all(_support(inner, a) <= bk + 1e-12 for a, bk in zip(A, b))
+
+
+def _inscribed_radius(region: RegionSpec, weights) -> float:
+    """The radius of the largest ball of the weighted norm ||e||_W inside the region."""
+    w = np.asarray(weights, float)
+    if region.kind == "box":
+        return float(np.min((np.asarray(region.upper) - np.asarray(region.lower)) / 2 * np.sqrt(w)))
+    from scipy.optimize import linprog
+
+    A, b = _faces(region)
+    scale = np.linalg.norm(A / np.sqrt(w), axis=1)  # the ball's support along each face normal
+    res = linprog([0, 0, 0, -1], A_ub=np.hstack([A, scale[:, None]]), b_ub=b,
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    return float(-res.fun) if res.status == 0 else math.inf
+
+
+def targets(sc: Scenario) -> tuple[RegionSpec, ...]:
+    """The regions a mission can ask to visit: a proposition of the mission names them, and
+    they are neither obstacles nor forbidden everywhere (``G !p``). Empty if it does not parse."""
+    from barrierplan import spec as ltl
+
+    try:
+        props = ltl.propositions(ltl.parse(sc.specification))
+    except (SpecError, SpecSyntaxError):
+        return ()
+    keep_out = {"obstacle"} | set(sc.forbidden)
+    return tuple(r for r in sc.regions
+                 if set(r.labels) & (props - keep_out) and not keep_out & set(r.labels))
+
+
+def static_warnings(sc: Scenario) -> list[str]:
+    """What makes a target hard or impossible to visit, found before planning (one line each).
+
+    * a target lying wholly inside an obstacle (as the vehicle's body meets it): no flight
+      can be inside it without touching the obstacle;
+    * a target in which the ε-ball of the barrier (weighted norm) does not fit: no tube fits
+      inside it, so a visit is never certain (the planner may then answer "geometry").
+    """
+    out = []
+    obstacles = [r for r in sc.body_regions if "obstacle" in r.labels]
+    eps = sc.barrier.epsilon
+    for t in targets(sc):
+        for o in obstacles:
+            if _inside(t, o):
+                grown = " (grown by vehicle.arm_radius)" if sc.vehicle.arm_radius else ""
+                out.append(f"target '{t.name}' lies wholly inside obstacle '{o.name}'{grown}: it can "
+                           f"never be visited without touching the obstacle; move it or shrink '{o.name}'")
+                break
+        radius = _inscribed_radius(t, sc.barrier.norm_weights)
+        if radius < eps * (1 - 1e-12):
+            if t.kind == "box":
+                w = np.asarray(sc.barrier.norm_weights)
+                need = 2 * eps / np.sqrt(w)
+                size = np.asarray(t.upper) - np.asarray(t.lower)
+                ax = int(np.argmin(size / need))
+                out.append(f"target '{t.name}' is {size[ax]:g} m wide in {'xyz'[ax]}, narrower than the "
+                           f"epsilon-ball ({need[ax]:g} m across at barrier.epsilon = {eps:g}): no tube "
+                           f"fits inside it, so a visit is never certain; widen it or lower barrier.epsilon")
+            else:
+                out.append(f"target '{t.name}' holds no epsilon-ball (the largest inside has radius "
+                           f"{radius:.3g} < barrier.epsilon = {eps:g}): no tube fits inside it, so a "
+                           f"visit is never certain; enlarge it or lower barrier.epsilon")
+    return out
+
+
+def check_flyable(sc: Scenario) -> None:
+    """Raise ScenarioError if the hybrid controller (``run``, ``campaign``) cannot fly these regions.
+
+    Asks :func:`barrierplan.controllers.hybrid.build_supervisor` itself, on a one-state
+    abstraction, so that what it rejects (polytope regions, too many propositions) is found
+    before planning rather than after.
+    """
+    from barrierplan.controllers.hybrid import build_supervisor
+    from barrierplan.errors import TransitionSystemError
+
+    system = {"states": ["s"], "inputs": ["u"], "transitions": [["s", "u", "s"]], "initial": ["s"],
+              "labels": {"s": [[]]}}
+    policy = {"memory": ["m"], "initial_memory": "m", "decide": [["m", "s", "u", "m"]], "observe": []}
+    legs = {"r_from": np.zeros((1, 3)), "r_to": np.zeros((1, 3)), "duration": np.ones(1)}
+    try:
+        build_supervisor(system, legs, policy, sc.body_regions)
+    except TransitionSystemError as exc:
+        polytopes = [r.name for r in sc.regions if r.kind != "box"]
+        what = (f"region{'s' if len(polytopes) > 1 else ''} {', '.join(map(repr, polytopes))} "
+                f"{'are polytopes' if len(polytopes) > 1 else 'is a polytope'}, and " if polytopes else "")
+        raise ScenarioError(
+            f"{what}the hybrid controller that run and campaign fly cannot use this map ({exc}); "
+            + ("give those regions as boxes (kind = \"box\", lower, upper), or fly a route with "
+               "`barrierplan fly`" if polytopes else "simplify the map")
+        ) from None
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _decode(data: bytes | str, where: str) -> str:
+    """Text of a scenario: UTF-8, with or without a byte-order mark."""
+    if isinstance(data, bytes):
+        try:
+            data = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScenarioError(f"{where} is not UTF-8 text ({exc}); save it as UTF-8") from None
+    return data.removeprefix("\ufeff")
+
+
 def load(path: str | Path) -> Scenario:
-    """Read a scenario TOML file."""
+    """Read a scenario TOML file (UTF-8, a byte-order mark allowed)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise ScenarioError(f"cannot read scenario file {str(path)!r}: {exc}") from None
+    text = _decode(data, f"scenario file {str(path)!r}")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -672,12 +927,135 @@ def load(path: str | Path) -> Scenario:
     return from_dict(raw, source=str(path))
 
 
-def loads(text: str) -> Scenario:
+def loads(text: str | bytes, *, source: str = "scenario") -> Scenario:
+    """Read a scenario from TOML text (a byte-order mark allowed); ``source`` names it in errors."""
+    text = _decode(text, source)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"not valid TOML: {exc}") from None
-    return from_dict(raw)
+        prefix = "" if source == "scenario" else f"{source}: "
+        raise ScenarioError(f"{prefix}not valid TOML: {exc}") from None
+    return from_dict(raw, source=source)
+
+
+# ----------------------------------------------------------------------------- schema
+
+
+def json_schema() -> dict:
+    """A JSON Schema (draft 2020-12) of the scenario format, generated from the loader's tables.
+
+    Editors validate TOML against it (e.g. Taplo's ``#:schema`` directive). It states the keys,
+    types, defaults and ranges the loader checks one key at a time; checks that relate keys
+    (regions inside the workspace, ``thrust_max`` above the weight, the mission's
+    propositions) are the loader's alone.
+    """
+    def number(rule: str, kind: str = "number") -> dict:
+        s: dict[str, Any] = {"type": kind}
+        s.update(_RANGES.get(rule, {}))
+        return s
+
+    def vector(rule: str | None = None) -> dict:
+        return {"type": "array", "items": number(rule) if rule else {"type": "number"},
+                "minItems": 3, "maxItems": 3}
+
+    def section(name: str) -> dict:
+        props: dict[str, Any] = {}
+        for key, default in _DEFAULTS[name].items():
+            rule = f"{name}.{key}"
+            kind = _kind_of(rule, default)
+            if kind == "vector":
+                s = vector(rule)
+                s["default"] = list(default)
+            elif kind.startswith("auto-"):
+                s = {"anyOf": [{"const": "auto"}, number(rule, kind.removeprefix("auto-"))],
+                     "default": "auto"}
+            else:
+                s = number(rule, kind)
+                if default is not None and math.isfinite(default):
+                    s["default"] = default
+                elif default is not None:
+                    s["description"] = "default: inf (unbounded)"
+                elif rule == "filter.sampled_data_margin":
+                    s["description"] = (f"default: {SAMPLED_DATA_MARGIN_RATE:g}/s times the "
+                                        "control period (simulation.dt * simulation.control_every)")
+            props[key] = s
+        return {"type": "object", "properties": props, "additionalProperties": False}
+
+    wind_types = {f.name: f for f in fields(WindSpec)}
+
+    def wind_key(key: str) -> dict:
+        if key == "kind":
+            return {"enum": sorted(_WIND_KEYS)}
+        if key == "direction":
+            return vector()
+        kind = "integer" if wind_types[key].type in (int, "int") else "number"
+        s = number(f"wind.{key}", kind)
+        default = wind_types[key].default
+        if key == "seed":
+            s["description"] = "default: the scenario's seed"
+        elif key == "amplitude":
+            s["description"] = "N; default (worst_case): disturbance.bound"
+        elif default is not dataclasses.MISSING and math.isfinite(default):
+            s["default"] = default
+        return s
+
+    winds = []
+    for kind, keys in sorted(_WIND_KEYS.items()):
+        winds.append({
+            "if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
+            "then": {"properties": {k: wind_key(k) for k in sorted(keys)},
+                     "required": sorted({"kind"} | _WIND_REQUIRED[kind]), "additionalProperties": False},
+        })
+    region_keys = {
+        "name": {"type": "string", "minLength": 1},
+        "labels": {"type": "array", "items": {"type": "string", "pattern": f"^{_PROP_PATTERN}$"},
+                   "description": "propositions true inside (default: [name]); 'obstacle' marks an obstacle"},
+        "lower": vector(), "upper": vector(),
+        "A": {"type": "array", "items": vector(), "minItems": 4},
+        "b": {"type": "array", "items": {"type": "number"}, "minItems": 4},
+    }
+
+    def region_form(kind: str) -> dict:
+        props = {k: ({"const": kind} if k == "kind" else region_keys[k]) for k in sorted(_REGION_KEYS[kind])}
+        return {"properties": props, "required": sorted(_REGION_REQUIRED[kind]), "additionalProperties": False}
+
+    region = {"type": "object", "properties": {"kind": {"enum": sorted(_REGION_KEYS), "default": "box"}},
+              "if": {"properties": {"kind": {"const": "polytope"}}, "required": ["kind"]},
+              "then": region_form("polytope"), "else": region_form("box")}
+
+    props: dict[str, Any] = {
+        "name": {"type": "string", "pattern": f"^{NAME_PATTERN}$", "maxLength": NAME_MAX_LENGTH,
+                 "description": "names the output folder out/<name> (default: the file's stem)"},
+        "specification": {"type": "string", "minLength": 1, "default": _TOP_DEFAULTS["specification"],
+                          "description": "the LTL\\X mission, in Spot's syntax without X"},
+        "duration": {**number("duration"), "default": _TOP_DEFAULTS["duration"]},
+        "seed": {**number("seed", "integer"), "default": _TOP_DEFAULTS["seed"]},
+        "workspace": {"type": "object", "properties": {"lower": vector(), "upper": vector()},
+                      "required": ["lower", "upper"], "additionalProperties": False},
+        "regions": {"type": "array", "items": {"$ref": "#/$defs/region"}},
+        "start": {"type": "object", "properties": {"position": vector()}, "required": ["position"],
+                  "additionalProperties": False},
+        "disturbance": {"type": "object", "additionalProperties": False, "properties": {
+            "bound": {**number("disturbance.bound"), "default": 0.0},
+            "wind": {"type": "array", "items": {"$ref": "#/$defs/wind"}}}},
+    }
+    for name in _DEFAULTS:
+        props[name] = section(name)
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "barrierplan scenario",
+        "description": "A barrierplan scenario (TOML): the map, the mission, the vehicle, the barrier, "
+                       "the wind and the knobs of planning and simulation.",
+        "type": "object",
+        "properties": {k: props[k] for k in _TOP_ORDER},
+        "required": ["workspace", "start"],
+        "additionalProperties": False,
+        "$defs": {
+            "region": region,
+            "wind": {"type": "object", "required": ["kind"],
+                     "properties": {"kind": {"enum": sorted(_WIND_KEYS)}}, "allOf": winds},
+        },
+    }
 
 
 # ----------------------------------------------------------------------------- writing
@@ -837,5 +1215,6 @@ __all__ = [
     "Scenario", "Workspace", "RegionSpec", "Start", "BarrierSpec", "VehicleSpec", "WindSpec",
     "DisturbanceSpec", "TrackerSpec", "FilterSpec", "ReferenceSpec", "PlannerSpec",
     "SimulationSpec", "from_dict", "load", "loads", "dumps", "save", "to_dict", "builtin",
-    "check_specification",
+    "check_specification", "check_name", "safe_name", "static_warnings", "check_flyable",
+    "targets", "json_schema",
 ]

@@ -14,9 +14,9 @@ import sys
 from barrierplan import __version__
 from barrierplan.errors import Error
 
-from . import campaign, fly, ltl, run, synth
+from . import campaign, fly, ltl, run, scenarios, synth
 
-_COMMANDS = (ltl, synth, fly, run, campaign)
+_COMMANDS = (ltl, synth, fly, run, campaign, scenarios)
 
 
 class _Parser(argparse.ArgumentParser):
