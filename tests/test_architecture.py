@@ -23,6 +23,7 @@ RANK = {
     "report": 7,
     "pipeline": 8,
     "evidence": 8.5,
+    "outputs": 8.7,
     "cli": 9,
     "__main__": 10,
     "__init__": 0,

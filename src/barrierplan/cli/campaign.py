@@ -6,6 +6,17 @@ import os
 import sys
 from pathlib import Path
 
+from ._common import (
+    EXTRAS,
+    add_output_options,
+    check_duration,
+    check_mission,
+    installed,
+    load_scenario,
+    require,
+    warn,
+)
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -24,12 +35,12 @@ def register(sub) -> None:
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
     p.add_argument("--runs", type=int, required=True, metavar="N", help="number of Monte-Carlo runs")
-    p.add_argument("--out", metavar="DIR", help="campaign folder (default: out/<name>-campaign)")
+    add_output_options(p, default="out/<name>-campaign")
     p.add_argument("--wind", choices=("random", "worst-case", "both"), default="both",
                    help="wind family (both: even runs random, odd runs worst case; default both)")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
                    help="local: chunks in worker processes on this machine (--workers); dask: "
-                        "chunks as tasks on a cluster")
+                        f"chunks as tasks on a cluster (needs `{EXTRAS['campaign']}`)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local worker processes (default: one per core; 1: all in this process)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -50,8 +61,7 @@ def register(sub) -> None:
 
 
 def _handle(args) -> int:
-    from barrierplan import evidence
-    from barrierplan import scenario as scenario_mod
+    from barrierplan import outputs
 
     if args.runs < 1:
         print("barrierplan: error: --runs must be >= 1", file=sys.stderr)
@@ -68,8 +78,20 @@ def _handle(args) -> int:
     if args.seed is not None and args.seed < 0:
         print("barrierplan: error: --seed must be >= 0", file=sys.stderr)
         return 2
-    sc = scenario_mod.load(args.scenario) if args.scenario else scenario_mod.builtin()
-    out = Path(args.out or f"out/{sc.name}-campaign")
+    check_duration(args.duration)
+    if args.executor == "dask":
+        require(("dask", "distributed"), "campaign", "--executor dask")
+    sc = load_scenario(args.scenario)
+    check_mission(sc, flies_controller=True)
+    outputs.check_trace_size(sc, args.duration, traces=min(args.chunk, args.runs),
+                             what=f"traces per chunk (--chunk {args.chunk} runs are flown at once)",
+                             fix="lower --chunk, ")
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-campaign")
+    _check_campaign_extras(args, out)
+    out = outputs.prepare(out, "campaign", force=args.force, resume=args.resume)
+
+    from barrierplan import evidence
+
     bar = None if args.no_progress else evidence._progress_bar(sys.stderr)
     res = evidence.campaign(
         sc, runs=args.runs, out=out, wind=args.wind, executor=args.executor,
@@ -96,3 +118,18 @@ def _handle(args) -> int:
     for m in res.messages:
         print(f"barrierplan: {m}", file=sys.stderr)
     return res.exit_code
+
+
+def _check_campaign_extras(args, out: Path) -> None:
+    """Without the campaign extra: refuse what cannot work, and say which fallback is used."""
+    hint = EXTRAS["campaign"]
+    if not installed("pyarrow"):
+        if args.resume and (out / "runs.parquet").is_dir():
+            require(("pyarrow",), "campaign", f"--resume of the Parquet runs in {out / 'runs.parquet'}")
+        if not (args.resume and (out / "runs.npz").is_dir()):
+            warn(f"pyarrow is not installed: the runs are stored as .npz files in {out / 'runs.npz'} "
+                 f"instead of Parquet ({hint} for Parquet)")
+    falsify = args.wind in ("worst-case", "both") and args.falsify != 0
+    if falsify and not installed("cma"):
+        warn("cma is not installed: the falsification uses random search with local refinement "
+             f"instead of CMA-ES ({hint} for CMA-ES)")

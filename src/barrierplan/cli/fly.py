@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ._common import add_output_options, check_duration, load_scenario, print_summary
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -18,26 +20,38 @@ def register(sub) -> None:
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
     p.add_argument("--waypoints", required=True, metavar='"x,y,z;x,y,z;..."', help="the route, metres")
-    p.add_argument("--out", metavar="DIR", help="output folder (default: out/<name>-fly)")
+    add_output_options(p, default="out/<name>-fly, or out/<name>-fly-no-barrier with --no-barrier",
+                       machine=True)
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds")
     p.add_argument("--no-barrier", action="store_true", help="the nominal tracker alone (for comparison)")
     p.set_defaults(handler=_handle)
 
 
 def _handle(args) -> int:
-    from barrierplan import pipeline
-    from barrierplan import scenario as scenario_mod
+    from barrierplan import outputs
 
-    sc = scenario_mod.load(args.scenario) if args.scenario else scenario_mod.builtin()
+    check_duration(args.duration)
+    sc = load_scenario(args.scenario)
+    if args.duration is not None:  # without it: the route's time plus 10 s, short by construction
+        outputs.check_trace_size(sc, args.duration)
+
+    from barrierplan import pipeline
+
     waypoints = pipeline.parse_waypoints(args.waypoints)
+    pipeline.check_waypoints(sc, waypoints)
+    suffix = "-fly-no-barrier" if args.no_barrier else "-fly"
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, suffix)
+    out = outputs.prepare(out, "fly", force=args.force)
     outcome = pipeline.fly(sc, waypoints, duration=args.duration, use_barrier=not args.no_barrier)
-    out = Path(args.out or f"out/{sc.name}-fly")
     pipeline.write_outputs(out, sc, outcome)
     s = outcome.summary
-    print(
-        f"flew {s['simulated_time_s']:.1f} s: min h0 {s['min_h0']:.4f}, max |r - r0| "
-        f"{s['max_deviation_m']:.3f} m (epsilon {s['epsilon']}), filter active "
-        f"{100 * s['barrier_active_fraction']:.1f} % of samples -> {out}",
-        file=sys.stdout,
-    )
+    if args.json:
+        print_summary(out)
+    elif not args.quiet:
+        print(
+            f"flew {s['simulated_time_s']:.1f} s: min h0 {s['min_h0']:.4f}, max |r - r0| "
+            f"{s['max_deviation_m']:.3f} m (epsilon {s['epsilon']}), filter active "
+            f"{100 * s['barrier_active_fraction']:.1f} % of samples -> {out}",
+            file=sys.stdout,
+        )
     return 0

@@ -5,6 +5,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ._common import (
+    EXTRAS,
+    add_output_options,
+    check_duration,
+    check_mission,
+    load_scenario,
+    print_summary,
+    require,
+)
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -19,46 +29,69 @@ def register(sub) -> None:
         ),
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
-    p.add_argument("--out", metavar="DIR", help="output folder (default: out/<name>)")
+    add_output_options(p, default="out/<name>, or out/<name>-no-barrier with --no-barrier",
+                       machine=True)
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: the scenario's)")
     p.add_argument("--seed", type=int, metavar="N", help="planner seed (default: the scenario's)")
     p.add_argument("--no-barrier", action="store_true",
                    help="fly the nominal tracker alone (the comparison the paper motivates)")
     p.add_argument("--plant", choices=("jax", "rotorpy"), default="jax",
                    help="jax: barrierplan's jitted 12-D model (default); rotorpy: the same controller "
-                   "flown on RotorPy's Multirotor, an independent simulator (needs `pip install "
-                   "rotorpy`; about 5 ms per step, so a 300 s flight takes ~25 min)")
+                   "flown on RotorPy's Multirotor, an independent simulator (needs "
+                   f"`{EXTRAS['rotorpy']}`; about 5 ms per step, so a 300 s flight takes ~25 min)")
     p.set_defaults(handler=_handle)
 
 
 def _handle(args) -> int:
-    from barrierplan import pipeline
-    from barrierplan import scenario as scenario_mod
+    from barrierplan import outputs
+    from barrierplan.errors import ScenarioError
 
-    sc = scenario_mod.load(args.scenario) if args.scenario else scenario_mod.builtin()
     if args.seed is not None and args.seed < 0:
         print("barrierplan: error: --seed must be >= 0", file=sys.stderr)
         return 2
-    out = Path(args.out or f"out/{sc.name}")
+    check_duration(args.duration)
+    if args.plant == "rotorpy":
+        if args.no_barrier:
+            raise ScenarioError("--no-barrier is not available with --plant rotorpy")
+        require(("rotorpy",), "rotorpy", "--plant rotorpy")
+    sc = load_scenario(args.scenario)
+    check_mission(sc, flies_controller=True)
+    # the flight, and the nominal tracker's comparison flight beside it
+    compare = args.plant == "jax" and not args.no_barrier
+    outputs.check_trace_size(sc, args.duration, traces=2 if compare else 1,
+                             what="traces (the flight and the no-barrier comparison)" if compare else "trace")
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-no-barrier" if args.no_barrier else "")
+    out = outputs.prepare(out, "run", force=args.force)
+
+    from barrierplan import pipeline
+
     if args.plant == "rotorpy":
         return _run_rotorpy(sc, args, out)
     outcome = pipeline.run(sc, duration=args.duration, seed=args.seed, use_barrier=not args.no_barrier)
     pipeline.write_outputs(out, sc, outcome)
     s = outcome.summary
     if not s["realizable"]:
+        if args.json:
+            print_summary(out)
+            return 1
         print("UNREALIZABLE")
-        print(f"{s['diagnosis']['kind']}: {s['diagnosis']['message']}"
-              if not s['diagnosis']['message'].startswith(s['diagnosis']['kind'])
-              else s['diagnosis']['message'])
-        print(f"-> {out}")
+        if not args.quiet:
+            print(f"{s['diagnosis']['kind']}: {s['diagnosis']['message']}"
+                  if not s['diagnosis']['message'].startswith(s['diagnosis']['kind'])
+                  else s['diagnosis']['message'])
+            print(f"-> {out}")
         return 1
-    print("REALIZABLE")
-    print(
-        f"{s['abstract_states']} abstract states, {s['abstract_transitions']} transitions; flew "
-        f"{s['simulated_time_s']:.0f} s: min h0 {s['min_h0']:.4g}, max |r - r0| "
-        f"{s['max_deviation_m']:.4g} m, obstacle samples {s['obstacle_samples']}, visits "
-        f"{s['target_visits']}, mission on observed labels: {s['spec_holds_on_trace']} -> {out}"
-    )
+    if args.json:
+        print_summary(out)
+    else:
+        print("REALIZABLE")
+    if not (args.json or args.quiet):
+        print(
+            f"{s['abstract_states']} abstract states, {s['abstract_transitions']} transitions; flew "
+            f"{s['simulated_time_s']:.0f} s: min h0 {s['min_h0']:.4g}, max |r - r0| "
+            f"{s['max_deviation_m']:.4g} m, obstacle samples {s['obstacle_samples']}, visits "
+            f"{s['target_visits']}, mission on observed labels: {s['spec_holds_on_trace']} -> {out}"
+        )
     failed = [k for k, c in s.get("checks", {}).items() if not c["ok"]]
     word = "expected without the barrier" if args.no_barrier else "check failed"
     for k in failed:
@@ -71,15 +104,10 @@ def _run_rotorpy(sc, args, out: Path) -> int:
     from dataclasses import replace
 
     from barrierplan import evidence, pipeline
-    from barrierplan.errors import ScenarioError
 
-    if args.no_barrier:
-        raise ScenarioError("--no-barrier is not available with --plant rotorpy")
     if args.seed is not None:
         sc = replace(sc, seed=args.seed)
     if args.duration is not None:
-        if not args.duration > 0:
-            raise ScenarioError(f"--duration must be a positive number of seconds, got {args.duration}")
         sc = replace(sc, duration=float(args.duration))
     planned = pipeline.plan(sc)
     ab = planned.result.abstraction
@@ -92,8 +120,12 @@ def _run_rotorpy(sc, args, out: Path) -> int:
             "abstract_states": int(ab.n_states), "abstract_transitions": int(ab.n_transitions),
             "waypoints": ab.waypoints.tolist()}, abstraction=planned.system)
         pipeline.write_outputs(out, sc, outcome)
-        print("UNREALIZABLE")
-        print(planned.result.diagnosis.message)
+        if args.json:
+            print_summary(out)
+        else:
+            print("UNREALIZABLE")
+            if not args.quiet:
+                print(planned.result.diagnosis.message)
         return 1
     res = evidence.run_on_rotorpy(sc, planned)
     summary = {"command": "run", "realizable": True, "specification": sc.specification,
@@ -103,10 +135,15 @@ def _run_rotorpy(sc, args, out: Path) -> int:
                                summary=summary, trace=res["trace"], abstraction=planned.system,
                                policy=planned.policy, waypoints=ab.waypoints)
     pipeline.write_outputs(out, sc, outcome)
-    print("REALIZABLE")
-    print(f"RotorPy flight of {summary['simulated_time_s']:.0f} s: min h0 {summary['min_h0']:.4g}, max |r - r0| "
-          f"{summary['max_deviation_m']:.4g} m, obstacle samples {summary['obstacle_samples']}, visits "
-          f"{summary['target_visits']}, mission on observed labels: {summary['spec_holds_on_trace']} -> {out}")
+    if args.json:
+        print_summary(out)
+    else:
+        print("REALIZABLE")
+    if not (args.json or args.quiet):
+        print(f"RotorPy flight of {summary['simulated_time_s']:.0f} s: min h0 {summary['min_h0']:.4g}, "
+              f"max |r - r0| {summary['max_deviation_m']:.4g} m, obstacle samples "
+              f"{summary['obstacle_samples']}, visits {summary['target_visits']}, mission on observed "
+              f"labels: {summary['spec_holds_on_trace']} -> {out}")
     if outcome.exit_code:
         print("barrierplan: check failed on RotorPy: see summary.json (safe, spec_on_trace)", file=sys.stderr)
     return outcome.exit_code
