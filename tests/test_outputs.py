@@ -47,6 +47,22 @@ def test_out_naming_a_file_is_refused(tmp_path):
     assert f.read_text() == "mine"
 
 
+def test_out_under_a_file_is_refused(tmp_path):
+    f = tmp_path / "notes.txt"
+    f.write_text("mine")
+    with pytest.raises(OutputError, match="which is a file"):
+        outputs.check(f / "sub" / "dir", "run")
+
+
+def test_check_changes_nothing(tmp_path):
+    d = tmp_path / "o"
+    _write(d, ["policy.json", "figures/plan.png"], command="run")
+    before = sorted(p.relative_to(d).as_posix() for p in d.rglob("*"))
+    assert outputs.check(d, "fly") == [d / "figures", d / "policy.json"]
+    assert sorted(p.relative_to(d).as_posix() for p in d.rglob("*")) == before
+    assert outputs.check(tmp_path / "new", "fly") == [] and not (tmp_path / "new").exists()
+
+
 def test_a_foreign_non_empty_folder_is_refused_unless_forced(tmp_path):
     d = tmp_path / "thesis"
     _write(d, ["chapter1.tex", "summary.json"])
@@ -191,6 +207,7 @@ def test_run_refuses_a_polytope_map_before_planning(tmp_path, capsys, no_work):
     assert main(["run", str(p), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "region 'o4' is a polytope" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()  # a refused run leaves no folder behind
 
 
 # ----------------------------------------------------------------------------- sizes

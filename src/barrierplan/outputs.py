@@ -110,15 +110,15 @@ def _has_finished_runs(folder: Path) -> bool:
     return any((folder / d).is_dir() and any((folder / d).iterdir()) for d in ("runs.parquet", "runs.npz"))
 
 
-def prepare(out: str | Path, command: str, *, force: bool = False, resume: bool = False) -> Path:
-    """Make ``out`` ready for ``command`` before any work; return it as a Path.
+def check(out: str | Path, command: str, *, force: bool = False, resume: bool = False) -> list[Path]:
+    """What :func:`prepare` would do, without doing it: the stale paths it would remove.
 
     Raises
     ------
     OutputError
-        ``out`` is a file; or a non-empty folder barrierplan did not write (without
-        ``force``); or it holds a campaign's finished runs and the campaign neither resumes
-        nor ``force``s; or it cannot be created.
+        ``out`` (or a folder above it) is a file; or ``out`` is a non-empty folder
+        barrierplan did not write (without ``force``); or it holds a campaign's finished runs
+        and the command neither resumes that campaign nor ``force``s.
     """
     if command not in WRITES:
         raise ValueError(f"unknown command {command!r}")
@@ -126,30 +126,46 @@ def prepare(out: str | Path, command: str, *, force: bool = False, resume: bool 
     if out.exists() and not out.is_dir():
         raise OutputError(f"--out {str(out)!r} is a file, not a folder; give a folder path "
                           "(it is created if missing) or move the file away")
-    if out.is_dir():
-        entries = [p for p in out.iterdir() if p.name != MARKER]
-        previous = _known_command(out)
-        if entries and previous is None and not force:
-            raise OutputError(
-                f"--out {str(out)!r} is a non-empty folder that barrierplan did not write (it has no "
-                f"{MARKER} marker); choose an empty or new folder, or pass --force to write into "
-                "it anyway (nothing in it is deleted)"
-            )
-        if previous is not None:
-            keep_runs = command == "campaign" and resume
-            if _has_finished_runs(out) and not keep_runs and not force:
-                fix = ("pass --resume to continue that campaign, or --force to start a new one there "
-                       "(deletes them)" if command == "campaign" else
-                       "choose another --out, or pass --force to replace them")
-                raise OutputError(f"{out} holds a campaign's finished runs; {fix}")
-            if resume and command == "campaign" and previous not in ("campaign", "unknown"):
-                raise OutputError(f"--resume: {out} was written by `barrierplan {previous}`, not "
-                                  "by a campaign; drop --resume or choose the campaign's folder")
-            stale = {name for names in WRITES.values() for name in names}
-            if keep_runs:
-                stale -= set(CAMPAIGN_RUNS)
-            for name in sorted(stale):
-                _remove(out / name)
+    above = next((p for p in out.absolute().parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise OutputError(f"--out {str(out)!r} lies under {str(above)!r}, which is a file; "
+                          "choose another --out")
+    if not out.is_dir():
+        return []
+    entries = [p for p in out.iterdir() if p.name != MARKER]
+    previous = _known_command(out)
+    if entries and previous is None and not force:
+        raise OutputError(
+            f"--out {str(out)!r} is a non-empty folder that barrierplan did not write (it has no "
+            f"{MARKER} marker); choose an empty or new folder, or pass --force to write into "
+            "it anyway (nothing in it is deleted)"
+        )
+    if previous is None:
+        return []
+    keep_runs = command == "campaign" and resume
+    if _has_finished_runs(out) and not keep_runs and not force:
+        fix = ("pass --resume to continue that campaign, or --force to start a new one there "
+               "(deletes them)" if command == "campaign" else
+               "choose another --out, or pass --force to replace them")
+        raise OutputError(f"{out} holds a campaign's finished runs; {fix}")
+    if resume and command == "campaign" and previous not in ("campaign", "unknown"):
+        raise OutputError(f"--resume: {out} was written by `barrierplan {previous}`, not "
+                          "by a campaign; drop --resume or choose the campaign's folder")
+    stale = {name for names in WRITES.values() for name in names}
+    if keep_runs:
+        stale -= set(CAMPAIGN_RUNS)
+    return [out / name for name in sorted(stale) if (out / name).exists() or (out / name).is_symlink()]
+
+
+def prepare(out: str | Path, command: str, *, force: bool = False, resume: bool = False) -> Path:
+    """Make ``out`` ready for ``command`` before any work; return it as a Path.
+
+    Checks it as :func:`check` does (raising the same OutputError), removes the files an
+    earlier command wrote there, creates it and writes the marker.
+    """
+    out = Path(out)
+    for path in check(out, command, force=force, resume=resume):
+        _remove(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / MARKER).write_text(
@@ -216,4 +232,4 @@ def check_trace_size(sc, duration: float | None = None, *, traces: int = 1,
 
 
 __all__ = ["MARKER", "WRITES", "MAX_TRACE_BYTES", "OutputError", "safe_component", "default_out",
-           "prepare", "trace_fields", "trace_samples", "trace_bytes", "check_trace_size"]
+           "check", "prepare", "trace_fields", "trace_samples", "trace_bytes", "check_trace_size"]

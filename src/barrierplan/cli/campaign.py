@@ -33,7 +33,8 @@ def register(sub) -> None:
             "mission on its observed trace; 2: otherwise, or the campaign is incomplete."
         ),
     )
-    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
+    p.add_argument("scenario", nargs="?",
+                   help="scenario TOML ('-': read it from stdin; default: the built-in paper scenario)")
     p.add_argument("--runs", type=int, required=True, metavar="N", help="number of Monte-Carlo runs")
     add_output_options(p, default="out/<name>-campaign")
     p.add_argument("--wind", choices=("random", "worst-case", "both"), default="both",
@@ -82,12 +83,13 @@ def _handle(args) -> int:
     if args.executor == "dask":
         require(("dask", "distributed"), "campaign", "--executor dask")
     sc = load_scenario(args.scenario)
-    check_mission(sc, flies_controller=True)
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-campaign")
+    outputs.check(out, "campaign", force=args.force, resume=args.resume)
     outputs.check_trace_size(sc, args.duration, traces=min(args.chunk, args.runs),
                              what=f"traces per chunk (--chunk {args.chunk} runs are flown at once)",
                              fix="lower --chunk, ")
-    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-campaign")
     _check_campaign_extras(args, out)
+    check_mission(sc, flies_controller=True)
     out = outputs.prepare(out, "campaign", force=args.force, resume=args.resume)
 
     from barrierplan import evidence

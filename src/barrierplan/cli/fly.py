@@ -18,7 +18,8 @@ def register(sub) -> None:
             "plus 10 s). Writes summary.json, trace.npz, scenario.toml, figures/ and report.html."
         ),
     )
-    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
+    p.add_argument("scenario", nargs="?",
+                   help="scenario TOML ('-': read it from stdin; default: the built-in paper scenario)")
     p.add_argument("--waypoints", required=True, metavar='"x,y,z;x,y,z;..."', help="the route, metres")
     add_output_options(p, default="out/<name>-fly, or out/<name>-fly-no-barrier with --no-barrier",
                        machine=True)
@@ -32,6 +33,9 @@ def _handle(args) -> int:
 
     check_duration(args.duration)
     sc = load_scenario(args.scenario)
+    suffix = "-fly-no-barrier" if args.no_barrier else "-fly"
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, suffix)
+    outputs.check(out, "fly", force=args.force)
     if args.duration is not None:  # without it: the route's time plus 10 s, short by construction
         outputs.check_trace_size(sc, args.duration)
 
@@ -39,8 +43,6 @@ def _handle(args) -> int:
 
     waypoints = pipeline.parse_waypoints(args.waypoints)
     pipeline.check_waypoints(sc, waypoints)
-    suffix = "-fly-no-barrier" if args.no_barrier else "-fly"
-    out = Path(args.out) if args.out else outputs.default_out(sc.name, suffix)
     out = outputs.prepare(out, "fly", force=args.force)
     outcome = pipeline.fly(sc, waypoints, duration=args.duration, use_barrier=not args.no_barrier)
     pipeline.write_outputs(out, sc, outcome)

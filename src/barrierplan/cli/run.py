@@ -28,7 +28,8 @@ def register(sub) -> None:
             "(with a diagnosis); 2: bad input, or a check on the flight failed."
         ),
     )
-    p.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in paper scenario)")
+    p.add_argument("scenario", nargs="?",
+                   help="scenario TOML ('-': read it from stdin; default: the built-in paper scenario)")
     add_output_options(p, default="out/<name>, or out/<name>-no-barrier with --no-barrier",
                        machine=True)
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: the scenario's)")
@@ -55,12 +56,13 @@ def _handle(args) -> int:
             raise ScenarioError("--no-barrier is not available with --plant rotorpy")
         require(("rotorpy",), "rotorpy", "--plant rotorpy")
     sc = load_scenario(args.scenario)
-    check_mission(sc, flies_controller=True)
+    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-no-barrier" if args.no_barrier else "")
+    outputs.check(out, "run", force=args.force)
     # the flight, and the nominal tracker's comparison flight beside it
     compare = args.plant == "jax" and not args.no_barrier
     outputs.check_trace_size(sc, args.duration, traces=2 if compare else 1,
                              what="traces (the flight and the no-barrier comparison)" if compare else "trace")
-    out = Path(args.out) if args.out else outputs.default_out(sc.name, "-no-barrier" if args.no_barrier else "")
+    check_mission(sc, flies_controller=True)
     out = outputs.prepare(out, "run", force=args.force)
 
     from barrierplan import pipeline
