@@ -81,74 +81,14 @@ def mission_targets(formula) -> tuple[str, ...]:
 # ----------------------------------------------------------------------------- conversions
 
 
-def quad_params(sc: Scenario):
-    from barrierplan.systems.quadrotor import QuadrotorParams
-
-    return QuadrotorParams(mass=sc.vehicle.mass, inertia=sc.vehicle.inertia, gravity=sc.vehicle.gravity)
-
-
-def barrier_params(sc: Scenario):
-    from barrierplan.barriers.quadrotor import BarrierParams
-
-    b = sc.barrier
-    return BarrierParams(epsilon=b.epsilon, beta=b.beta, a1=b.a1, a2=b.a2, a3=b.a3,
-                         gamma1=b.gamma1, gamma2=b.gamma2, norm_weights=b.norm_weights)
-
-
-def tracker_gains(sc: Scenario):
-    from barrierplan.controllers.geometric import TrackerGains
-
-    t = sc.tracker
-    return TrackerGains(kx=t.kx, kv=t.kv, kR=t.kR, kOmega=t.kOmega)
-
-
-def input_bounds(sc: Scenario):
-    from barrierplan.controllers.safety_filter import InputBounds
-
-    f = sc.filter
-    if f.thrust_min <= 0 and math.isinf(f.thrust_max) and math.isinf(f.torque_max):
-        return None
-    return InputBounds.thrust_torque(f.thrust_min, f.thrust_max, f.torque_max)
-
-
-def wind_profile(w):
-    from barrierplan.systems import disturbances as dist
-
-    match w.kind:
-        case "constant":
-            return dist.ConstantWind(direction=w.direction, amplitude=w.amplitude)
-        case "gust":
-            return dist.Gust(start=w.start, end=w.end, direction=w.direction, amplitude=w.amplitude, rise=w.rise)
-        case "sinusoid":
-            return dist.SinusoidWind(direction=w.direction, amplitude=w.amplitude, period=w.period, phase=w.phase)
-        case "turbulence":
-            return dist.Turbulence(amplitude=w.amplitude, correlation_time=w.correlation_time, seed=w.seed)
-        case "worst_case":
-            return dist.WorstCase(amplitude=w.amplitude)
-        case _:
-            raise ScenarioError(f"unknown wind kind {w.kind!r}")
+def closed_loop(sc: Scenario):
+    """The scenario's closed loop (:meth:`barrierplan.scenario.Scenario.closed_loop`)."""
+    return sc.closed_loop()
 
 
 def wind_model(sc: Scenario, winds=None):
-    from barrierplan.systems.disturbances import WindModel
-
-    winds = sc.disturbance.wind if winds is None else winds
-    return WindModel(profiles=tuple(wind_profile(w) for w in winds), bound=sc.disturbance.bound)
-
-
-def closed_loop(sc: Scenario):
-    """The scenario's closed loop: plant, barrier, tracker, filter, D and timing, built once."""
-    from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
-    from barrierplan.systems.disturbances import DisturbanceSet
-
-    f, s = sc.filter, sc.simulation
-    return ClosedLoop(
-        plant=quad_params(sc), barrier=barrier_params(sc), tracker=tracker_gains(sc),
-        filter=FilterSettings(lambda_f=f.lambda_f, input_bounds=input_bounds(sc),
-                              margin=f.sampled_data_margin),
-        disturbance=DisturbanceSet(sc.disturbance.bound),
-        timing=Timing(dt=s.dt, control_every=s.control_every, log_every=s.log_every),
-    )
+    """The wind a flight of the scenario meets (:meth:`barrierplan.scenario.Scenario.wind_model`)."""
+    return sc.wind_model(winds)
 
 
 def hover_state(position) -> np.ndarray:
@@ -384,23 +324,6 @@ def write_outputs(out: Path, sc: Scenario, outcome: Outcome) -> None:
 # ----------------------------------------------------------------------------- planning
 
 
-def abstraction_regions(sc: Scenario):
-    """The scenario's regions as the abstraction layer's shapes."""
-    from barrierplan.abstraction.regions import Box, Polytope, Region
-
-    out = []
-    for r in sc.body_regions:
-        match r.kind:
-            case "box":
-                shape = Box(np.asarray(r.lower), np.asarray(r.upper))
-            case "polytope":
-                shape = Polytope(np.asarray(r.A), np.asarray(r.b))
-            case _:
-                raise ScenarioError(f"region '{r.name}': unknown kind {r.kind!r}")
-        out.append(Region(name=r.name, shape=shape, labels=frozenset(r.labels)))
-    return out
-
-
 def leg_certifier(sc: Scenario):
     """The reach-barrier certificate of a leg (conditions 9a–9c), checked numerically.
 
@@ -441,7 +364,7 @@ def plan(sc: Scenario) -> PlanOutcome:
     p = sc.planner
     problem = planning_problem(
         sc.start.position, Box(np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)),
-        abstraction_regions(sc), formula, epsilon=sc.barrier.epsilon,
+        sc.planning_regions(), formula, epsilon=sc.barrier.epsilon,
         weights=sc.barrier.norm_weights, dwell=sc.reference.dwell)
     config = PlannerConfig(samples=p.samples, max_samples=p.max_samples, max_rounds=p.max_rounds,
                            time_budget=p.time_budget, connection_radius=p.connection_radius,

@@ -1,6 +1,6 @@
 """Scenarios: TOML → frozen dataclasses, every key checked, every default written back.
 
-A scenario is what a user writes (CONTRACTS.md, "Scenarios (TOML)"): the workspace, the
+A scenario is what a user writes (docs/formats.md, "Scenarios"): the workspace, the
 regions and their propositions, the LTL\\X mission, the vehicle (Table I), the barrier
 (eqs. 13–14, Table I), the disturbance set D and the wind actually applied, and the knobs of
 the tracker, the safety filter, the reference profile, the planner and the simulator.
@@ -10,7 +10,7 @@ and in range, and the message names the key and the fix.
 ``builtin()`` is the scenario that reproduces the paper's Section IV. The paper gives Table I,
 ε, the 30 N disturbance bound and the 60–80 s gust, but not the environment's coordinates,
 the weighted norm, λ_f, the tracker's gains or the wind profile: those are our choices,
-written down here (DESIGN.md, "Where the paper is silent").
+written down here (docs/design.md, "Where the paper is silent").
 """
 
 from __future__ import annotations
@@ -257,6 +257,90 @@ class Scenario:
             return self.regions
         keep_out = {"obstacle"} | set(self.forbidden)
         return tuple(r.grown(a) if keep_out & set(r.labels) else r for r in self.regions)
+
+    # ------------------------------------------------------------------ the stages' values
+    # The one place that turns the scenario's sections into the stages' own types.
+
+    def closed_loop(self):
+        """The closed loop (plant, barrier, tracker, filter, D, timing) this scenario flies.
+
+        Returns
+        -------
+        barrierplan.controllers.closed_loop.ClosedLoop
+        """
+        from barrierplan.barriers.quadrotor import BarrierParams
+        from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
+        from barrierplan.controllers.geometric import TrackerGains
+        from barrierplan.controllers.safety_filter import InputBounds
+        from barrierplan.systems.disturbances import DisturbanceSet
+        from barrierplan.systems.quadrotor import QuadrotorParams
+
+        v, b, t, f, s = self.vehicle, self.barrier, self.tracker, self.filter, self.simulation
+        bounded = f.thrust_min > 0 or not (math.isinf(f.thrust_max) and math.isinf(f.torque_max))
+        return ClosedLoop(
+            plant=QuadrotorParams(mass=v.mass, inertia=v.inertia, gravity=v.gravity),
+            barrier=BarrierParams(epsilon=b.epsilon, beta=b.beta, a1=b.a1, a2=b.a2, a3=b.a3,
+                                  gamma1=b.gamma1, gamma2=b.gamma2, norm_weights=b.norm_weights),
+            tracker=TrackerGains(kx=t.kx, kv=t.kv, kR=t.kR, kOmega=t.kOmega),
+            filter=FilterSettings(
+                lambda_f=f.lambda_f, margin=f.sampled_data_margin,
+                input_bounds=InputBounds.thrust_torque(f.thrust_min, f.thrust_max, f.torque_max)
+                if bounded else None),
+            disturbance=DisturbanceSet(self.disturbance.bound),
+            timing=Timing(dt=s.dt, control_every=s.control_every, log_every=s.log_every),
+        )
+
+    def wind_model(self, winds=None):
+        """The applied wind: the profiles of ``[[disturbance.wind]]`` (or ``winds``), clipped to D.
+
+        Returns
+        -------
+        barrierplan.systems.disturbances.WindModel
+        """
+        from barrierplan.systems import disturbances as dist
+
+        def profile(w: WindSpec):
+            match w.kind:
+                case "constant":
+                    return dist.ConstantWind(direction=w.direction, amplitude=w.amplitude)
+                case "gust":
+                    return dist.Gust(start=w.start, end=w.end, direction=w.direction,
+                                     amplitude=w.amplitude, rise=w.rise)
+                case "sinusoid":
+                    return dist.SinusoidWind(direction=w.direction, amplitude=w.amplitude,
+                                             period=w.period, phase=w.phase)
+                case "turbulence":
+                    return dist.Turbulence(amplitude=w.amplitude,
+                                           correlation_time=w.correlation_time, seed=w.seed)
+                case "worst_case":
+                    return dist.WorstCase(amplitude=w.amplitude)
+                case _:
+                    raise ScenarioError(f"unknown wind kind {w.kind!r}")
+
+        winds = self.disturbance.wind if winds is None else winds
+        return dist.WindModel(profiles=tuple(profile(w) for w in winds),
+                              bound=self.disturbance.bound)
+
+    def planning_regions(self):
+        """The regions as the planner's shapes, obstacles grown by the vehicle's size.
+
+        Returns
+        -------
+        list of barrierplan.abstraction.regions.Region
+        """
+        from barrierplan.abstraction.regions import Box, Polytope, Region
+
+        out = []
+        for r in self.body_regions:
+            match r.kind:
+                case "box":
+                    shape = Box(np.asarray(r.lower), np.asarray(r.upper))
+                case "polytope":
+                    shape = Polytope(np.asarray(r.A), np.asarray(r.b))
+                case _:
+                    raise ScenarioError(f"region '{r.name}': unknown kind {r.kind!r}")
+            out.append(Region(name=r.name, shape=shape, labels=frozenset(r.labels)))
+        return out
 
     @property
     def forbidden(self) -> frozenset[str]:

@@ -659,7 +659,7 @@ class RunStore:
         if fmt not in ("parquet", "npz"):
             raise CampaignError(f"unknown run store format {fmt!r}; use parquet or npz")
         if fmt == "parquet" and not _has_pyarrow():
-            raise CampaignError(f"{self.out}/runs.parquet needs pyarrow: pip install pyarrow")
+            raise CampaignError(f"{self.out}/runs.parquet needs pyarrow: pip install \"barrierplan[campaign]\"")
         self.fmt = fmt
         self.dir = self.out / f"runs.{fmt}"
 
@@ -901,7 +901,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
                 from dask.distributed import Client, LocalCluster, as_completed
             except ImportError:
                 raise CampaignError(
-                    '--executor dask needs dask.distributed: pip install "dask[distributed]"') from None
+                    '--executor dask needs dask.distributed: pip install "barrierplan[campaign]"') from None
             if client is None:
                 if scheduler:
                     try:

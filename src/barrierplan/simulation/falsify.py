@@ -181,7 +181,7 @@ def falsify(flight: Flight, *, budget: int = 64, popsize: int = 8, seed: int = 0
                 import cma
             except ImportError:
                 raise CampaignError("falsification method 'cma' needs the cma package: "
-                                    "pip install cma (or use method 'random')") from None
+                                    "pip install \"barrierplan[campaign]\" (or use method 'random')") from None
             es = cma.CMAEvolutionStrategy(
                 rng.uniform(0.25, 0.75, DIM).tolist(), sigma0,
                 {"bounds": [0.0, 1.0], "popsize": popsize, "seed": int(seed) + 1,

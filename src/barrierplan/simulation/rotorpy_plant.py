@@ -1,6 +1,6 @@
 r"""Fly the hybrid controller on RotorPy's ``Multirotor``: a simulator we did not write.
 
-RotorPy (Folk et al., 2023; ``pip install rotorpy==3.0.0``, an optional extra) integrates a
+RotorPy (Folk et al., 2023; ``pip install "barrierplan[rotorpy]"``, an optional extra) integrates a
 rigid body with quaternion attitude, first-order motor dynamics and optional aerodynamic drag
 with ``scipy.integrate.solve_ivp`` (RK45) per control period. Here the *same* controller as in
 :mod:`barrierplan.simulation.simulate` (supervisor → SE(3) tracker → h1 Lie derivatives →
