@@ -2,6 +2,7 @@
 
 import ast
 import pathlib
+import re
 
 import pytest
 
@@ -12,6 +13,8 @@ SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "barrierplan"
 RANK = {
     "errors": 0,
     "_jax": 0,
+    "_pytree": 0.5,
+    "_validate": 0.5,
     "spec": 1,
     "systems": 1,
     "discrete": 2,
@@ -87,7 +90,51 @@ def test_spec_and_systems_import_nothing_internal():
     for unit in ("spec", "systems"):
         for path in (SRC / unit).rglob("*.py"):
             for target, line in _imported_units(path):
-                assert target in (unit, "errors", "_jax"), f"{path.name}:{line} imports {target}"
+                assert target in (unit, "errors", "_jax", "_pytree", "_validate"), (
+                    f"{path.name}:{line} imports {target}")
+
+
+def test_report_imports_nothing_internal():
+    # Algorithms return data; report draws it from plain values (summary dicts, arrays).
+    for path in (SRC / "report").rglob("*.py"):
+        for target, line in _imported_units(path):
+            assert target == "report", f"report/{path.name}:{line} imports barrierplan.{target}"
+
+
+def _private_imports(path: pathlib.Path):
+    """(module, line) of every import of a private module inside another subpackage."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    own = _unit(path)
+    for node in ast.walk(tree):
+        names = []
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] != "barrierplan" or len(parts) < 3 or parts[1] == own:
+                continue
+            if any(p.startswith("_") and not p.startswith("__") for p in parts[2:]):
+                yield name, node.lineno
+
+
+@pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))
+def test_no_module_imports_another_packages_private_module(path):
+    found = list(_private_imports(path))
+    assert not found, f"{path.relative_to(SRC)} imports private modules of other packages: {found}"
+
+
+def test_the_documented_rank_table_is_this_one():
+    doc = (SRC.parents[1] / "docs" / "design.md").read_text()
+    table = {}
+    for line in doc.splitlines():
+        m = re.match(r"\|\s*([\d.]+)\s*\|(.*)\|\s*$", line)
+        if m:
+            for unit in re.findall(r"`([^`]+)`", m.group(2)):
+                table[unit] = float(m.group(1))
+    assert table == {k: float(v) for k, v in RANK.items()}, (
+        "docs/design.md's rank table differs from RANK: update one of them")
 
 
 def test_the_checker_sees_a_backward_edge(tmp_path):

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from barrierplan._jax import jax, jnp
-from barrierplan.systems._pytree import pytree_dataclass
+from barrierplan._pytree import pytree_dataclass
 
 
 @pytree_dataclass

@@ -21,6 +21,8 @@ import math
 import numpy as np
 
 from barrierplan._jax import jnp
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import finite_array, finite_scalar, is_concrete, positive
 from barrierplan.barriers.barrier import (
     LieDerivatives,
     lie_derivatives,
@@ -28,8 +30,6 @@ from barrierplan.barriers.barrier import (
 )
 from barrierplan.barriers.reference import Leg, reference
 from barrierplan.errors import ScenarioError
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import finite_array, finite_scalar, is_concrete, positive
 from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, thrust_axis
 

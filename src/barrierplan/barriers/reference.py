@@ -17,9 +17,9 @@ import math
 import numpy as np
 
 from barrierplan._jax import jax, jnp
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import finite_array, finite_scalar, is_concrete, nonnegative
 from barrierplan.errors import ScenarioError
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import finite_array, finite_scalar, is_concrete, nonnegative
 
 #: max over s of sigma'(s) = 140 s^3 (1 - s)^3, at s = 1/2.
 PEAK_SPEED_FACTOR = 35.0 / 16.0
@@ -176,7 +176,7 @@ def leg_duration(distance: float, max_speed: float, max_acceleration: float) -> 
     >>> round(leg_duration(10.0, 2.1875, 100.0), 12)
     10.0
     """
-    from barrierplan.systems._validate import positive
+    from barrierplan._validate import positive
 
     d = nonnegative("distance", distance)
     v = positive("max_speed", max_speed)

@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from barrierplan._jax import jax, jnp
+from barrierplan._validate import finite_array, nonnegative
 from barrierplan.barriers.quadrotor import (
     BarrierParams,
     barrier_constraint,
@@ -44,7 +45,6 @@ from barrierplan.barriers.quadrotor import (
 )
 from barrierplan.barriers.reference import Leg, LocalReference, reference_derivatives
 from barrierplan.errors import ScenarioError
-from barrierplan.systems._validate import finite_array, nonnegative
 from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.quadrotor import thrust_axis
 from barrierplan.systems.trig import library_calls

@@ -21,9 +21,9 @@ guarantees.
 from __future__ import annotations
 
 from barrierplan._jax import jnp
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.reference import Leg, reference_derivatives
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import is_concrete, positive
 from barrierplan.systems.quadrotor import QuadrotorParams, rotation
 
 
@@ -62,7 +62,7 @@ class TrackerGains:
             return
         for key in ("kx", "kv", "kR", "kOmega"):
             object.__setattr__(self, key, positive(f"tracker.{key}", getattr(self, key)))
-        from barrierplan.systems._validate import finite_scalar
+        from barrierplan._validate import finite_scalar
 
         object.__setattr__(self, "yaw", finite_scalar("tracker.yaw", self.yaw))
 

@@ -36,8 +36,8 @@ from __future__ import annotations
 import enum
 
 from barrierplan._jax import jax, jnp
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import finite_array, is_concrete
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import finite_array, is_concrete
 
 DEFAULT_LAMBDA_F = 1.0
 #: |L_gu h1| below this (per unit of the W^{-1} metric) counts as degenerate (footnote 3).

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from barrierplan._jax import jax, jnp
+from barrierplan._pytree import pytree_dataclass
 from barrierplan.barriers.barrier import isolated, materialize
 from barrierplan.barriers.quadrotor import barrier_constraint, h0_value
 from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
@@ -28,7 +29,6 @@ from barrierplan.controllers.geometric import track
 from barrierplan.controllers.safety_filter import FilterResult, FilterStatus, filter_input
 from barrierplan.errors import ScenarioError
 from barrierplan.simulation.trace import Trace
-from barrierplan.systems._pytree import pytree_dataclass
 from barrierplan.systems.disturbances import WindModel
 from barrierplan.systems.quadrotor import QuadrotorParams, dynamics
 

@@ -17,15 +17,15 @@ import math
 import numpy as np
 
 from barrierplan._jax import jnp
-from barrierplan.errors import ScenarioError
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import (
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import (
     finite_array,
     finite_scalar,
     is_concrete,
     nonnegative,
     positive,
 )
+from barrierplan.errors import ScenarioError
 from barrierplan.systems.trig import sin, sin_cos
 
 _KEY = "disturbance.wind"

@@ -8,8 +8,8 @@ a position barrier has relative degree two here too, and h1 of eq. (14) works un
 from __future__ import annotations
 
 from barrierplan._jax import jnp
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import is_concrete, positive
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import is_concrete, positive
 
 STATE_DIM = 6
 INPUT_DIM = 3

@@ -18,8 +18,8 @@ them with ``jax.vmap``.
 from __future__ import annotations
 
 from barrierplan._jax import jnp
-from barrierplan.systems._pytree import pytree_dataclass
-from barrierplan.systems._validate import finite_array, is_concrete, positive
+from barrierplan._pytree import pytree_dataclass
+from barrierplan._validate import finite_array, is_concrete, positive
 from barrierplan.systems.trig import sin_cos
 
 STATE_DIM = 12
