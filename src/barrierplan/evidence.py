@@ -197,26 +197,15 @@ def _progress_bar(stream=None):
     return show
 
 
-def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str = "local",
-             scheduler: str | None = None, client=None, resume: bool = False,
-             duration: float | None = None, chunk: int = 64, seed: int | None = None,
-             falsify_budget: int | None = None, falsify_horizon: float | None = None,
-             progress=None, stop_after: int | None = None,
-             time_limit: float | None = None, planned=None, replay: bool = True,
-             workers: int = 1) -> CampaignOutcome:
-    """Plan once, fly ``runs`` flights, falsify, and write ``out/campaign.json`` and the figure.
+@dataclass(frozen=True)
+class CampaignConfig:
+    """What one ``barrierplan campaign`` flies and checks.
 
-    Parameters
+    Attributes
     ----------
-    sc : Scenario
     runs : int
         Monte-Carlo runs N (``wind = "both"``: even runs random, odd runs worst case).
-    out : path
-        Campaign folder (``runs.parquet/`` or ``runs.npz/``, ``manifest.json``, ``campaign.json``,
-        ``figures/campaign.png``; ``worst_case/`` holds the replayed falsification).
     wind : {"random", "worst-case", "both"}
-    executor, scheduler, client, resume, stop_after, workers
-        See :func:`barrierplan.simulation.campaign.run_campaign`.
     duration : float, optional
         Seconds per flight (default: the scenario's).
     chunk : int
@@ -229,13 +218,37 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     falsify_horizon : float, optional
         Seconds of flight each falsification candidate flies (default: min(duration, 60 s));
         the worst case is then replayed over the whole duration.
-    time_limit : float, optional
-        Stop launching chunks after this many seconds (an honest partial campaign that
-        ``resume`` continues; the exit code says it is incomplete).
-    planned : PlanOutcome, optional
-        Reuse a plan (tests).
     replay : bool
         Replay the falsification's worst case as a normal ``run`` into ``out/worst_case``.
+    """
+
+    runs: int
+    wind: str = "both"
+    duration: float | None = None
+    chunk: int = 64
+    seed: int | None = None
+    falsify_budget: int | None = None
+    falsify_horizon: float | None = None
+    replay: bool = True
+
+
+def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
+             planned=None) -> CampaignOutcome:
+    """Plan once, fly ``config.runs`` flights, falsify, and write ``out/campaign.json``.
+
+    Parameters
+    ----------
+    sc : Scenario
+    config : CampaignConfig
+    out : path
+        Campaign folder (``runs.parquet/`` or ``runs.npz/``, ``manifest.json``, ``campaign.json``,
+        ``figures/campaign.png``; ``worst_case/`` holds the replayed falsification).
+    execution : barrierplan.simulation.campaign.Execution, optional
+        Executor, workers, resume, progress, ``time_limit`` (stop launching chunks after that
+        many seconds: an honest partial campaign that ``resume`` continues; the exit code
+        says it is incomplete). Default: local, one worker.
+    planned : PlanOutcome, optional
+        Reuse a plan (tests).
 
     Returns
     -------
@@ -245,6 +258,11 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
     """
     from barrierplan.simulation import campaign as camp
 
+    execution = camp.Execution() if execution is None else execution
+    runs, wind, duration, chunk = config.runs, config.wind, config.duration, config.chunk
+    seed, falsify_budget, falsify_horizon = config.seed, config.falsify_budget, config.falsify_horizon
+    replay, time_limit, executor = config.replay, execution.time_limit, execution.executor
+    workers = execution.workers
     t_wall = time.perf_counter()
     out = Path(out)
     seed = sc.seed if seed is None else int(seed)
@@ -262,10 +280,8 @@ def campaign(sc: Scenario, *, runs: int, out, wind: str = "both", executor: str 
                             f"({planned.result.diagnosis.message})")
     flight, index = flight_for(sc, planned, duration=duration)
 
-    result = camp.run_campaign(flight, spec, out, executor=executor, scheduler=scheduler,
-                               client=client, resume=resume, progress=progress,
-                               stop_after=stop_after, time_limit=time_limit,
-                               workers=workers if executor == "local" else 1)
+    result = camp.run_campaign(flight, spec, out, replace(
+        execution, workers=workers if executor == "local" else 1))
     limit_stop = time_limit is not None and not result.complete
     cols = result.columns
     n = len(cols.get("run", []))

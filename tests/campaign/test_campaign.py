@@ -92,17 +92,17 @@ def test_chunks_are_streamed_and_reproducible_bit_for_bit(fl, local_run, tmp_pat
 
 def test_an_interrupted_campaign_resumes_without_losing_a_run(fl, local_run, tmp_path):
     first, _ = local_run
-    none = C.run_campaign(fl, spec(), tmp_path, time_limit=1e-9)  # out of time at once
+    none = C.run_campaign(fl, spec(), tmp_path, C.Execution(time_limit=1e-9))  # out of time at once
     assert none.chunks_flown == 0 and not none.complete and none.columns == {}
-    part = C.run_campaign(fl, spec(), tmp_path, stop_after=1)
+    part = C.run_campaign(fl, spec(), tmp_path, C.Execution(stop_after=1))
     assert not part.complete and part.chunks_flown == 1 and len(part.columns["run"]) == CHUNK
     with pytest.raises(C.CampaignError, match="--resume"):
         C.run_campaign(fl, spec(), tmp_path)
     with pytest.raises(C.CampaignError, match="another campaign.*seed"):
-        C.run_campaign(fl, spec(seed=99), tmp_path, resume=True)
+        C.run_campaign(fl, spec(seed=99), tmp_path, C.Execution(resume=True))
     # A chunk that was being written when the process died leaves only a .tmp file: ignored.
     (tmp_path / "runs.parquet" / "chunk-00001.parquet.tmp").write_bytes(b"partial")
-    rest = C.run_campaign(fl, spec(), tmp_path, resume=True)
+    rest = C.run_campaign(fl, spec(), tmp_path, C.Execution(resume=True))
     assert rest.complete and rest.chunks_resumed == 1 and rest.chunks_flown == 2
     assert_same_columns(first.columns, rest.columns)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
@@ -127,7 +127,7 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
     first, _ = local_run
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        res = C.run_campaign(fl, spec(), tmp_path, executor="dask", client=client)
+        res = C.run_campaign(fl, spec(), tmp_path, C.Execution(executor="dask", client=client))
         assert res.complete and res.chunks_flown == 3 and res.executor == "dask"
         assert len(set(client.run(os.getpid).values())) == 2  # two worker processes
     assert_same_columns(first.columns, res.columns)
@@ -136,14 +136,14 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
 @pytest.mark.slow
 def test_local_worker_processes_match_one_process_bit_for_bit(fl, local_run, tmp_path):
     first, _ = local_run
-    res = C.run_campaign(fl, spec(), tmp_path, workers=2)
+    res = C.run_campaign(fl, spec(), tmp_path, C.Execution(workers=2))
     assert res.complete and res.chunks_flown == 3 and res.executor == "local"
     assert len({pid for pid, _, _ in res.chunk_times} - {os.getpid()}) == 2  # two spawned workers
     assert_same_columns(first.columns, res.columns)
     with pytest.raises(C.CampaignError, match="workers must be a positive integer"):
-        C.run_campaign(fl, spec(), tmp_path / "w0", workers=0)
+        C.run_campaign(fl, spec(), tmp_path / "w0", C.Execution(workers=0))
 
 
 def test_unknown_executor_is_rejected(fl, tmp_path):
     with pytest.raises(C.CampaignError, match="--executor"):
-        C.run_campaign(fl, spec(runs=1), tmp_path, executor="spark")
+        C.run_campaign(fl, spec(runs=1), tmp_path, C.Execution(executor="spark"))

@@ -41,8 +41,9 @@ def test_an_unreachable_scheduler_is_a_clear_error(capsys, tmp_path):
     from barrierplan.simulation import campaign as C
 
     with pytest.raises(C.CampaignError, match="cannot reach the Dask scheduler"):
-        C.run_campaign(flight(), spec(runs=1), tmp_path, executor="dask",
-                       scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
+        C.run_campaign(flight(), spec(runs=1), tmp_path,
+                       C.Execution(executor="dask", scheduler="tcp://127.0.0.1:9",
+                                   connect_timeout=1.0))
 
 
 @pytest.mark.slow

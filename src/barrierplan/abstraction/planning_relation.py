@@ -248,8 +248,6 @@ def build_abstraction(
     roadmap: Roadmap,
     regions=None,
     *,
-    epsilon: float | None = None,
-    weights=None,
     duration: DurationFn | None = None,
     certify: CertifyFn | None = None,
     dwell: float,
@@ -264,11 +262,8 @@ def build_abstraction(
     roadmap : Roadmap
         Waypoints and candidate legs (both directions of every edge are tried).
     regions : sequence of Region, optional
-        Regions whose propositions label the states; default ``roadmap.regions``.
-    epsilon : float, optional
-        Ball radius ε (weighted m); default ``roadmap.epsilon``.
-    weights : array_like, shape (d,), optional
-        Norm weights; default ``roadmap.weights``.
+        Regions whose propositions label the states; default ``roadmap.regions``. The balls
+        and tubes have the roadmap's ε and weights.
     duration : callable (r_i, r_j) -> float
         T_ij (s), e.g. ``barrierplan.barriers.reference.leg_duration``.
     certify : callable (r_i, r_j, T_ij) -> bool
@@ -320,8 +315,7 @@ def build_abstraction(
     regions = tuple(roadmap.regions if regions is None else regions)
     if not all(isinstance(r, Region) for r in regions):
         raise SolverError("regions must be Region values")
-    epsilon = roadmap.epsilon if epsilon is None else float(epsilon)
-    w = roadmap.weights if weights is None else np.asarray(weights, float)
+    epsilon, w = roadmap.epsilon, roadmap.weights
     if not (np.isfinite(dwell) and dwell > 0):
         raise SolverError(f"dwell must be a positive time in seconds, got {dwell}")
     untimed = legs is None or any(e not in legs.legs for e in _directed(roadmap))

@@ -95,12 +95,15 @@ def _handle(args) -> int:
     from barrierplan import evidence
 
     bar = None if args.no_progress else evidence._progress_bar(sys.stderr)
-    res = evidence.campaign(
-        sc, runs=args.runs, out=out, wind=args.wind, executor=args.executor,
-        scheduler=args.scheduler, resume=args.resume, duration=args.duration, chunk=args.chunk,
-        seed=args.seed, falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon, progress=bar, time_limit=args.time_limit,
-        workers=args.workers or os.cpu_count() or 1,
-    )
+    from barrierplan.simulation.campaign import Execution
+
+    config = evidence.CampaignConfig(
+        runs=args.runs, wind=args.wind, duration=args.duration, chunk=args.chunk, seed=args.seed,
+        falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon)
+    execution = Execution(executor=args.executor, scheduler=args.scheduler, resume=args.resume,
+                          progress=bar, time_limit=args.time_limit,
+                          workers=args.workers or os.cpu_count() or 1)
+    res = evidence.campaign(sc, config, out, execution)
     s = res.summary
     t = s.get("timing", {})
     rate = t.get("closed_loop_steps_per_s")

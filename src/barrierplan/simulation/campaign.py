@@ -779,20 +779,12 @@ def _manifest(flight: Flight, spec: CampaignSpec) -> dict:
             "chunk": spec.chunk, "position_radius": spec.position_radius, "tilt": spec.tilt}
 
 
-def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
-                 executor: str = "local", scheduler: str | None = None, client=None,
-                 resume: bool = False, progress: Callable[[int, int], None] | None = None,
-                 stop_after: int | None = None, fmt: str | None = None,
-                 connect_timeout: float = 30.0, time_limit: float | None = None,
-                 workers: int = 1) -> CampaignRun:
-    """Fly the campaign's chunks and stream each finished chunk to ``out``.
+@dataclass(frozen=True)
+class Execution:
+    """Where and how a campaign's chunks are flown (not what is flown: that is the manifest).
 
-    Parameters
+    Attributes
     ----------
-    flight : Flight
-    spec : CampaignSpec
-    out : path
-        The campaign folder; ``manifest.json`` records what is being flown.
     executor : {"local", "dask"}
         ``local`` flies chunks in this machine's processes (``workers`` of them); ``dask`` submits one task
         per chunk to ``client``, or to ``dask.distributed.Client(scheduler)``, or (neither
@@ -816,6 +808,32 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
         ``local`` only: 1 flies the chunks one after the other in this process; more starts
         that many worker processes (spawned, one single-threaded XLA each: use one per core)
         that fly chunks at once. The results are the same bit for bit either way.
+    """
+
+    executor: str = "local"
+    scheduler: str | None = None
+    client: object = None
+    resume: bool = False
+    progress: Callable[[int, int], None] | None = None
+    stop_after: int | None = None
+    fmt: str | None = None
+    connect_timeout: float = 30.0
+    time_limit: float | None = None
+    workers: int = 1
+
+
+def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike,
+                 execution: Execution = Execution()) -> CampaignRun:
+    """Fly the campaign's chunks and stream each finished chunk to ``out``.
+
+    Parameters
+    ----------
+    flight : Flight
+    spec : CampaignSpec
+    out : path
+        The campaign folder; ``manifest.json`` records what is being flown.
+    execution : Execution
+        Executor, workers, resume, limits (see :class:`Execution`).
 
     Returns
     -------
@@ -826,6 +844,10 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike, *,
     CampaignError
         The folder holds another campaign, or Dask is missing / unreachable.
     """
+    ex = execution
+    executor, scheduler, client, resume = ex.executor, ex.scheduler, ex.client, ex.resume
+    progress, stop_after, fmt, time_limit = ex.progress, ex.stop_after, ex.fmt, ex.time_limit
+    connect_timeout, workers = ex.connect_timeout, ex.workers
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
