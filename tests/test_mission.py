@@ -87,6 +87,9 @@ def test_no_barrier_run_reports_the_comparison_and_exits_0(tmp_path):
     tr = np.load(tmp_path / "trace.npz")
     assert np.array_equal(tr["u"], tr["u_nominal"])  # the filter never touched the input
     assert s["max_deviation_m"] == pytest.approx(float(np.sqrt(((tr["position"] - tr["reference"]) ** 2).sum(1)).max()))
+    # the summary says the barrier was off, and its failed checks are marked as expected
+    assert s["use_barrier"] is False
+    assert all(c.get("expected_without_barrier") for c in s["checks"].values() if not c["ok"])
 
 
 def test_run_on_rotorpy_writes_the_same_outputs(tmp_path):

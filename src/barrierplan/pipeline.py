@@ -558,6 +558,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
         "waypoints": ab.waypoints.tolist(),
         "abstract_states": int(ab.n_states),
         "abstract_transitions": int(ab.n_transitions),
+        "use_barrier": bool(use_barrier),
         "planner": planner_summary(planned.result),
     }
     if not planned.result.realizable:
@@ -624,7 +625,11 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     summary["timings_s"] = timings
     ok = all(c["ok"] for c in checks.values())
     # --no-barrier is the comparison the paper motivates: its failed checks are the answer
-    # (reported in summary.json and on stderr), not an error of the run.
+    # (reported in summary.json, marked expected, and on stderr), not an error of the run.
+    if not use_barrier:
+        for c in checks.values():
+            if not c["ok"]:
+                c["expected_without_barrier"] = True
     # scenario.toml is the scenario as run: --duration and --seed included
     return Outcome(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,
                    abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints,
