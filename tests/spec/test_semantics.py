@@ -35,6 +35,8 @@ E = []  # the empty letter
         ("a -> b", [E], [E], True),
         ("a <-> F b", [["a"]], [E], False),
         ("a xor F b", [["a"]], [E], True),
+        ("a | b xor a", [], [["a"]], True),  # a | (b xor a), as Spot reads it
+        ("(a | b) xor a", [], [["a"]], False),
         ("G(a -> F b)", [["a"]], [E, ["b"]], True),
         ("G(a -> F b)", [], [["a"], E], False),
         ("G !o & GF t1 & GF t2", [], [["t1"], E, ["t2"]], True),

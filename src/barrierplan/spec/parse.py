@@ -1,8 +1,9 @@
 r"""Parse LTL\X in Spot's syntax (CONTRACTS.md).
 
-Precedence, lowest to highest: ``->`` ``=>`` ``<->`` ``<=>`` (right-associative) < ``xor`` ``^``
-< ``|`` ``||`` < ``&`` ``&&`` < ``U`` ``W`` ``R`` ``V`` ``M`` (right-associative) < ``F`` ``<>``
-``G`` ``[]`` < ``!`` ``~``. Constants ``true``/``1`` and ``false``/``0``.
+Precedence, lowest to highest, as Spot's grammar declares it: ``->`` ``=>`` ``<->`` ``<=>``
+(right-associative) < ``|`` ``||`` < ``xor`` ``^`` < ``&`` ``&&`` < ``U`` ``W`` ``R`` ``V`` ``M``
+(right-associative) < ``F`` ``<>`` ``G`` ``[]`` < ``!`` ``~``; so ``a | b xor c`` is
+``a | (b xor c)``. Constants ``true``/``1`` and ``false``/``0``.
 
 Propositions follow Spot's lexer: where an operand is expected, a name is any run of
 ``[a-zA-Z0-9_.]`` that does not start with a digit nor with ``F``, ``G`` or ``X`` (unless that
@@ -21,6 +22,8 @@ Examples
 'GFt1 & G!obstacle'
 >>> to_string(parse("a -> b -> c")), to_string(parse("a U b R c"))  # right-associative
 ('a -> b -> c', 'a U (b R c)')
+>>> parse("a | b xor c") == parse("a | (b xor c)")  # | binds looser than xor, as in Spot
+True
 """
 
 from __future__ import annotations
@@ -86,8 +89,8 @@ _OPERAND_NAME = re.compile(r"(?:[a-zA-EH-WYZ_.]|[FGX][0-9])[a-zA-Z0-9_.]*")
 _BINARY = {
     "->": (1, True),
     "<->": (1, True),
-    "xor": (2, False),
-    "|": (3, False),
+    "|": (2, False),
+    "xor": (3, False),
     "&": (4, False),
     "U": (5, True),
     "W": (5, True),

@@ -623,8 +623,8 @@ _KEYWORDS = frozenset({"true", "false", "xor"})
 _LEVEL = {
     Implies: 1,
     Equiv: 1,
-    Xor: 2,
-    Or: 3,
+    Or: 2,
+    Xor: 3,
     And: 4,
     Until: 5,
     WeakUntil: 5,
