@@ -10,16 +10,37 @@ class Error(Exception):
 
 
 class SpecSyntaxError(Error, ValueError):
-    """A formula does not parse; the message shows the formula with a caret."""
+    """A formula does not parse.
+
+    The first line of the message is self-contained (what is wrong, where, and the fix);
+    the next two show the formula (around the error, if it is long) with a caret under the
+    offending character.
+    """
 
     def __init__(self, message: str, formula: str = "", position: int | None = None):
         self.formula = formula
         self.position = position
         self.reason = message
         if formula and position is not None:
-            caret = " " * position + "^"
-            message = f"{message}\n  {formula}\n  {caret}"
+            shown, offset = _excerpt(formula, position)
+            message = f"{message}\n  {shown}\n  {' ' * offset}^"
         super().__init__(message)
+
+
+_EXCERPT = 80  # characters of a long formula shown around a syntax error
+
+
+def _excerpt(formula: str, position: int) -> tuple[str, int]:
+    """The formula on one line (line breaks, tabs and control characters shown as one
+    character each, so the caret stays aligned), cut around ``position`` if long."""
+    text = "".join(" " if c.isspace() else c if c.isprintable() else "?" for c in formula)
+    if len(text) <= _EXCERPT:
+        return text, position
+    start = max(0, min(position - _EXCERPT // 2, len(text) - _EXCERPT))
+    end = start + _EXCERPT
+    head = "..." if start > 0 else ""
+    tail = "..." if end < len(text) else ""
+    return head + text[start:end] + tail, position - start + len(head)
 
 
 class SpecError(Error, ValueError):

@@ -54,8 +54,8 @@ from .syntax import (
 __all__ = ["parse"]
 
 _NO_NEXT = (
-    "the next operator X is not allowed: missions are LTL without next (paper, Section II-B), "
-    "because a plan runs in continuous time where there is no 'next' step; "
+    "the next operator X is not allowed (column {column}): missions are LTL without next "
+    "(paper, Section II-B), because a plan runs in continuous time where there is no 'next' step; "
     'rewrite the property with F, G, U, W, R or M (or quote "X..." if it is a proposition)'
 )
 
@@ -138,10 +138,17 @@ class _Parser:
                 buf.append(s[j])
                 j += 1
             if j >= len(s):
-                self.error("unclosed double quote; end the proposition name with '\"'", i)
+                self.error(
+                    f"unclosed double quote at column {i + 1}; end the proposition name with '\"'",
+                    i,
+                )
             name = "".join(buf)
             if not name:
-                self.error('an empty quoted proposition "" is not allowed', i)
+                self.error(
+                    f'an empty quoted proposition "" (column {i + 1}) is not allowed; '
+                    "put the name between the quotes",
+                    i,
+                )
             self.i = j + 1
             return _Token("prop", name, i, s[i : j + 1])
         for text, kind, value in _SYMBOLS:
@@ -150,11 +157,11 @@ class _Parser:
                 return _Token(kind, value, i, text)
         m = _NAME.match(s, i)
         if m is None:
-            self.error(f"unknown character {c!r}", i)
+            self.error(f"unknown character {c!r} at column {i + 1}", i)
         word = m.group()
         if self.expect_operand:
             if word[0] == "X" and not (len(word) > 1 and word[1].isdigit()):
-                self.error(_NO_NEXT, i)
+                self.error(_NO_NEXT.format(column=i + 1), i)
             if word[0] in "FG" and not (len(word) > 1 and word[1].isdigit()):
                 self.i = i + 1
                 return _Token("un", word[0], i, word[0])
@@ -172,7 +179,8 @@ class _Parser:
             om = _OPERAND_NAME.match(s, i)
             if om is None:
                 self.error(
-                    f"{word!r} is not a proposition name: names start with a letter or '_'; "
+                    f"{word!r} (column {i + 1}) is not a proposition name: names start with a "
+                    "letter or '_'; "
                     f'quote it ("{word}") to use it as a proposition',
                     i,
                 )
@@ -186,14 +194,14 @@ class _Parser:
             self.i = i + 1
             return _Token("bin", _LETTER_OPS[word[0]], i, word[0])
         if word[0] == "X":
-            self.error(_NO_NEXT, i)
+            self.error(_NO_NEXT.format(column=i + 1), i)
         self.i = m.end()
         return _Token("word", word, i, word)
 
     def advance(self) -> None:
         self.tok = self.next_token()
 
-    # --- Pratt parser ---
+    # --- operator-precedence parser with explicit stacks (no recursion: any depth parses) ---
     def parse(self) -> Formula:
         if not self.text.strip():
             raise SpecSyntaxError(
@@ -201,97 +209,188 @@ class _Parser:
                 self.text,
                 0,
             )
+        operands: list[Formula] = []
+        # pending operators, innermost last: _Open ('('), _Unary or _Binary
+        pending: list = []
+        self.expect_operand = True
         self.advance()
-        f = self.expression(0)
-        if self.tok.kind != "end":
-            self.unexpected("a binary operator or the end of the formula")
-        return f
+        while True:
+            self.operand(pending, operands)
+            # operator position: close parentheses, then a binary operator or the end
+            while True:
+                t = self.tok
+                match t.kind:
+                    case ")":
+                        self.reduce(pending, operands)
+                        if not pending:
+                            self.error(
+                                "unbalanced parentheses: the ')' at column "
+                                f"{t.pos + 1} has no matching '('; remove it or add a '('",
+                                t.pos,
+                            )
+                        pending.pop()  # the matching '('
+                        self.expect_operand = False
+                        self.advance()
+                        self.apply_unary(pending, operands)
+                    case "bin":
+                        self.push_binary(t, pending, operands)
+                        self.expect_operand = True
+                        self.advance()
+                        break
+                    case "end":
+                        self.reduce(pending, operands)
+                        if pending:
+                            opened = pending[-1].token.pos
+                            self.error(
+                                f"unbalanced parentheses: the '(' at column {opened + 1} is "
+                                "never closed; add a ')'",
+                                opened,
+                            )
+                        (f,) = operands
+                        return f
+                    case "word":
+                        self.unexpected("a binary operator (&, |, ->, <->, xor, U, W, R, M)")
+                    case _:
+                        inside = any(isinstance(p, _Open) for p in pending)
+                        self.unexpected(
+                            "')' or a binary operator"
+                            if inside
+                            else "a binary operator or the end of the formula"
+                        )
+
+    def operand(self, pending: list, operands: list) -> None:
+        """Read unary operators and '(' up to an atom; push the atom (with its prefixes applied)."""
+        while True:
+            t = self.tok
+            match t.kind:
+                case "un":
+                    pending.append(_Unary(t))
+                    self.expect_operand = True
+                    self.advance()
+                case "(":
+                    pending.append(_Open(t))
+                    self.expect_operand = True
+                    self.advance()
+                    if self.tok.kind == ")":
+                        self.error(
+                            f"empty parentheses '()' at column {t.pos + 1}; put a formula inside",
+                            t.pos,
+                        )
+                case "prop" | "const":
+                    operands.append(Prop(t.value) if t.kind == "prop" else t.value)
+                    self.expect_operand = False
+                    self.advance()
+                    self.apply_unary(pending, operands)
+                    return
+                case "bin":
+                    self.error(
+                        f"operator {t.text!r} at column {t.pos + 1} is missing its left operand",
+                        t.pos,
+                    )
+                case "end":
+                    self.error("unexpected end of formula; expected an operand", t.pos)
+                case ")":
+                    if any(isinstance(p, _Open) for p in pending):
+                        self.error(
+                            f"unexpected ')' at column {t.pos + 1}; expected an operand", t.pos
+                        )
+                    self.error(
+                        f"unbalanced parentheses: the ')' at column {t.pos + 1} has no "
+                        "matching '('; remove it or add a '('",
+                        t.pos,
+                    )
+                case _:
+                    self.unexpected("an operand")
+
+    @staticmethod
+    def apply_unary(pending: list, operands: list) -> None:
+        # unary operators bind tighter than every binary one: apply them as soon as their
+        # operand is complete
+        while pending and isinstance(pending[-1], _Unary):
+            op = pending.pop().token.value
+            operands[-1] = _UNARY_NODE[op](operands[-1])
+
+    @staticmethod
+    def push_binary(t: _Token, pending: list, operands: list) -> None:
+        prec, right_assoc = _BINARY[t.value]
+        while pending and isinstance(pending[-1], _Binary):
+            top = pending[-1]
+            if top.prec < prec or (top.prec == prec and right_assoc):
+                break
+            if top.prec == prec and top.op == t.value and t.value in _NARY:
+                top.count += 1  # one more operand of the same n-ary chain
+                return
+            _Parser.reduce_top(pending, operands)
+        pending.append(_Binary(t.value, prec, t))
+
+    @staticmethod
+    def reduce(pending: list, operands: list) -> None:
+        """Build the pending binary operators down to the innermost '(' (or all of them)."""
+        while pending and isinstance(pending[-1], _Binary):
+            _Parser.reduce_top(pending, operands)
+
+    @staticmethod
+    def reduce_top(pending: list, operands: list) -> None:
+        top = pending.pop()
+        k = top.count + 1
+        args = operands[-k:]
+        del operands[-k:]
+        if top.op in _NARY:
+            operands.append(_NARY[top.op](tuple(args)))
+        else:
+            operands.append(_make_binary(top.op, *args))
 
     def unexpected(self, expected: str):
         t = self.tok
         if t.kind == ")":
-            self.error("unbalanced parentheses: this ')' has no matching '('", t.pos)
+            self.error(
+                f"unbalanced parentheses: the ')' at column {t.pos + 1} has no matching '('; "
+                "remove it or add a '('",
+                t.pos,
+            )
         if t.kind == "end":
             self.error(f"unexpected end of formula; expected {expected}", t.pos)
         if t.kind == "word" and t.text[0] in "FGX":
             self.error(
-                f"unexpected {t.text!r}; expected {expected} "
+                f"unexpected {t.text!r} at column {t.pos + 1}; expected {expected} "
                 "(names starting with F, G or X are read as operators unless quoted)",
                 t.pos,
             )
-        self.error(f"unexpected {t.text!r}; expected {expected}", t.pos)
+        self.error(f"unexpected {t.text!r} at column {t.pos + 1}; expected {expected}", t.pos)
 
-    def expression(self, min_prec: int) -> Formula:
-        left = self.unary()
-        while True:
-            t = self.tok
-            if t.kind == "word":
-                self.unexpected("a binary operator (&, |, ->, <->, xor, U, W, R, M)")
-            if t.kind != "bin":
-                return left
-            prec, right_assoc = _BINARY[t.value]
-            if prec < min_prec:
-                return left
-            op = t.value
-            self.expect_operand = True
-            self.advance()
-            if op in ("&", "|"):
-                # n-ary chain of the same operator, flattened (parentheses keep nesting)
-                operands = [left, self.expression(prec + 1)]
-                while self.tok.kind == "bin" and self.tok.value == op:
-                    self.expect_operand = True
-                    self.advance()
-                    operands.append(self.expression(prec + 1))
-                left = (And if op == "&" else Or)(tuple(operands))
-                continue
-            right = self.expression(prec if right_assoc else prec + 1)
-            left = _make_binary(op, left, right)
 
-    def unary(self) -> Formula:
-        t = self.tok
-        match t.kind:
-            case "un":
-                self.expect_operand = True
-                self.advance()
-                operand = self.unary()
-                match t.value:
-                    case "!":
-                        return Not(operand)
-                    case "F":
-                        return Finally(operand)
-                    case "G":
-                        return Globally(operand)
-                    case _:
-                        raise AssertionError(t.value)
-            case "(":
-                self.expect_operand = True
-                self.advance()
-                if self.tok.kind == ")":
-                    self.error("empty parentheses '()'; put a formula inside", t.pos)
-                inner = self.expression(0)
-                if self.tok.kind != ")":
-                    if self.tok.kind == "end":
-                        self.error("unbalanced parentheses: this '(' is never closed", t.pos)
-                    self.unexpected("')' or a binary operator")
-                self.expect_operand = False
-                self.advance()
-                return inner
-            case "prop":
-                self.expect_operand = False
-                self.advance()
-                return Prop(t.value)
-            case "const":
-                self.expect_operand = False
-                self.advance()
-                return t.value
-            case "bin":
-                self.error(f"operator {t.text!r} is missing its left operand", t.pos)
-            case "end":
-                self.error("unexpected end of formula; expected an operand", t.pos)
-            case ")":
-                self.error("unbalanced parentheses: this ')' has no matching '('", t.pos)
-            case _:
-                self.unexpected("an operand")
+class _Open:
+    """A pending '('."""
+
+    __slots__ = ("token",)
+
+    def __init__(self, token: _Token):
+        self.token = token
+
+
+class _Unary:
+    """A pending prefix operator (! F G): applied as soon as its operand is complete."""
+
+    __slots__ = ("token",)
+
+    def __init__(self, token: _Token):
+        self.token = token
+
+
+class _Binary:
+    """A pending binary operator; ``count`` operators of one n-ary chain (& or |) merged."""
+
+    __slots__ = ("op", "prec", "token", "count")
+
+    def __init__(self, op: str, prec: int, token: _Token):
+        self.op = op
+        self.prec = prec
+        self.token = token
+        self.count = 1
+
+
+_NARY = {"&": And, "|": Or}
+_UNARY_NODE = {"!": Not, "F": Finally, "G": Globally}
 
 
 def _make_binary(op: str, left: Formula, right: Formula) -> Formula:
@@ -340,7 +439,7 @@ def parse(text: str) -> Formula:
     >>> parse("a U X b")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    barrierplan.errors.SpecSyntaxError: the next operator X is not allowed: ...
+    barrierplan.errors.SpecSyntaxError: the next operator X is not allowed (column 5): ...
       a U X b
           ^
     """

@@ -14,6 +14,7 @@ from collections.abc import Iterable, Sequence
 from barrierplan.errors import WordError
 
 from .syntax import (
+    MAX_DEPTH,
     And,
     Equiv,
     FalseConst,
@@ -30,6 +31,7 @@ from .syntax import (
     Until,
     WeakUntil,
     Xor,
+    subformulas,
 )
 
 __all__ = ["evaluate", "check_word", "Lasso"]
@@ -201,4 +203,10 @@ def evaluate(f: Formula, prefix, loop) -> bool:
     if not isinstance(f, Formula):
         raise TypeError(f"evaluate() expects a Formula, got {type(f).__name__}")
     pre, lp = check_word(prefix, loop)
-    return _values(f, Lasso(pre, lp), {})[0]
+    lasso, memo = Lasso(pre, lp), {}
+    if f.depth > MAX_DEPTH:
+        # too deep to recurse from the top: fill the memo operands first, so that no call
+        # of _values goes more than one level down
+        for g in subformulas(f):
+            _values(g, lasso, memo)
+    return _values(f, lasso, memo)[0]

@@ -21,6 +21,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field, fields
 
+from barrierplan.errors import SpecError
+
 __all__ = [
     "Formula",
     "Prop",
@@ -51,6 +53,8 @@ __all__ = [
     "is_obligation",
     "is_recurrence",
     "is_persistence",
+    "MAX_DEPTH",
+    "require_depth",
 ]
 
 # Bit flags cached on every node (Spot's names in comments).
@@ -79,6 +83,9 @@ class Formula:
         No temporal operator.
     props : frozenset of str
         The atomic propositions used.
+    depth : int
+        Nesting depth: 1 for a proposition or a constant, one more than the deepest
+        operand otherwise (parentheses do not count).
     """
 
     __slots__ = ()
@@ -87,6 +94,7 @@ class Formula:
     _flags: int
     _hash: int
     props: frozenset
+    depth: int
 
     @property
     def is_safety(self) -> bool:
@@ -154,21 +162,50 @@ def _cached_hash(self) -> int:
     return self._hash
 
 
+def _structurally_equal(f: Formula, g: Formula) -> bool:
+    """Compare two formulas node by node with an explicit stack (any depth).
+
+    Comparing the cached hashes first makes unequal formulas cheap to tell apart
+    (dictionaries and sets of formulas are everywhere in the tableau).
+    """
+    todo = [(f, g)]
+    while todo:
+        x, y = todo.pop()
+        if x is y:
+            continue
+        if type(x) is not type(y) or x._hash != y._hash:
+            return False
+        for name in type(x)._compared:
+            a, b = getattr(x, name), getattr(y, name)
+            if isinstance(a, Formula):
+                todo.append((a, b))
+            elif isinstance(a, tuple):
+                if len(a) != len(b):
+                    return False
+                todo.extend(zip(a, b, strict=True))
+            elif a != b:
+                return False
+    return True
+
+
 def _node(cls):
     """Make ``cls`` a frozen slotted dataclass whose hash is computed once.
 
-    Equality stays structural; comparing the cached hashes first makes unequal formulas
-    cheap to tell apart (dictionaries and sets of formulas are everywhere in the tableau).
+    Equality stays structural, but is computed without recursion, so that formulas of any
+    depth (the parser builds them) can be compared.
     """
     cls = dataclass(frozen=True, slots=True)(cls)
-    structural_eq = cls.__eq__
+    cls._compared = tuple(f.name for f in fields(cls) if f.compare)
+    leaf_eq = cls.__eq__ if cls._compared in ((), ("name",)) else None
 
     def __eq__(self, other):
         if self is other:
             return True
-        if type(other) is not type(self) or self._hash != other._hash:
-            return False if isinstance(other, Formula) else NotImplemented
-        return structural_eq(self, other)
+        if not isinstance(other, Formula):
+            return NotImplemented
+        if leaf_eq is not None:  # an atom: nothing to recurse into
+            return type(other) is type(self) and self._hash == other._hash and leaf_eq(self, other)
+        return _structurally_equal(self, other)
 
     init_fields = tuple(f.name for f in fields(cls) if f.init)
 
@@ -183,14 +220,42 @@ def _node(cls):
 
 
 def _set(obj, flags: int, props: frozenset, key) -> None:
+    # key: the operand, the tuple of operands, or () / the name for an atom
+    if isinstance(key, Formula):
+        depth = key.depth + 1
+    elif isinstance(key, tuple) and key:
+        depth = 0
+        for k in key:
+            if k.depth > depth:
+                depth = k.depth
+        depth += 1
+    else:
+        depth = 1
     object.__setattr__(obj, "_flags", flags)
     object.__setattr__(obj, "props", props)
+    object.__setattr__(obj, "depth", depth)
     object.__setattr__(obj, "_hash", hash((type(obj).__name__, key)))
 
 
 def _check(value, where: str) -> None:
     if not isinstance(value, Formula):
         raise TypeError(f"{where} must be a Formula, got {type(value).__name__}: {value!r}")
+
+
+# Parsing, printing, equality and `evaluate` work at any depth (they use explicit stacks);
+# negation normal form, simplification and the tableau recurse on the formula, so they
+# refuse formulas nested deeper than this (measured: they need at most 3 Python frames per
+# level, and Python allows 1,000 frames by default).
+MAX_DEPTH = 200
+
+
+def require_depth(f: Formula, stage: str) -> None:
+    """Raise `SpecError` if ``f`` nests deeper than `MAX_DEPTH` levels (see ``Formula.depth``)."""
+    if f.depth > MAX_DEPTH:
+        raise SpecError(
+            f"the formula nests {f.depth} levels deep; {stage} supports at most {MAX_DEPTH} "
+            "levels (parentheses do not count): rewrite it with fewer nested operators"
+        )
 
 
 _NOFIELD = dict(init=False, repr=False, compare=False)
@@ -203,6 +268,7 @@ class TrueConst(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _set(self, _ALL, frozenset(), ())
@@ -215,6 +281,7 @@ class FalseConst(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _set(self, _ALL, frozenset(), ())
@@ -232,6 +299,7 @@ class Prop(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -247,6 +315,7 @@ class Not(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _check(self.operand, "Not.operand")
@@ -288,6 +357,7 @@ class And(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _nary_init(self, "And")
@@ -301,6 +371,7 @@ class Or(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _nary_init(self, "Or")
@@ -326,6 +397,7 @@ class Implies(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         a, b, both = _binary(self, "Implies")
@@ -355,6 +427,7 @@ class Equiv(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _, _, both = _binary(self, "Equiv")
@@ -370,6 +443,7 @@ class Xor(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _, _, both = _binary(self, "Xor")
@@ -385,6 +459,7 @@ class Until(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         a, b, both = _binary(self, "Until")
@@ -404,6 +479,7 @@ class WeakUntil(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         a, b, both = _binary(self, "WeakUntil")
@@ -423,6 +499,7 @@ class Release(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         a, b, both = _binary(self, "Release")
@@ -442,6 +519,7 @@ class StrongRelease(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         a, b, both = _binary(self, "StrongRelease")
@@ -460,6 +538,7 @@ class Finally(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _check(self.operand, "Finally.operand")
@@ -478,6 +557,7 @@ class Globally(Formula):
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
     props: frozenset = field(**_NOFIELD)
+    depth: int = field(**_NOFIELD)
 
     def __post_init__(self):
         _check(self.operand, "Globally.operand")
@@ -566,7 +646,18 @@ def negate(f: Formula) -> Formula:
 
 
 def nnf(f: Formula, negated: bool = False) -> Formula:
-    """Return the negation normal form of ``f`` (of ``!f`` when ``negated``)."""
+    """Return the negation normal form of ``f`` (of ``!f`` when ``negated``).
+
+    Raises
+    ------
+    SpecError
+        If ``f`` nests deeper than `MAX_DEPTH` (see `require_depth`).
+    """
+    require_depth(f, "translation")
+    return _nnf(f, negated)
+
+
+def _nnf(f: Formula, negated: bool = False) -> Formula:
     match f:
         case TrueConst():
             return FALSE if negated else TRUE
@@ -575,41 +666,41 @@ def nnf(f: Formula, negated: bool = False) -> Formula:
         case Prop():
             return Not(f) if negated else f
         case Not(o):
-            return nnf(o, not negated)
+            return _nnf(o, not negated)
         case And(ops):
-            parts = tuple(nnf(o, negated) for o in ops)
+            parts = tuple(_nnf(o, negated) for o in ops)
             return Or(parts) if negated else And(parts)
         case Or(ops):
-            parts = tuple(nnf(o, negated) for o in ops)
+            parts = tuple(_nnf(o, negated) for o in ops)
             return And(parts) if negated else Or(parts)
         case Implies(a, b):
             if negated:
-                return And((nnf(a), nnf(b, True)))
-            return Or((nnf(a, True), nnf(b)))
+                return And((_nnf(a), _nnf(b, True)))
+            return Or((_nnf(a, True), _nnf(b)))
         case Equiv(a, b) | Xor(a, b):
             # a <-> b  ≡  (a & b) | (!a & !b);  a xor b ≡ !(a <-> b)
             equiv = isinstance(f, Equiv) != negated
             if equiv:
-                return Or((And((nnf(a), nnf(b))), And((nnf(a, True), nnf(b, True)))))
-            return Or((And((nnf(a), nnf(b, True))), And((nnf(a, True), nnf(b)))))
+                return Or((And((_nnf(a), _nnf(b))), And((_nnf(a, True), _nnf(b, True)))))
+            return Or((And((_nnf(a), _nnf(b, True))), And((_nnf(a, True), _nnf(b)))))
         case Until(a, b):
-            return Release(nnf(a, True), nnf(b, True)) if negated else Until(nnf(a), nnf(b))
+            return Release(_nnf(a, True), _nnf(b, True)) if negated else Until(_nnf(a), _nnf(b))
         case Release(a, b):
-            return Until(nnf(a, True), nnf(b, True)) if negated else Release(nnf(a), nnf(b))
+            return Until(_nnf(a, True), _nnf(b, True)) if negated else Release(_nnf(a), _nnf(b))
         case WeakUntil(a, b):
             # !(a W b) ≡ !b U (!a & !b) ≡ !a M !b
             if negated:
-                return StrongRelease(nnf(a, True), nnf(b, True))
-            return WeakUntil(nnf(a), nnf(b))
+                return StrongRelease(_nnf(a, True), _nnf(b, True))
+            return WeakUntil(_nnf(a), _nnf(b))
         case StrongRelease(a, b):
             # !(a M b) ≡ !a W !b
             if negated:
-                return WeakUntil(nnf(a, True), nnf(b, True))
-            return StrongRelease(nnf(a), nnf(b))
+                return WeakUntil(_nnf(a, True), _nnf(b, True))
+            return StrongRelease(_nnf(a), _nnf(b))
         case Finally(o):
-            return Globally(nnf(o, True)) if negated else Finally(nnf(o))
+            return Globally(_nnf(o, True)) if negated else Finally(_nnf(o))
         case Globally(o):
-            return Finally(nnf(o, True)) if negated else Globally(nnf(o))
+            return Finally(_nnf(o, True)) if negated else Globally(_nnf(o))
         case _:
             raise TypeError(f"not a formula node: {f!r}")
 
@@ -659,6 +750,8 @@ def _level(f: Formula) -> int:
 def to_string(f: Formula) -> str:
     """Return ``f`` in Spot's syntax; ``parse(to_string(f)) == f``.
 
+    Printing uses an explicit stack, so a formula of any depth prints.
+
     Examples
     --------
     >>> from barrierplan.spec import parse
@@ -667,20 +760,25 @@ def to_string(f: Formula) -> str:
     """
     _check(f, "to_string(f): f")
     out: list[str] = []
-    _emit(f, out)
+    todo: list = [f]  # formulas still to print and text to copy, next last
+    while todo:
+        item = todo.pop()
+        if isinstance(item, str):
+            out.append(item)
+        else:
+            _emit(item, out, todo)
     return "".join(out)
 
 
-def _emit_child(g: Formula, out: list[str], min_level: int) -> None:
+def _push_child(g: Formula, todo: list, min_level: int) -> None:
     if _level(g) < min_level:
-        out.append("(")
-        _emit(g, out)
-        out.append(")")
+        todo.extend((")", g, "("))
     else:
-        _emit(g, out)
+        todo.append(g)
 
 
-def _emit(f: Formula, out: list[str]) -> None:
+def _emit(f: Formula, out: list[str], todo: list) -> None:
+    """Print ``f``'s own text to ``out``; push what follows it (operands, symbols) on ``todo``."""
     match f:
         case TrueConst():
             out.append("true")
@@ -690,20 +788,20 @@ def _emit(f: Formula, out: list[str]) -> None:
             out.append(_prop_text(name))
         case Not(o):
             out.append("!")
-            _emit_child(o, out, _ATOM_LEVEL)
+            _push_child(o, todo, _ATOM_LEVEL)
         case Finally(o):
             out.append("F")
-            _emit_child(o, out, _ATOM_LEVEL)
+            _push_child(o, todo, _ATOM_LEVEL)
         case Globally(o):
             out.append("G")
-            _emit_child(o, out, _ATOM_LEVEL)
+            _push_child(o, todo, _ATOM_LEVEL)
         case And(ops) | Or(ops):
             lvl = _LEVEL[type(f)]
             sym = _SYMBOL[type(f)]
-            for i, o in enumerate(ops):
+            for i in range(len(ops) - 1, -1, -1):
+                _push_child(ops[i], todo, lvl + 1)
                 if i:
-                    out.append(sym)
-                _emit_child(o, out, lvl + 1)
+                    todo.append(sym)
         case _ if type(f) in _LEVEL:
             lvl = _LEVEL[type(f)]
             # U-family operators are printed with parentheses around nested binary
@@ -714,9 +812,9 @@ def _emit(f: Formula, out: list[str]) -> None:
                 left_min, right_min = lvl + 1, lvl
             else:
                 left_min, right_min = lvl, lvl + 1
-            _emit_child(f.left, out, left_min)
-            out.append(_SYMBOL[type(f)])
-            _emit_child(f.right, out, right_min)
+            _push_child(f.right, todo, right_min)
+            todo.append(_SYMBOL[type(f)])
+            _push_child(f.left, todo, left_min)
         case _:
             raise TypeError(f"not a formula node: {f!r}")
 
