@@ -1,8 +1,11 @@
 """One exception hierarchy for barrierplan.
 
 Every message says what was expected, what arrived, and how to fix it. Legitimate outcomes
-(an unrealizable mission, an infeasible QP) are statuses, never exceptions.
+(an unrealizable mission, an infeasible QP) are statuses, never exceptions. Values quoted in
+a message go through `shown`, which keeps them short and free of NumPy reprs.
 """
+
+import reprlib
 
 
 class Error(Exception):
@@ -65,3 +68,35 @@ class SolverError(Error, RuntimeError):
 
 class VerificationError(Error, RuntimeError):
     """An independent check rejected a result that a solver produced."""
+
+
+class _ShortRepr(reprlib.Repr):
+    """`reprlib.Repr` that shows NumPy values as the plain Python values they hold."""
+
+    def repr1(self, x, level):
+        if type(x).__module__ == "numpy" and hasattr(x, "tolist"):
+            x = x.tolist()  # np.float64(-1.0) -> -1.0, arrays -> lists
+        return super().repr1(x, level)
+
+
+_SHORT = _ShortRepr()
+_SHORT.maxlevel = 3
+_SHORT.maxstring = _SHORT.maxother = 60
+_SHORT.maxlong = 40
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = _SHORT.maxfrozenset = 6
+
+
+def shown(value) -> str:
+    """Render ``value`` for an error message: a short Python literal with plain numbers.
+
+    NumPy scalars and arrays appear as the numbers they hold (``-1.0``, not
+    ``np.float64(-1.0)``); long strings and long or deeply nested containers are cut with
+    ``...``, so that a message stays one readable line whatever the input was.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> shown(np.float64(-1.0)), shown([[[[["deep"]]]]]), shown("x" * 100)
+    ('-1.0', '[[[[...]]]]', "'xxxxxxxxxxxxxxxxxxxxxxxxxxx...xxxxxxxxxxxxxxxxxxxxxxxxxxxx'")
+    """
+    return _SHORT.repr(value)

@@ -1,11 +1,12 @@
-"""TransitionSystem: JSON round trip, validation messages, dead-end warnings."""
+"""TransitionSystem (and policy JSON): round trip, validation messages, dead-end warnings."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
-from barrierplan.discrete import DeadEndWarning, TransitionSystem
+from barrierplan.discrete import DeadEndWarning, Policy, TransitionSystem
 from barrierplan.errors import TransitionSystemError
 
 BASE = {
@@ -97,3 +98,50 @@ def test_dead_end_warns():
     with pytest.warns(DeadEndWarning, match="'s1'"):
         ts = TransitionSystem.from_dict(d)
     assert not ts.enabled[1].any()
+
+
+def test_numpy_values_in_messages_are_plain_numbers():
+    ts = TransitionSystem.from_dict(BASE)
+    durations = np.ones((ts.n_states, ts.n_inputs))
+    durations[0, 0] = -1.0
+    posts = tuple(m.copy() for m in ts.post)
+    with pytest.raises(TransitionSystemError) as info:
+        TransitionSystem(ts.states, ts.initial, ts.inputs, posts, ts.labels, durations=durations)
+    assert "got -1.0;" in str(info.value) and "np.float64" not in str(info.value)
+
+
+def test_an_integer_duration_beyond_float_is_refused_clearly():
+    d = dict(BASE, durations={"s0": {"go": 10**400}, "s1": {"stay": 1}})
+    with pytest.raises(TransitionSystemError, match="positive finite number of seconds, got inf;"):
+        TransitionSystem.from_dict(d)
+
+
+def test_long_values_are_cut_in_messages():
+    with pytest.raises(TransitionSystemError) as info:
+        TransitionSystem.from_dict(dict(BASE, transitions=[["s0", "go", "s1" * 10_000, "x"]]))
+    assert len(str(info.value)) < 300
+
+
+POLICY = {"memory": ["m"], "initial_memory": "m", "decide": [["m", "s0", "go", "m"]], "observe": []}
+
+
+@pytest.mark.parametrize(
+    "patch, message",
+    [
+        ({"decide": {}}, "'decide' must be a list of entries, got {}"),
+        ({"observe": {"m": 1}}, "'observe' must be a list of entries"),
+        ({"observe": 5}, "'observe' must be a list of entries, got 5"),
+        ({"memory": {"m": 1}}, "'memory' must be a non-empty list of names"),
+        ({"initial_memory": ["m"]}, "initial_memory ['m'] is not in 'memory'"),
+        ({"decide": [["m", ["s0"], "go", "m"]]}, "must be [memory, state, input, memory]"),
+        ({"decide": [{"m": "s0"}]}, "must be [memory, state, input, memory]"),
+        ({"observe": [["m", [["p"]], "m"]]}, "must be [memory, [proposition names"),
+        ({"observe": [["m", {"p": 1}, "m"]]}, "must be [memory, [proposition names"),
+        ({"observe": [[["m"], ["p"], "m"]]}, "must be [memory, [proposition names"),
+    ],
+)
+def test_policy_json_of_the_wrong_shape(patch, message):
+    ts = TransitionSystem.from_dict(BASE)
+    assert Policy.from_dict(POLICY, ts).decide(0, 0) == (0, 0)
+    with pytest.raises(TransitionSystemError, match=re.escape(message)):
+        Policy.from_dict(dict(POLICY, **patch), ts)

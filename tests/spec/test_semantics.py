@@ -61,6 +61,11 @@ def test_props_outside_the_formula_are_ignored():
         ([], "a", "loop must be a list"),
         (["a"], [E], "prefix[0] must be a list of proposition names"),
         ([[1]], [E], "not a proposition name"),
+        ({}, [E], "prefix must be a list"),  # an object is not a list, even an empty one
+        ([], {"a": 1}, "loop must be a list"),
+        ([], {frozenset({"a"})}, "loop must be a list"),  # a set has no order
+        ([{"a": 1}], [E], "prefix[0] must be a list of proposition names, got dict {'a': 1}"),
+        ([], [[-1.0]], "loop[0] contains -1.0, which is not a proposition name"),
     ],
 )
 def test_bad_words(prefix, loop, fragment):
@@ -98,3 +103,8 @@ def test_monitor_initial_and_reset():
     assert m2.run([E, ["t"]]) is Verdict.SATISFIED
     m2.reset()
     assert m2.verdict is Verdict.PENDING and m2.steps == 0
+
+
+def test_monitor_refuses_a_mapping_as_letter():
+    with pytest.raises(WordError, match="a letter is a collection of proposition names, got dict"):
+        Monitor(parse("F t")).step({"t": True})

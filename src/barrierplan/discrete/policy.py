@@ -32,7 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from barrierplan.errors import SolverError, TransitionSystemError
+from barrierplan.errors import SolverError, TransitionSystemError, shown
 
 from .game import ProductGame, ragged_gather, unique_ints
 from .solvers import AttractorResult, GameSolution
@@ -144,19 +144,44 @@ class Policy:
             )
         mem = data["memory"]
         if not isinstance(mem, list) or not mem or not all(isinstance(m, str) for m in mem):
-            raise TransitionSystemError("policy 'memory' must be a non-empty list of names")
+            raise TransitionSystemError(
+                f"policy 'memory' must be a non-empty list of names, got {shown(mem)}"
+            )
         midx = {m: i for i, m in enumerate(mem)}
         if len(midx) != len(mem):
             raise TransitionSystemError("policy 'memory' has duplicate names")
-        if data["initial_memory"] not in midx:
-            raise TransitionSystemError(f"policy initial_memory {data['initial_memory']!r} is not in 'memory'")
+        if not isinstance(data["initial_memory"], str) or data["initial_memory"] not in midx:
+            raise TransitionSystemError(
+                f"policy initial_memory {shown(data['initial_memory'])} is not in 'memory'"
+            )
+        for key in ("decide", "observe"):
+            if not isinstance(data[key], list):
+                raise TransitionSystemError(
+                    f"policy '{key}' must be a list of entries, got {shown(data[key])}"
+                )
+        for e in data["decide"]:
+            if not (isinstance(e, list) and len(e) == 4 and all(isinstance(x, str) for x in e)):
+                raise TransitionSystemError(
+                    f"policy decide entry {shown(e)} must be [memory, state, input, memory] (names)"
+                )
+        for e in data["observe"]:
+            if not (
+                isinstance(e, list)
+                and len(e) == 3
+                and isinstance(e[0], str)
+                and isinstance(e[2], str)
+                and isinstance(e[1], list)
+                and all(isinstance(p, str) for p in e[1])
+            ):
+                raise TransitionSystemError(
+                    f"policy observe entry {shown(e)} must be [memory, [proposition names...], memory]"
+                )
         sidx, uidx = system.state_index, system.input_index
         labels = list(system.label_sets)
         for e in data["observe"]:
-            if isinstance(e, list) and len(e) == 3 and isinstance(e[1], list):
-                L = frozenset(e[1])
-                if L not in labels:
-                    labels.append(L)
+            L = frozenset(e[1])
+            if L not in labels:
+                labels.append(L)
         lidx = {L: i for i, L in enumerate(labels)}
         M, S = len(mem), system.n_states
         di = np.full((M, S), -1, np.int32)
@@ -165,29 +190,25 @@ class Policy:
 
         def mem_of(name, where):
             if name not in midx:
-                raise TransitionSystemError(f"policy {where}: unknown memory {name!r}")
+                raise TransitionSystemError(f"policy {where}: unknown memory {shown(name)}")
             return midx[name]
 
         for e in data["decide"]:
-            if not isinstance(e, list) or len(e) != 4:
-                raise TransitionSystemError(f"policy decide entry {e!r} must be [memory, state, input, memory]")
             m, s, u, m2 = e
             if s not in sidx:
-                raise TransitionSystemError(f"policy decide entry {e!r}: unknown state {s!r}")
+                raise TransitionSystemError(f"policy decide entry {shown(e)}: unknown state {shown(s)}")
             if u not in uidx:
-                raise TransitionSystemError(f"policy decide entry {e!r}: unknown input {u!r}")
+                raise TransitionSystemError(f"policy decide entry {shown(e)}: unknown input {shown(u)}")
             a, b = mem_of(m, "decide"), mem_of(m2, "decide")
             if di[a, sidx[s]] >= 0 and (di[a, sidx[s]], dm[a, sidx[s]]) != (uidx[u], b):
-                raise TransitionSystemError(f"policy decide has conflicting entries for ({m!r}, {s!r})")
+                raise TransitionSystemError(f"policy decide has conflicting entries for ({shown(m)}, {shown(s)})")
             di[a, sidx[s]], dm[a, sidx[s]] = uidx[u], b
         for e in data["observe"]:
-            if not isinstance(e, list) or len(e) != 3 or not isinstance(e[1], list):
-                raise TransitionSystemError(f"policy observe entry {e!r} must be [memory, [labels...], memory]")
             m, L, m2 = e
             a, b = mem_of(m, "observe"), mem_of(m2, "observe")
             li = lidx[frozenset(L)]
             if om[a, li] >= 0 and om[a, li] != b:
-                raise TransitionSystemError(f"policy observe has conflicting entries for ({m!r}, {sorted(L)})")
+                raise TransitionSystemError(f"policy observe has conflicting entries for ({shown(m)}, {shown(sorted(L))})")
             om[a, li] = b
         return cls(
             memory=tuple(mem),

@@ -24,7 +24,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from barrierplan.errors import TransitionSystemError
+from barrierplan.errors import TransitionSystemError, shown
 
 __all__ = [
     "DeadEndWarning",
@@ -59,13 +59,13 @@ class ProgressGroup:
 def _name_list(value, what: str) -> tuple[str, ...]:
     if not isinstance(value, list | tuple):
         raise TransitionSystemError(
-            f"'{what}' must be a list of names, got {type(value).__name__}"
+            f"'{what}' must be a list of names, got {type(value).__name__} {shown(value)}"
         )
     names = []
     for v in value:
         if not isinstance(v, str) or not v:
             raise TransitionSystemError(
-                f"'{what}' must contain non-empty strings, got {v!r}"
+                f"'{what}' must contain non-empty strings, got {shown(v)}"
             )
         names.append(v)
     return tuple(names)
@@ -75,7 +75,7 @@ def _unique(names: tuple[str, ...], what: str) -> dict[str, int]:
     index: dict[str, int] = {}
     for i, n in enumerate(names):
         if n in index:
-            raise TransitionSystemError(f"duplicate name {n!r} in '{what}'; names must be unique")
+            raise TransitionSystemError(f"duplicate name {shown(n)} in '{what}'; names must be unique")
         index[n] = i
     return index
 
@@ -83,13 +83,13 @@ def _unique(names: tuple[str, ...], what: str) -> dict[str, int]:
 def _label_set(value, state: str) -> frozenset[str]:
     if not isinstance(value, list | tuple):
         raise TransitionSystemError(
-            f"labels[{state!r}]: each label set must be a list of proposition names, "
-            f"got {value!r} (write [[\"p\"], []] for 'p or nothing')"
+            f"labels[{shown(state)}]: each label set must be a list of proposition names, "
+            f"got {shown(value)} (write [[\"p\"], []] for 'p or nothing')"
         )
     for p in value:
         if not isinstance(p, str) or not p:
             raise TransitionSystemError(
-                f"labels[{state!r}]: proposition names must be non-empty strings, got {p!r}"
+                f"labels[{shown(state)}]: proposition names must be non-empty strings, got {shown(p)}"
             )
     return frozenset(value)
 
@@ -162,7 +162,7 @@ class TransitionSystem:
             mat = sp.csr_array(mat, dtype=bool)
             if mat.shape != (n, n):
                 raise TransitionSystemError(
-                    f"post[{self.inputs[u]!r}] has shape {mat.shape}, expected ({n}, {n})"
+                    f"post[{shown(self.inputs[u])}] has shape {mat.shape}, expected ({n}, {n})"
                 )
             mat.eliminate_zeros()
             mat.sort_indices()
@@ -176,8 +176,8 @@ class TransitionSystem:
         for s, h in enumerate(self.labels):
             if not isinstance(h, frozenset) or not h or not all(isinstance(L, frozenset) for L in h):
                 raise TransitionSystemError(
-                    f"labels of state {self.states[s]!r} must be a non-empty frozenset of "
-                    f"frozensets of proposition names, got {h!r}"
+                    f"labels of state {shown(self.states[s])} must be a non-empty frozenset of "
+                    f"frozensets of proposition names, got {shown(h)}"
                 )
         for g in self.progress_groups:
             if not g.inputs or not g.states:
@@ -193,8 +193,8 @@ class TransitionSystem:
             if bad.any():
                 s, u = map(int, np.argwhere(bad)[0])
                 raise TransitionSystemError(
-                    f"duration of ({self.states[s]!r}, {self.inputs[u]!r}) must be a positive "
-                    f"finite number of seconds, got {d[s, u]!r}; give one for every transition's "
+                    f"duration of ({shown(self.states[s])}, {shown(self.inputs[u])}) must be a positive "
+                    f"finite number of seconds, got {shown(d[s, u])}; give one for every transition's "
                     "state-input pair or omit 'durations'"
                 )
             d[~en] = np.nan
@@ -317,7 +317,7 @@ class TransitionSystem:
         unknown = set(data) - _KEYS
         if unknown:
             raise TransitionSystemError(
-                f"unknown key(s) {sorted(unknown)} in transition system; allowed: {sorted(_KEYS)}"
+                f"unknown key(s) {shown(sorted(unknown))} in transition system; allowed: {sorted(_KEYS)}"
             )
         for k in _REQUIRED:
             if k not in data:
@@ -333,7 +333,7 @@ class TransitionSystem:
             )
         for s in initial:
             if s not in sidx:
-                raise TransitionSystemError(f"initial state {s!r} is not in 'states'")
+                raise TransitionSystemError(f"initial state {shown(s)} is not in 'states'")
         n, m = len(states), len(inputs)
         trans = data["transitions"]
         if not isinstance(trans, list | tuple):
@@ -343,15 +343,15 @@ class TransitionSystem:
         for t in trans:
             if not isinstance(t, list | tuple) or len(t) != 3 or not all(isinstance(x, str) for x in t):
                 raise TransitionSystemError(
-                    f"transition {t!r} must be a [state, input, state] triple of names"
+                    f"transition {shown(t)} must be a [state, input, state] triple of names"
                 )
             a, u, b = t
             if a not in sidx:
-                raise TransitionSystemError(f"transition {list(t)}: unknown state {a!r}")
+                raise TransitionSystemError(f"transition {shown(list(t))}: unknown state {shown(a)}")
             if b not in sidx:
-                raise TransitionSystemError(f"transition {list(t)}: unknown state {b!r}")
+                raise TransitionSystemError(f"transition {shown(list(t))}: unknown state {shown(b)}")
             if u not in uidx:
-                raise TransitionSystemError(f"transition {list(t)}: unknown input {u!r}")
+                raise TransitionSystemError(f"transition {shown(list(t))}: unknown input {shown(u)}")
             rows[uidx[u]].append(sidx[a])
             cols[uidx[u]].append(sidx[b])
         post = tuple(
@@ -367,10 +367,10 @@ class TransitionSystem:
         labels: list[frozenset[frozenset[str]]] = [frozenset({frozenset()})] * n
         for s, h in raw_labels.items():
             if s not in sidx:
-                raise TransitionSystemError(f"labels: unknown state {s!r}")
+                raise TransitionSystemError(f"labels: unknown state {shown(s)}")
             if not isinstance(h, list | tuple) or not h:
                 raise TransitionSystemError(
-                    f"labels[{s!r}] must be a non-empty list of label sets such as [[\"p\"], []], got {h!r}"
+                    f"labels[{shown(s)}] must be a non-empty list of label sets such as [[\"p\"], []], got {shown(h)}"
                 )
             labels[sidx[s]] = frozenset(_label_set(L, s) for L in h)
         groups = []
@@ -380,16 +380,16 @@ class TransitionSystem:
         for i, g in enumerate(raw_groups):
             if not isinstance(g, Mapping) or set(g) != {"inputs", "states"}:
                 raise TransitionSystemError(
-                    f"progress_groups[{i}] must be an object with exactly the keys 'inputs' and 'states', got {g!r}"
+                    f"progress_groups[{i}] must be an object with exactly the keys 'inputs' and 'states', got {shown(g)}"
                 )
             gu = _name_list(g["inputs"], f"progress_groups[{i}].inputs")
             gs = _name_list(g["states"], f"progress_groups[{i}].states")
             for u in gu:
                 if u not in uidx:
-                    raise TransitionSystemError(f"progress_groups[{i}]: unknown input {u!r}")
+                    raise TransitionSystemError(f"progress_groups[{i}]: unknown input {shown(u)}")
             for s in gs:
                 if s not in sidx:
-                    raise TransitionSystemError(f"progress_groups[{i}]: unknown state {s!r}")
+                    raise TransitionSystemError(f"progress_groups[{i}]: unknown state {shown(s)}")
             if not gu or not gs:
                 raise TransitionSystemError(f"progress_groups[{i}] needs at least one input and one state")
             groups.append(ProgressGroup(frozenset(uidx[u] for u in gu), frozenset(sidx[s] for s in gs)))
@@ -401,15 +401,18 @@ class TransitionSystem:
             durations = np.full((n, m), np.nan)
             for s, row in raw.items():
                 if s not in sidx:
-                    raise TransitionSystemError(f"durations: unknown state {s!r}")
+                    raise TransitionSystemError(f"durations: unknown state {shown(s)}")
                 if not isinstance(row, Mapping):
-                    raise TransitionSystemError(f"durations[{s!r}] must map input names to seconds")
+                    raise TransitionSystemError(f"durations[{shown(s)}] must map input names to seconds")
                 for u, val in row.items():
                     if u not in uidx:
-                        raise TransitionSystemError(f"durations[{s!r}]: unknown input {u!r}")
+                        raise TransitionSystemError(f"durations[{shown(s)}]: unknown input {shown(u)}")
                     if isinstance(val, bool) or not isinstance(val, int | float):
-                        raise TransitionSystemError(f"durations[{s!r}][{u!r}] must be a number of seconds, got {val!r}")
-                    durations[sidx[s], uidx[u]] = float(val)
+                        raise TransitionSystemError(f"durations[{shown(s)}][{shown(u)}] must be a number of seconds, got {shown(val)}")
+                    try:
+                        durations[sidx[s], uidx[u]] = float(val)
+                    except OverflowError:  # an integer beyond float's range
+                        durations[sidx[s], uidx[u]] = np.inf
         return cls(
             states=states,
             initial=tuple(sidx[s] for s in initial),
@@ -428,6 +431,11 @@ class TransitionSystem:
         except json.JSONDecodeError as exc:
             raise TransitionSystemError(
                 f"malformed JSON for a transition system: {exc.msg} at line {exc.lineno}, column {exc.colno}"
+            ) from None
+        except RecursionError:
+            raise TransitionSystemError(
+                "the JSON of a transition system nests arrays and objects deeper than Python's "
+                "JSON reader can follow; the format needs four levels"
             ) from None
         return cls.from_dict(data)
 

@@ -13,10 +13,10 @@ iff those of A_¬φ do (Bauer, Leucker and Schallhart's three-valued LTL semanti
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from enum import Enum
 
-from barrierplan.errors import WordError
+from barrierplan.errors import WordError, shown
 
 from .automata import ExplicitAutomaton, explore, live_states
 from .syntax import Formula, Not
@@ -95,8 +95,11 @@ class Monitor:
 
     def step(self, letter: Iterable[str]) -> Verdict:
         """Read one letter (the propositions true now; others are ignored); return the verdict."""
-        if isinstance(letter, (str, bytes)) or not isinstance(letter, Iterable):
-            raise WordError(f"a letter is a collection of proposition names, got {letter!r}")
+        if isinstance(letter, (str, bytes, Mapping)) or not isinstance(letter, Iterable):
+            raise WordError(
+                f"a letter is a collection of proposition names, got {type(letter).__name__} "
+                f"{shown(letter)}; write e.g. {{'p', 'q'}} (or set() for the empty letter)"
+            )
         fs = frozenset(letter)
         self._pos.step(fs)
         self._neg.step(fs)

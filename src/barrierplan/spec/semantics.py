@@ -9,9 +9,9 @@ fixpoints and ``R``, ``G``, ``W`` greatest fixpoints of their one-step unfolding
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence, Set
 
-from barrierplan.errors import WordError
+from barrierplan.errors import WordError, shown
 
 from .syntax import (
     MAX_DEPTH,
@@ -39,31 +39,48 @@ __all__ = ["evaluate", "check_word", "Lasso"]
 Letter = frozenset
 
 
+def _is_sequence(value) -> bool:
+    return isinstance(value, Iterable) and not isinstance(value, (str, bytes, Mapping, Set))
+
+
+def _is_letter(value) -> bool:
+    return isinstance(value, Iterable) and not isinstance(value, (str, bytes, Mapping))
+
+
 def check_word(prefix, loop) -> tuple[tuple[frozenset, ...], tuple[frozenset, ...]]:
     """Validate a lasso word and return it as tuples of frozensets.
+
+    ``prefix`` and ``loop`` are sequences (lists, tuples) of letters; a letter is a
+    collection of proposition names (a list, tuple or set; not a mapping, not a string).
 
     Raises
     ------
     WordError
-        If ``loop`` is empty or a letter is not a collection of proposition names.
+        If ``loop`` is empty, ``prefix`` or ``loop`` is not a sequence, or a letter is not a
+        collection of proposition names.
     """
-    if isinstance(prefix, (str, bytes)) or not isinstance(prefix, Iterable):
-        raise WordError(f"prefix must be a list of letters (lists of propositions), got {prefix!r}")
-    if isinstance(loop, (str, bytes)) or not isinstance(loop, Iterable):
-        raise WordError(f"loop must be a list of letters (lists of propositions), got {loop!r}")
     out = []
     for part, name in ((prefix, "prefix"), (loop, "loop")):
+        if not _is_sequence(part):
+            raise WordError(
+                f"{name} must be a list of letters (lists of propositions) such as "
+                f'[["p"], []], got {type(part).__name__} {shown(part)}'
+            )
         letters = []
         for k, letter in enumerate(part):
-            if isinstance(letter, (str, bytes)) or not isinstance(letter, Iterable):
+            if not _is_letter(letter):
                 raise WordError(
-                    f"{name}[{k}] must be a list of proposition names, got {letter!r}; "
+                    f"{name}[{k}] must be a list of proposition names, got "
+                    f"{type(letter).__name__} {shown(letter)}; "
                     'write e.g. ["p", "q"] (or [] for the empty letter)'
                 )
             items = list(letter)
             for x in items:
                 if not isinstance(x, str):
-                    raise WordError(f"{name}[{k}] contains {x!r}, which is not a proposition name")
+                    raise WordError(
+                        f"{name}[{k}] contains {shown(x)}, which is not a proposition name "
+                        "(a string)"
+                    )
             letters.append(frozenset(items))
         out.append(tuple(letters))
     if not out[1]:
