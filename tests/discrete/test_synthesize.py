@@ -236,3 +236,102 @@ def test_cli_synth_does_not_import_jax(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0] == "REALIZABLE"
+
+
+# ---------------------------------------------------------------------- CLI: input that breaks things
+
+
+def _first_error_line(err: str) -> str:
+    first = err.splitlines()[0]
+    assert first.startswith("barrierplan: error: ") and "internal error" not in err
+    return first
+
+
+def test_cli_system_file_not_utf8_or_nested_too_deep(tmp_path, capsys):
+    sysf = tmp_path / "sys.json"
+    text = corridor().to_json().encode()
+    at = text.index(b"s1")
+    sysf.write_bytes(text[:at] + b"\xc3\x28" + text[at + 2 :])
+    assert main(["synth", str(sysf), "--formula", MISSION]) == 2
+    first = _first_error_line(capsys.readouterr().err)
+    assert str(sysf) in first and f"byte 0xc3 at byte offset {at}" in first
+    sysf.write_text('{"states": ' + "[" * 50_000 + "]" * 50_000 + "}")
+    assert main(["synth", str(sysf), "--formula", MISSION]) == 2
+    assert "nests JSON arrays and objects 50001 levels deep" in _first_error_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    "patch, fragment",
+    [
+        ({"decide": {}}, "'decide' must be a list"),
+        ({"observe": 5}, "'observe' must be a list"),
+        ({"initial_memory": ["q0_j0"]}, "initial_memory ['q0_j0'] is not in 'memory'"),
+        ({"decide": [["q0_j0", ["s0"], "left", "q0_j0"]]}, "must be [memory, state, input, memory]"),
+        ({"observe": [["q0_j0", [["t1"]], "q0_j0"]]}, "must be [memory, [proposition names...], memory]"),
+        ({"observe": [["q0_j0", {"t1": 1}, "q0_j0"]]}, "must be [memory, [proposition names...], memory]"),
+    ],
+)
+def test_cli_check_policy_of_the_wrong_shape(tmp_path, capsys, patch, fragment):
+    sysf, polf = tmp_path / "sys.json", tmp_path / "p.json"
+    sysf.write_text(corridor().to_json())
+    pol = synthesize(corridor(), MISSION).policy.to_dict()
+    pol.update(patch)
+    polf.write_text(json.dumps(pol))
+    assert main(["synth", str(sysf), "--formula", MISSION, "--check-policy", str(polf)]) == 2
+    first = _first_error_line(capsys.readouterr().err)
+    assert fragment in first and str(polf) in first
+
+
+@pytest.mark.parametrize(
+    "patch, fragment",
+    [
+        ({"transitions": {}}, "'transitions' must be a list"),
+        ({"states": {"s0": 1}}, "'states' must be a list of names, got dict {'s0': 1}"),
+        ({"labels": {"s0": {"t1": 1}}}, "non-empty list of label sets"),
+        ({"progress_groups": {}}, "'progress_groups' must be a list"),
+        ({"durations": {"s0": {"right": -1.0}}}, "got -1.0;"),
+        ({"durations": {"s0": {"right": 10**400}}}, "got inf;"),
+    ],
+)
+def test_cli_system_of_the_wrong_shape(tmp_path, capsys, patch, fragment):
+    data = corridor().to_dict()
+    data.update(patch)
+    sysf = tmp_path / "sys.json"
+    sysf.write_text(json.dumps(data))
+    assert main(["synth", str(sysf), "--formula", MISSION]) == 2
+    first = _first_error_line(capsys.readouterr().err)
+    assert fragment in first and "np." not in first
+
+
+def test_cli_batch_answers_every_line_in_place(tmp_path):
+    import subprocess
+    import sys
+
+    good = json.dumps({"system": corridor().to_dict(), "formula": MISSION}).encode()
+    lines = [
+        good,
+        b"\xff" + good,  # not UTF-8
+        b'{"system": ' + b"[" * 5000 + b"]" * 5000 + b', "formula": "a"}',
+        json.dumps({"system": [], "formula": "a"}).encode(),
+        json.dumps({"system": corridor().to_dict(), "formula": "!" * 1000 + "t1"}).encode(),
+        json.dumps({"system": dict(corridor().to_dict(), transitions={}), "formula": "a"}).encode(),
+        good,
+    ]
+    data = b"\n".join(lines)  # no final newline
+    (tmp_path / "b.jsonl").write_bytes(data)
+    for source, stdin in ((str(tmp_path / "b.jsonl"), None), ("-", data)):
+        proc = subprocess.run(
+            [sys.executable, "-m", "barrierplan", "synth", "--batch", source],
+            input=stdin,
+            capture_output=True,
+            check=False,
+        )
+        assert proc.returncode == 0 and b"internal error" not in proc.stderr, proc.stderr
+        out = [json.loads(x) for x in proc.stdout.decode().splitlines()]
+        assert len(out) == len(lines)
+        assert out[0]["realizable"] is True and out[-1] == out[0]
+        assert out[1]["error"].startswith(f"line 2 is not UTF-8: byte 0xff at byte offset {len(good) + 1}")
+        assert "nests JSON arrays and objects 5001 levels deep" in out[2]["error"]
+        assert out[3]["error"].startswith("line 4: a transition system is a JSON object")
+        assert out[4]["error"].startswith("line 5: the formula nests 1001 levels deep")
+        assert out[5]["error"].startswith("line 6: 'transitions' must be a list")

@@ -123,3 +123,95 @@ def test_ltl_does_not_import_jax():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
+
+
+# ---------------------------------------------------------------------- input that breaks things
+
+
+def _one_line_error(err: str) -> str:
+    first = err.splitlines()[0]
+    assert first.startswith("barrierplan: error: ") and "internal error" not in err
+    return first
+
+
+def test_word_file_with_bytes_that_are_not_utf8(tmp_path, capsys):
+    p = tmp_path / "w.json"
+    p.write_bytes(b'{"prefix": [], "loop": [["\xff"]]}')
+    assert main(["ltl", "check", "a", "--word", str(p)]) == 2
+    first = _one_line_error(capsys.readouterr().err)
+    assert str(p) in first and "byte 0xff at byte offset 26" in first
+
+
+def test_word_file_nested_too_deep(tmp_path, capsys):
+    p = tmp_path / "w.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    assert main(["ltl", "check", "a", "--word", str(p)]) == 2
+    assert "nests JSON arrays and objects 100000 levels deep" in _one_line_error(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    "word, fragment",
+    [
+        ({"prefix": {}, "loop": [["a"]]}, "prefix must be a list of letters"),
+        ({"prefix": [], "loop": {"a": 1}}, "loop must be a list of letters"),
+        ({"prefix": [{"a": 1}], "loop": [["a"]]}, "prefix[0] must be a list of proposition names"),
+        ({"prefix": [], "loop": [[-1.0]]}, "loop[0] contains -1.0"),
+        ([["a"]], "expected an object"),
+        ({"prefix": [], "loop": [["a"]], "prefx": []}, "unknown keys ['prefx']"),
+    ],
+)
+def test_word_of_the_wrong_shape(tmp_path, capsys, word, fragment):
+    p = tmp_path / "w.json"
+    p.write_text(json.dumps(word))
+    assert main(["ltl", "check", "a", "--word", str(p)]) == 2
+    first = _one_line_error(capsys.readouterr().err)
+    assert fragment in first and str(p) in first
+
+
+def test_batch_answers_bad_bytes_deep_json_and_bad_shapes_in_place(tmp_path):
+    good = json.dumps({"formula": "G a", "prefix": [], "loop": [["a"]]}).encode()
+    lines = [
+        good,
+        b'{"formula": "a", "loop": [["\xff\xfe"]]}',  # not UTF-8
+        b"[" * 5000 + b"]" * 5000,  # nested beyond the JSON reader
+        json.dumps({"formula": "a", "prefix": {}, "loop": [["a"]]}).encode(),
+        json.dumps({"formula": "!" * 1000 + "a", "loop": [["a"]]}).encode(),  # deep: works
+        json.dumps({"formula": " U ".join(["a"] * 1000), "loop": [[]]}).encode(),
+        b"[]",
+        b"1" * 5000,  # an integer Python refuses to convert
+        good,
+    ]
+    data = b"\n".join(lines) + b"\n"
+    (tmp_path / "b.jsonl").write_bytes(data)
+    for source, stdin in ((str(tmp_path / "b.jsonl"), None), ("-", data)):
+        proc = subprocess.run(
+            [sys.executable, "-m", "barrierplan", "ltl", "check", "--batch", source],
+            input=stdin,
+            capture_output=True,
+            check=False,
+        )
+        assert proc.returncode == 0, proc.stderr
+        out = [json.loads(x) for x in proc.stdout.decode().splitlines()]
+        assert len(out) == len(lines)
+        assert out[0] == out[-1] == {"holds": True}
+        offset = len(good) + 1 + data.split(b"\n")[1].index(b"\xff")
+        assert out[1]["error"].startswith("line 2 is not UTF-8: byte 0xff")
+        assert f"byte offset {offset} of the file" in out[1]["error"]
+        assert "nests JSON arrays and objects 5000 levels deep" in out[2]["error"]
+        assert out[3]["error"].startswith("line 4: prefix must be a list")
+        assert out[4] == {"holds": True}
+        assert out[5] == {"holds": False}
+        assert "expected {" in out[6]["error"] and "got an array" in out[6]["error"]
+        assert out[7]["error"].startswith("line 8") and "internal" not in out[7]["error"]
+        assert b"internal error" not in proc.stderr
+
+
+def test_formula_argument_with_bytes_that_are_not_utf8():
+    proc = subprocess.run(
+        [sys.executable, "-m", "barrierplan", "ltl", "translate", b'a & "\xff"'],
+        capture_output=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    err = proc.stderr.decode()
+    assert err.count("\n") == 1 and "not UTF-8: byte 0xff at byte offset 5" in err

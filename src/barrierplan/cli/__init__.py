@@ -8,6 +8,7 @@ imports (JAX, matplotlib) happen inside handlers so that ``barrierplan ltl`` sta
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sys
 
@@ -39,6 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    for stream in (sys.stdout, sys.stderr):
+        # names from JSON may hold lone surrogates ("\udcff"): print them escaped, not crash
+        if isinstance(stream, io.TextIOWrapper):
+            stream.reconfigure(errors="backslashreplace")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

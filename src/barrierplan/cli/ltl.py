@@ -16,7 +16,9 @@ from __future__ import annotations
 import json
 import sys
 
-from barrierplan.errors import Error, WordError
+from barrierplan.errors import Error, WordError, shown
+
+from ._inputs import batch_lines, decode, formula_argument, load_json, read_bytes
 
 
 def register(sub) -> None:
@@ -46,27 +48,46 @@ def register(sub) -> None:
 
 
 def _load_word(path: str):
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except OSError as exc:
-        raise WordError(f"cannot read word file {path!r}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
-        raise WordError(
-            f"word file {path!r} is not valid JSON: {exc.msg} (line {exc.lineno})"
-        ) from None
-    return _word_of(data, f"word file {path!r}")
+    where = f"word file {path!r}"
+    data = load_json(decode(read_bytes(path, "word file", WordError), where, WordError), where, WordError)
+    return _word_of(data, where)
 
 
 def _word_of(data, where: str):
     if not isinstance(data, dict):
-        raise WordError(f'{where}: expected an object {{"prefix": [...], "loop": [...]}}')
+        raise WordError(
+            f'{where}: expected an object {{"prefix": [...], "loop": [...]}}, got {_kind(data)}'
+        )
     unknown = sorted(set(data) - {"prefix", "loop", "formula"})
     if unknown:
-        raise WordError(f"{where}: unknown keys {unknown}; expected 'prefix' and 'loop'")
+        raise WordError(f"{where}: unknown keys {shown(unknown)}; expected 'prefix' and 'loop'")
     if "loop" not in data:
         raise WordError(f"{where}: missing 'loop' (the word is prefix · loop^ω, loop non-empty)")
-    return data.get("prefix", []), data["loop"]
+    from barrierplan.spec.semantics import check_word
+
+    try:
+        return check_word(data.get("prefix", []), data["loop"])
+    except WordError as exc:
+        raise WordError(f"{where}: {exc}") from None
+
+
+def _kind(value) -> str:
+    """The JSON name of ``value``'s type, for messages."""
+    match value:
+        case dict():
+            return "an object"
+        case list():
+            return "an array"
+        case str():
+            return "a string"
+        case bool():
+            return "a boolean"
+        case int() | float():
+            return "a number"
+        case None:
+            return "null"
+        case _:
+            return type(value).__name__
 
 
 def _check(args) -> int:
@@ -78,7 +99,7 @@ def _check(args) -> int:
         return _check_batch(args.batch)
     if args.formula is None or args.word is None:
         raise Error("ltl check needs FORMULA and --word WORD.json (or --batch FILE)")
-    f = parse(args.formula)
+    f = parse(formula_argument(args.formula))
     prefix, loop = _load_word(args.word)
     holds = evaluate(f, prefix, loop)
     print("true" if holds else "false")
@@ -88,44 +109,35 @@ def _check(args) -> int:
 def _check_batch(path: str) -> int:
     from barrierplan.spec import evaluate, parse
 
-    if path == "-":
-        stream = sys.stdin
-        close = False
-    else:
-        try:
-            stream = open(path, encoding="utf-8")
-        except OSError as exc:
-            raise Error(f"cannot read batch file {path!r}: {exc.strerror}") from None
-        close = True
     failures = 0
     cache: dict = {}
-    try:
-        for lineno, line in enumerate(stream, 1):
-            if not line.strip():
-                continue
-            try:
+    for lineno, data in batch_lines(path, "batch file"):
+        try:
+            if isinstance(data, Error):
+                raise data
+            if not isinstance(data, dict) or not isinstance(data.get("formula"), str):
+                raise WordError(
+                    f'line {lineno}: expected {{"formula": "...", "prefix": [...], "loop": [...]}}, '
+                    f"got {_kind(data)} {shown(data)}"
+                )
+            text = data["formula"]
+            f = cache.get(text)
+            if f is None:
                 try:
-                    data = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise WordError(f"line {lineno}: not valid JSON ({exc.msg})") from None
-                if not isinstance(data, dict) or not isinstance(data.get("formula"), str):
-                    raise WordError(
-                        f'line {lineno}: expected {{"formula": "...", "prefix": [...], "loop": [...]}}'
-                    )
-                text = data["formula"]
-                f = cache.get(text)
-                if f is None:
-                    f = cache[text] = parse(text)
-                prefix, loop = _word_of(data, f"line {lineno}")
+                    f = parse(text)
+                except Error as exc:
+                    raise Error(f"line {lineno}: {exc}") from None
+                cache[text] = f
+            prefix, loop = _word_of(data, f"line {lineno}")
+            try:
                 result = {"holds": evaluate(f, prefix, loop)}
             except Error as exc:
-                failures += 1
-                result = {"error": str(exc)}
-            sys.stdout.write(json.dumps(result) + "\n")
-            sys.stdout.flush()
-    finally:
-        if close:
-            stream.close()
+                raise Error(f"line {lineno}: {exc}") from None
+        except Error as exc:
+            failures += 1
+            result = {"error": str(exc)}
+        sys.stdout.write(json.dumps(result) + "\n")
+        sys.stdout.flush()
     if failures:
         print(f"barrierplan: {failures} batch line(s) had errors (answered in place)", file=sys.stderr)
     return 0
@@ -135,7 +147,7 @@ def _translate(args) -> int:
     from barrierplan.spec import determinize, parse, to_dot, to_hoa, to_json, translate
     from barrierplan.spec.automata import explore, prune
 
-    f = parse(args.formula)
+    f = parse(formula_argument(args.formula))
     aut = determinize(f) if args.deterministic else prune(explore(translate(f)))
     match args.format:
         case "hoa":
@@ -153,7 +165,7 @@ def _info(args) -> int:
     from barrierplan.spec import determinize, parse, propositions, simplify, to_string, translate
     from barrierplan.spec.automata import explore, prune
 
-    f = parse(args.formula)
+    f = parse(formula_argument(args.formula))
     tgba = prune(explore(translate(f)))
     det = determinize(f)
     info = {

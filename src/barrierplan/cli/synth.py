@@ -19,6 +19,8 @@ import warnings
 
 from barrierplan.errors import Error, TransitionSystemError
 
+from ._inputs import batch_lines, decode, formula_argument, load_json, read_bytes
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -38,14 +40,21 @@ def register(sub) -> None:
     p.set_defaults(handler=_handle)
 
 
-def _read(path: str) -> str:
+def _load(path: str, what: str):
+    """The JSON value in ``path`` (``-``: standard input); bad bytes or JSON raise an Error."""
+    where = f"{what} {path!r}"
+    data = read_bytes(path, what, TransitionSystemError)
+    return load_json(decode(data, where, TransitionSystemError), where, TransitionSystemError)
+
+
+def _system(path: str):
+    from barrierplan.discrete import TransitionSystem
+
+    data = _load(path, "transition system file")
     try:
-        if path == "-":
-            return sys.stdin.read()
-        with open(path, encoding="utf-8") as fh:
-            return fh.read()
-    except OSError as exc:
-        raise TransitionSystemError(f"cannot read {path!r}: {exc.strerror}") from None
+        return TransitionSystem.from_dict(data)
+    except TransitionSystemError as exc:
+        raise TransitionSystemError(f"transition system file {path!r}: {exc}") from None
 
 
 def _handle(args) -> int:
@@ -54,16 +63,17 @@ def _handle(args) -> int:
             raise Error("--batch takes its systems and formulas from the file; drop SYSTEM.json/--formula/--policy-out/--verify")
         return _batch(args.batch)
     if args.system is None or args.formula is None:
-        raise Error("usage: barrierplan synth SYSTEM.json --formula F (or --batch FILE)")
-    from barrierplan.discrete import TransitionSystem, synthesize, verify
+        raise Error("synth needs SYSTEM.json and --formula F (or --batch FILE); see 'barrierplan synth --help'")
+    from barrierplan.discrete import synthesize, verify
 
+    formula = formula_argument(args.formula)
     if args.check_policy:
-        return _check_policy(args)
+        return _check_policy(args, formula)
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        system = TransitionSystem.from_json(_read(args.system))
-        result = synthesize(system, args.formula)
+        system = _system(args.system)
+        result = synthesize(system, formula)
     for w in caught:
         print(f"barrierplan: warning: {w.message}", file=sys.stderr)
     print(result.status.name)
@@ -71,7 +81,7 @@ def _handle(args) -> int:
         print(result.diagnosis)
     if args.verify and result.policy is not None:
         win = tuple(system.state_index[s] for s in result.winning_initial)
-        check = verify(system, args.formula, result.policy, initial=win)
+        check = verify(system, formula, result.policy, initial=win)
         if not check.ok:
             raise Error(f"internal error: the policy failed the independent check: {check.reason}")
         print(f"verified: every fair run of the closed loop satisfies the mission ({check.closed_loop_nodes} product nodes)")
@@ -88,21 +98,21 @@ def _handle(args) -> int:
     return 0 if result.realizable else 1
 
 
-def _check_policy(args) -> int:
+def _check_policy(args, formula: str) -> int:
     """Model-check a given policy (e.g. a run's policy.json on its abstraction.json)."""
-    from barrierplan.discrete import Policy, TransitionSystem, verify
+    from barrierplan.discrete import Policy, verify
 
     if args.policy_out or args.verify:
         raise Error("--check-policy checks a given policy; drop --policy-out/--verify")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        system = TransitionSystem.from_json(_read(args.system))
+        system = _system(args.system)
+    data = _load(args.check_policy, "policy file")
     try:
-        data = json.loads(_read(args.check_policy))
-    except json.JSONDecodeError as exc:
-        raise TransitionSystemError(f"{args.check_policy}: malformed JSON: {exc.msg} at line {exc.lineno}") from None
-    policy = Policy.from_dict(data, system)
-    check = verify(system, args.formula, policy)
+        policy = Policy.from_dict(data, system)
+    except TransitionSystemError as exc:
+        raise TransitionSystemError(f"policy file {args.check_policy!r}: {exc}") from None
+    check = verify(system, formula, policy)
     if check.ok:
         print("VERIFIED")
         print(f"every fair run of the closed loop from every initial state satisfies the mission "
@@ -116,24 +126,17 @@ def _check_policy(args) -> int:
     return 1
 
 
-def _batch_line(line: str) -> dict:
+def _batch_line(item) -> dict:
     from barrierplan.discrete import TransitionSystem, synthesize
 
-    try:
-        item = json.loads(line)
-    except json.JSONDecodeError as exc:
-        return {"error": f"malformed JSON: {exc.msg} at column {exc.colno}"}
     if not isinstance(item, dict) or set(item) != {"system", "formula"}:
-        return {"error": "each line must be an object with exactly the keys 'system' and 'formula'"}
+        raise Error("each line must be an object with exactly the keys 'system' and 'formula'")
     if not isinstance(item["formula"], str):
-        return {"error": "'formula' must be a string"}
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            system = TransitionSystem.from_dict(item["system"])
-            res = synthesize(system, item["formula"], diagnose=False)
-    except Error as exc:
-        return {"error": str(exc)}
+        raise Error("'formula' must be a string")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        system = TransitionSystem.from_dict(item["system"])
+        res = synthesize(system, item["formula"], diagnose=False)
     return {
         "realizable": res.realizable,
         "winning_initial": list(res.winning_initial),
@@ -142,8 +145,13 @@ def _batch_line(line: str) -> dict:
 
 
 def _batch(path: str) -> int:
-    for line in _read(path).splitlines():
-        if not line.strip():
-            continue
-        print(json.dumps(_batch_line(line)), flush=True)
+    for lineno, item in batch_lines(path, "batch file"):
+        if isinstance(item, Error):
+            result = {"error": str(item)}
+        else:
+            try:
+                result = _batch_line(item)
+            except Error as exc:
+                result = {"error": f"line {lineno}: {exc}"}
+        print(json.dumps(result), flush=True)
     return 0
