@@ -303,6 +303,18 @@ def test_cli_system_of_the_wrong_shape(tmp_path, capsys, patch, fragment):
     assert fragment in first and "np." not in first
 
 
+@pytest.mark.parametrize("where", ["dir", "no-parent"])
+def test_cli_policy_out_is_checked_before_solving(tmp_path, capsys, where):
+    sysf = tmp_path / "sys.json"
+    sysf.write_text(corridor().to_json())
+    out = tmp_path if where == "dir" else tmp_path / "missing" / "p.json"
+    assert main(["synth", str(sysf), "--formula", MISSION, "--policy-out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # nothing was solved
+    first = _first_error_line(captured.err)
+    assert "--policy-out" in first and ("is a directory" in first or "does not exist" in first)
+
+
 def test_cli_batch_answers_every_line_in_place(tmp_path):
     import subprocess
     import sys

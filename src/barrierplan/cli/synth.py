@@ -14,6 +14,7 @@ with a one-line message. Never imports JAX.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import warnings
 
@@ -57,6 +58,22 @@ def _system(path: str):
         raise TransitionSystemError(f"transition system file {path!r}: {exc}") from None
 
 
+def _check_policy_out(path: str) -> None:
+    """Refuse, before solving, a --policy-out that cannot be written."""
+    folder = os.path.dirname(path) or "."
+    if os.path.isdir(path):
+        raise Error(
+            f"--policy-out {path!r} is a directory; give a file name, e.g. "
+            f"{os.path.join(path, 'policy.json')!r}"
+        )
+    if not os.path.isdir(folder):
+        raise Error(
+            f"--policy-out {path!r}: the folder {folder!r} does not exist; create it first"
+        )
+    if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        raise Error(f"--policy-out {path!r} is not writable; choose another path")
+
+
 def _handle(args) -> int:
     if args.batch is not None:
         if args.system is not None or args.formula is not None or args.policy_out or args.verify:
@@ -69,6 +86,8 @@ def _handle(args) -> int:
     formula = formula_argument(args.formula)
     if args.check_policy:
         return _check_policy(args, formula)
+    if args.policy_out:
+        _check_policy_out(args.policy_out)
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
