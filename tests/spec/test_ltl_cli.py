@@ -215,3 +215,21 @@ def test_formula_argument_with_bytes_that_are_not_utf8():
     assert proc.returncode == 2
     err = proc.stderr.decode()
     assert err.count("\n") == 1 and "not UTF-8: byte 0xff at byte offset 5" in err
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["ltl", "check", "a", "--wrd", "w.json"], "unrecognized arguments: --wrd w.json"),
+        (["ltl", "translate"], "the following arguments are required: formula"),
+        (["ltl", "translate", "a", "--format", "svg"], "invalid choice: 'svg'"),
+        (["ltl"], "the following arguments are required: ACTION"),
+    ],
+)
+def test_argument_errors_come_first(argv, fragment, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    first = capsys.readouterr().err.splitlines()[0]
+    assert first.startswith("barrierplan") and ": error: " in first and fragment in first
+    assert "--help" in first

@@ -21,9 +21,11 @@ _COMMANDS = (ltl, synth, fly, run, campaign)
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # argparse's own errors: one line, exit 2
+    def error(self, message: str):
+        # argparse's own errors: the self-contained error line first, then the usage, exit 2
+        sys.stderr.write(f"{self.prog}: error: {message}; see '{self.prog} --help'\n")
         self.print_usage(sys.stderr)
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2)
 
 
 def build_parser() -> argparse.ArgumentParser:
