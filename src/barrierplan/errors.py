@@ -1,8 +1,11 @@
 """One exception hierarchy for barrierplan.
 
 Every message says what was expected, what arrived, and how to fix it. Legitimate outcomes
-(an unrealizable mission, an infeasible QP) are statuses, never exceptions.
+(an unrealizable mission, an infeasible QP) are statuses, never exceptions. Values quoted in
+a message go through `shown`, which keeps them short and free of NumPy reprs.
 """
+
+import reprlib
 
 
 class Error(Exception):
@@ -10,16 +13,37 @@ class Error(Exception):
 
 
 class SpecSyntaxError(Error, ValueError):
-    """A formula does not parse; the message shows the formula with a caret."""
+    """A formula does not parse.
+
+    The first line of the message is self-contained (what is wrong, where, and the fix);
+    the next two show the formula (around the error, if it is long) with a caret under the
+    offending character.
+    """
 
     def __init__(self, message: str, formula: str = "", position: int | None = None):
         self.formula = formula
         self.position = position
         self.reason = message
         if formula and position is not None:
-            caret = " " * position + "^"
-            message = f"{message}\n  {formula}\n  {caret}"
+            shown, offset = _excerpt(formula, position)
+            message = f"{message}\n  {shown}\n  {' ' * offset}^"
         super().__init__(message)
+
+
+_EXCERPT = 80  # characters of a long formula shown around a syntax error
+
+
+def _excerpt(formula: str, position: int) -> tuple[str, int]:
+    """The formula on one line (line breaks, tabs and control characters shown as one
+    character each, so the caret stays aligned), cut around ``position`` if long."""
+    text = "".join(" " if c.isspace() else c if c.isprintable() else "?" for c in formula)
+    if len(text) <= _EXCERPT:
+        return text, position
+    start = max(0, min(position - _EXCERPT // 2, len(text) - _EXCERPT))
+    end = start + _EXCERPT
+    head = "..." if start > 0 else ""
+    tail = "..." if end < len(text) else ""
+    return head + text[start:end] + tail, position - start + len(head)
 
 
 class SpecError(Error, ValueError):
@@ -44,3 +68,35 @@ class SolverError(Error, RuntimeError):
 
 class VerificationError(Error, RuntimeError):
     """An independent check rejected a result that a solver produced."""
+
+
+class _ShortRepr(reprlib.Repr):
+    """`reprlib.Repr` that shows NumPy values as the plain Python values they hold."""
+
+    def repr1(self, x, level):
+        if type(x).__module__ == "numpy" and hasattr(x, "tolist"):
+            x = x.tolist()  # np.float64(-1.0) -> -1.0, arrays -> lists
+        return super().repr1(x, level)
+
+
+_SHORT = _ShortRepr()
+_SHORT.maxlevel = 3
+_SHORT.maxstring = _SHORT.maxother = 60
+_SHORT.maxlong = 40
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = _SHORT.maxfrozenset = 6
+
+
+def shown(value) -> str:
+    """Render ``value`` for an error message: a short Python literal with plain numbers.
+
+    NumPy scalars and arrays appear as the numbers they hold (``-1.0``, not
+    ``np.float64(-1.0)``); long strings and long or deeply nested containers are cut with
+    ``...``, so that a message stays one readable line whatever the input was.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> shown(np.float64(-1.0)), shown([[[[["deep"]]]]]), shown("x" * 100)
+    ('-1.0', '[[[[...]]]]', "'xxxxxxxxxxxxxxxxxxxxxxxxxxx...xxxxxxxxxxxxxxxxxxxxxxxxxxxx'")
+    """
+    return _SHORT.repr(value)

@@ -8,6 +8,7 @@ imports (JAX, matplotlib) happen inside handlers so that ``barrierplan ltl`` sta
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sys
 
@@ -20,9 +21,11 @@ _COMMANDS = (ltl, synth, fly, run, campaign, scenarios)
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # argparse's own errors: one line, exit 2
+    def error(self, message: str):
+        # argparse's own errors: the self-contained error line first, then the usage, exit 2
+        sys.stderr.write(f"{self.prog}: error: {message}; see '{self.prog} --help'\n")
         self.print_usage(sys.stderr)
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,6 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    for stream in (sys.stdout, sys.stderr):
+        # names from JSON may hold lone surrogates ("\udcff"): print them escaped, not crash
+        if isinstance(stream, io.TextIOWrapper):
+            stream.reconfigure(errors="backslashreplace")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
