@@ -1,4 +1,4 @@
-"""`barrierplan ltl` per CONTRACTS.md: check (single and batch), translate, info, bad input."""
+"""`barrierplan ltl` per docs/formats.md: check (single and batch), translate, info, bad input."""
 
 import json
 import subprocess

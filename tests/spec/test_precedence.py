@@ -58,7 +58,7 @@ SPOT_LEVELS = (
 LEVEL = {op: (i, assoc) for i, (assoc, ops) in enumerate(SPOT_LEVELS) for op in ops}
 BINARY = tuple(LEVEL)
 
-# Every spelling Spot's lexer (and CONTRACTS.md) accepts for each binary operator.
+# Every spelling Spot's lexer (and docs/formats.md) accepts for each binary operator.
 SPELLINGS = {
     "->": ("->", "=>", "-->"),
     "<->": ("<->", "<=>", "<-->"),

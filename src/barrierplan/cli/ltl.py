@@ -1,4 +1,4 @@
-r"""`barrierplan ltl`: check lasso words, translate and describe LTL\X formulas (CONTRACTS.md).
+r"""`barrierplan ltl`: check lasso words, translate and describe LTL\X formulas (docs/formats.md).
 
 - ``barrierplan ltl check FORMULA --word WORD.json`` prints ``true`` or ``false`` (exit 0:
   both are answers; exit 2 only on bad input);

@@ -1,4 +1,4 @@
-"""`barrierplan synth` (CONTRACTS.md): discrete synthesis on a transition system.
+"""`barrierplan synth` (docs/formats.md): discrete synthesis on a transition system.
 
 - ``barrierplan synth SYSTEM.json --formula F [--policy-out P.json] [--verify]``: the first
   line is ``REALIZABLE`` or ``UNREALIZABLE`` (exit 0 / 1); an unrealizable answer is followed
@@ -30,7 +30,7 @@ def register(sub) -> None:
         description="Synthesize a finite-memory policy enforcing an LTL\\X mission on a transition "
         "system with non-deterministic labels, stuttering and progress groups.",
     )
-    p.add_argument("system", nargs="?", metavar="SYSTEM.json", help="transition system (JSON, CONTRACTS.md)")
+    p.add_argument("system", nargs="?", metavar="SYSTEM.json", help="transition system (JSON, docs/formats.md)")
     p.add_argument("--formula", "-f", metavar="F", help="LTL\\X mission in Spot's syntax")
     p.add_argument("--policy-out", metavar="P.json", help="write the policy as JSON here")
     p.add_argument("--verify", action="store_true", help="model-check the closed loop independently before answering")

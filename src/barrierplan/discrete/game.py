@@ -1,6 +1,6 @@
 r"""The product game of a transition system and a deterministic automaton.
 
-Semantics (paper, Sections II-D and II-E; CONTRACTS.md's closed loop). A game vertex is a
+Semantics (paper, Sections II-D and II-E; docs/formats.md's closed loop). A game vertex is a
 pair :math:`(\xi, q)`: the system is at a decision point in state :math:`\xi` and the
 deterministic automaton is in :math:`q`. The system picks an enabled input :math:`\mu`.
 The environment then picks

@@ -1,4 +1,4 @@
-r"""Finite-memory, label-observing policies (paper, Section II-D; CONTRACTS.md).
+r"""Finite-memory, label-observing policies (paper, Section II-D; docs/formats.md).
 
 A policy :math:`\pi = (\pi_\mathbb{U}, \pi_\mathbb{M}, \mathbb{M}, m_0)` here also observes
 the label sets that actually occur (the hybrid controller of Theorem 1 sees
@@ -109,7 +109,7 @@ class Policy:
         return len(self.memory)
 
     def to_dict(self) -> dict:
-        """CONTRACTS.md's policy JSON object."""
+        """docs/formats.md's policy JSON object."""
         decide = [
             [self.memory[m], self.states[s], self.inputs[int(self.decide_input[m, s])], self.memory[int(self.decide_memory[m, s])]]
             for m, s in zip(*np.nonzero(self.decide_input >= 0), strict=True)
@@ -127,7 +127,7 @@ class Policy:
 
     @classmethod
     def from_dict(cls, data: Mapping, system: TransitionSystem) -> Policy:
-        """Read CONTRACTS.md's policy JSON for ``system`` (names must match it).
+        """Read docs/formats.md's policy JSON for ``system`` (names must match it).
 
         Raises
         ------
@@ -500,7 +500,7 @@ def _fair_parity_policy(solution: GameSolution) -> Policy:
 def reachable_states(system: TransitionSystem, policy: Policy) -> np.ndarray:
     """Return which states the closed loop of ``policy`` on ``system`` can visit (bool, (S,)).
 
-    The closed loop of CONTRACTS.md: from each initial state with the initial memory, a
+    The closed loop of docs/formats.md: from each initial state with the initial memory, a
     decision gives (u, m'); while the step runs, any non-empty sequence of the state's label
     sets updates the memory through ``observe``; then any successor of (s, u) is reached.
     Undefined table entries end a branch (the independent model check reports them). This is

@@ -42,7 +42,7 @@ class SynthesisResult:
     Attributes
     ----------
     status : Status
-        ``REALIZABLE`` iff every initial state is winning (CONTRACTS.md).
+        ``REALIZABLE`` iff every initial state is winning (docs/formats.md).
     winning_initial, losing_initial : tuple of str
         Initial state names.
     policy : Policy or None

@@ -119,7 +119,7 @@ class TransitionSystem:
 
     Notes
     -----
-    Build it with :meth:`from_dict` / :meth:`from_json` (CONTRACTS.md's format) or
+    Build it with :meth:`from_dict` / :meth:`from_json` (docs/formats.md's format) or
     :meth:`from_edges`. A state with no enabled input is a dead end: it triggers a
     :class:`DeadEndWarning` and is losing for every mission.
 
@@ -302,7 +302,7 @@ class TransitionSystem:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> TransitionSystem:
-        """Build from CONTRACTS.md's JSON object (already parsed).
+        """Build from docs/formats.md's JSON object (already parsed).
 
         Raises
         ------
@@ -425,7 +425,7 @@ class TransitionSystem:
 
     @classmethod
     def from_json(cls, text: str) -> TransitionSystem:
-        """Parse CONTRACTS.md's JSON text; malformed JSON raises TransitionSystemError."""
+        """Parse docs/formats.md's JSON text; malformed JSON raises TransitionSystemError."""
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
@@ -440,7 +440,7 @@ class TransitionSystem:
         return cls.from_dict(data)
 
     def to_dict(self) -> dict:
-        """CONTRACTS.md's JSON object; ``from_dict(ts.to_dict())`` rebuilds ``ts``."""
+        """docs/formats.md's JSON object; ``from_dict(ts.to_dict())`` rebuilds ``ts``."""
         trans = []
         for s in range(self.n_states):
             for u in range(self.n_inputs):

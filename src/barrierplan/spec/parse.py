@@ -1,4 +1,4 @@
-r"""Parse LTL\X in Spot's syntax (CONTRACTS.md).
+r"""Parse LTL\X in Spot's syntax (docs/formats.md).
 
 Precedence, lowest to highest, as Spot's grammar declares it: ``->`` ``=>`` ``<->`` ``<=>``
 (right-associative) < ``|`` ``||`` < ``xor`` ``^`` < ``&`` ``&&`` < ``U`` ``W`` ``R`` ``V`` ``M``
