@@ -16,6 +16,13 @@ Run: ``.venv/bin/python benchmarks/bench_discrete.py [--quick]``.
    non-deterministic labels {L_i, L_j} on tubes crossing a region boundary, durations.
 
 Targets (issue 4): 6,400 cells in <= 0.1 s; 10^5-state abstraction in <= 2 s.
+
+Statistics: every timed figure is the median of ``--repeats`` (default 5) repetitions, on
+both sides: each of ours builds a fresh system (untimed) and clears the formula caches, so no
+repetition reuses what an earlier one computed; each of TuLiP's is a fresh process, of which
+the solver call alone is timed (the same span as ours: spec in, verdict and strategy out).
+Every row prints wall and CPU time; the load average is printed before and after.
+Exits 0 (a benchmark: targets are printed, not enforced).
 """
 
 from __future__ import annotations
@@ -25,13 +32,16 @@ import os
 import subprocess
 import sys
 import textwrap
-import time
 import warnings
 
 import numpy as np
 import scipy.sparse as sp
 
-from barrierplan.discrete import TransitionSystem, synthesize, verify
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from timing import Clock, median_time, print_load  # noqa: E402
+
+from barrierplan.discrete import TransitionSystem, synthesize, verify  # noqa: E402
+from barrierplan.spec.simplify import _simp, implies  # noqa: E402
 
 MISSION = "G !obstacle & GF t1 & GF t2 & GF t3"
 MOVES = {"stay": (0, 0), "n": (0, 1), "s": (0, -1), "e": (1, 0), "w": (-1, 0)}
@@ -140,13 +150,17 @@ def abstraction(n_side: int, seed: int = 0) -> TransitionSystem:
     )
 
 
-def timed(fn, repeat: int):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+def timed(build, repeat: int):
+    """Median wall and CPU s of ``synthesize(build(), MISSION)`` over ``repeat`` repetitions,
+    each on a freshly built system (untimed) with the formula caches cleared."""
+
+    def fresh():
+        ts = build()
+        _simp.cache_clear()
+        implies.cache_clear()
+        return (ts,)
+
+    return median_time(lambda ts: synthesize(ts, MISSION), repeat, setup=fresh)
 
 
 TULIP_SCRIPT = textwrap.dedent(
@@ -164,12 +178,12 @@ TULIP_SCRIPT = textwrap.dedent(
     s = spec.GRSpec(sys_vars=sys_vars, sys_init={"(x = 0) & (y = 0)"}, sys_safety=set(safe),
                     sys_prog=set(prog))
     s.moore = True; s.qinit = r"\\E \\A"
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     if with_strategy:
         ok = synth.synthesize(s, solver="omega") is not None
     else:
         ok = synth.is_realizable(s, solver="omega")
-    print(ok, time.perf_counter() - t)
+    print(ok, time.perf_counter() - t, time.process_time() - c)
     """
 )
 
@@ -184,26 +198,47 @@ def tulip_python() -> str | None:
 
 
 def run_tulip(py: str, n: int, with_strategy: bool, timeout: float = 300.0):
-    try:
-        r = subprocess.run(
-            [py, "-c", TULIP_SCRIPT, str(n), repr(obstacle_boxes(n)), "1" if with_strategy else "0"],
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-        )
-    except subprocess.TimeoutExpired:
+    """One TuLiP run in a fresh process: ((realizable, solver wall s, solver CPU s, process
+    wall s, process CPU s), "") or (None, reason)."""
+    with Clock() as c:
+        try:
+            r = subprocess.run(
+                [py, "-c", TULIP_SCRIPT, str(n), repr(obstacle_boxes(n)), "1" if with_strategy else "0"],
+                capture_output=True,
+                text=True,
+                timeout=timeout,
+            )
+        except subprocess.TimeoutExpired:
+            r = None
+    if r is None:
         return None, f"timeout > {timeout:.0f} s"
     if r.returncode != 0:
         return None, r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "failed"
-    ok, secs = r.stdout.split()[-2:]
-    return (ok == "True", float(secs)), ""
+    ok, secs, cpu = r.stdout.split()[-3:]
+    return (ok == "True", float(secs), float(cpu), c.wall, c.child_cpu), ""
+
+
+def run_tulip_median(py: str, n: int, with_strategy: bool, repeats: int):
+    """Median over ``repeats`` fresh TuLiP processes (stops at the first failure)."""
+    outs = []
+    for _ in range(repeats):
+        out, err = run_tulip(py, n, with_strategy)
+        if out is None:
+            return None, err
+        outs.append(out)
+    med = [float(np.median([o[k] for o in outs])) for k in range(1, 5)]
+    return (all(o[0] for o in outs), *med), ""
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the peer and the largest sizes")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="repetitions per timed figure, median, on both sides (default 5)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
+    print_load("before")
+    R = args.repeats
 
     # Warm up the translator so that timings compare solvers, not imports.
     synthesize(gridworld(8), MISSION)
@@ -211,7 +246,7 @@ def main() -> int:
     print("== 1. gridworld surveillance:", MISSION)
     n = 80
     ts = gridworld(n)
-    secs, res = timed(lambda: synthesize(ts, MISSION), 5)
+    secs, cpu, res = timed(lambda: gridworld(n), R)
     st = res.stats
     print(
         f"barrierplan  n={n}x{n} ({ts.n_states} cells, {ts.n_transitions} transitions): "
@@ -219,15 +254,17 @@ def main() -> int:
         f"game {st['time_game_s'] * 1e3:.1f}, solve {st['time_solve_s'] * 1e3:.1f}, "
         f"policy {st['time_policy_s'] * 1e3:.1f} ms; memory {st['memory']})  target <= 100 ms"
     )
-    t = time.perf_counter()
-    ok = verify(ts, MISSION, res.policy)
-    print(f"independent check of that policy: {'ok' if ok.ok else 'FAILED: ' + ok.reason} ({time.perf_counter() - t:.2f} s, {ok.closed_loop_nodes} nodes)")
+    print(f"  median of {R}, each on a fresh system with cold formula caches: wall {secs * 1e3:.1f} ms, "
+          f"CPU {cpu * 1e3:.1f} ms (the stage times are the last repetition's)")
+    with Clock() as c:
+        ok = verify(ts, MISSION, res.policy)
+    print(f"independent check of that policy: {'ok' if ok.ok else 'FAILED: ' + ok.reason} ({c.wall:.2f} s, {ok.closed_loop_nodes} nodes; CPU {c.cpu:.2f} s)")
     py = None if args.quick else tulip_python()
     if py is None:
         print("TuLiP/omega: not available (install it in /tmp/tulipenv as this file's docstring says); no ratio")
     else:
         for with_strategy in (False, True):
-            out, err = run_tulip(py, n, with_strategy)
+            out, err = run_tulip_median(py, n, with_strategy, R)
             what = "realizability + strategy" if with_strategy else "realizability"
             if out is None:
                 print(f"TuLiP 1.4.0 omega ({what}): {err}")
@@ -236,38 +273,46 @@ def main() -> int:
                     f"TuLiP 1.4.0 omega ({what}): realizable={out[0]}, {out[1]:.2f} s;  "
                     f"ratio omega / barrierplan = {out[1] / secs:.0f}x"
                 )
+                print(
+                    f"  median of {R} fresh processes: solver call wall {out[1]:.2f} s, CPU "
+                    f"{out[2]:.2f} s (CPU ratio {out[2] / cpu:.0f}x); whole process wall "
+                    f"{out[3]:.2f} s, CPU {out[4]:.2f} s"
+                )
 
     print("\n== 2. time vs edges (gridworld, same mission)")
-    print(f"{'n':>5} {'cells':>8} {'game edges':>11} {'time ms':>9} {'us/edge':>8}")
+    print(f"(median of {R}, fresh systems)")
+    print(f"{'n':>5} {'cells':>8} {'game edges':>11} {'time ms':>9} {'us/edge':>8} {'CPU ms':>9}")
     sizes = [20, 40, 80, 120, 160] if not args.quick else [20, 40, 80]
     rows = []
     for n in sizes:
-        ts = gridworld(n)
-        secs, res = timed(lambda ts=ts: synthesize(ts, MISSION), 3)
+        secs, cpu, res = timed(lambda n=n: gridworld(n), R)
         e = res.stats["game_edges"]
         rows.append((e, secs))
-        print(f"{n:>5} {ts.n_states:>8} {e:>11} {secs * 1e3:>9.1f} {secs / e * 1e6:>8.3f}")
+        print(f"{n:>5} {n * n:>8} {e:>11} {secs * 1e3:>9.1f} {secs / e * 1e6:>8.3f} {cpu * 1e3:>9.1f}")
     e, t_ = np.array(rows).T
     slope = np.polyfit(np.log(e), np.log(t_), 1)[0]
     print(f"log-log slope of time vs edges: {slope:.2f} (1.0 = linear)")
 
     print("\n== 3. abstraction-shaped system (Section III-C), mission", MISSION)
     side = 146 if not args.quick else 60
-    t = time.perf_counter()
-    ab = abstraction(side)
-    build = time.perf_counter() - t
-    secs, res = timed(lambda: synthesize(ab, MISSION), 3)
+    with Clock() as c:
+        ab = abstraction(side)
+    build, build_cpu = c.wall, c.cpu
+    secs, cpu, res = timed(lambda: abstraction(side), R)
     st = res.stats
     nondet = sum(len(h) > 1 for h in ab.labels)
     print(
         f"{ab.n_states} states ({nondet} with two label sets), {ab.n_transitions} transitions, "
         f"durations; built in {build:.1f} s"
     )
+    print(f"  (built in {build_cpu:.1f} s CPU; synthesis below: median of {R}, each on a fresh "
+          f"system: wall {secs:.2f} s, CPU {cpu:.2f} s)")
     print(
         f"barrierplan: {res.status.name}, {secs:.2f} s (automaton {st['time_automaton_s']:.3f}, "
         f"game {st['time_game_s']:.3f}, solve {st['time_solve_s']:.3f}, policy {st['time_policy_s']:.3f} s; "
         f"game edges {st['game_edges']}, memory {st['memory']})  target <= 2 s"
     )
+    print_load("after")
     return 0
 
 
