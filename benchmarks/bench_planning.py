@@ -62,6 +62,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ompl_peer  # noqa: E402
 import planning_maps as maps  # noqa: E402
+from timing import children_cpu  # noqa: E402
 
 from barrierplan import errors, pipeline, scenario  # noqa: E402
 
@@ -89,6 +90,7 @@ class Run:
 class Peer:
     ok: dict = field(default_factory=dict)  # planner -> list of bool per seed (all targets)
     seconds: dict = field(default_factory=dict)  # planner -> list of summed seconds per seed
+    cpu: dict = field(default_factory=dict)  # planner -> list of summed CPU seconds per seed
     note: str | None = None
 
 
@@ -211,7 +213,7 @@ def main() -> int:
           f"peer: {'skipped' if args.no_ompl else ('OMPL ' + ompl_version) if ompl_version else 'OMPL not installed (pip install ompl)'}"
           + (f"; [planner] time_budget = {args.time_budget:g} s written into every map"
              if args.time_budget is not None else ""), flush=True)
-    t_all = time.perf_counter()
+    t_all, c_all, k_all = time.perf_counter(), time.process_time(), children_cpu()
     _warm_up()
     print("leg certificates: " + ("the in-process verdict cache is cleared before each timed "
                                   "plan (the compiled kernels stay)" if _certificate_cache()
@@ -265,11 +267,15 @@ def main() -> int:
                     peer.ok.setdefault(planner, []).append(ok)
                     peer.seconds.setdefault(planner, []).append(
                         sum(v["seconds"] for v in q.values()))
+                    peer.cpu.setdefault(planner, []).append(
+                        sum(v.get("cpu", 0.0) for v in q.values()))
                 print(f"  {spec.key} seed {seed} OMPL: PRM* "
                       + " ".join(f"{n}={'ok' if v['ok'] else 'FAIL'}/{v['seconds']:.3f}s"
+                                 f"(CPU {v.get('cpu', 0.0):.3f}s)"
                                  for n, v in out["prm"].items())
                       + "; RRT-Connect "
                       + " ".join(f"{n}={'ok' if v['ok'] else 'FAIL'}/{v['seconds']:.3f}s"
+                                 f"(CPU {v.get('cpu', 0.0):.3f}s)"
                                  for n, v in out["rrtc"].items())
                       + f"; {out['motion_checks']} motion checks, "
                         f"{out['exact_tube_box_tests']} exact tube-box tests", flush=True)
@@ -278,6 +284,8 @@ def main() -> int:
     for n in notes:
         print(n)
     print(f"total {time.perf_counter() - t_all:.0f} s; {_load()} (after)")
+    print(f"  total CPU: {time.process_time() - c_all:.0f} s this process, "
+          f"{children_cpu() - k_all:.0f} s OMPL child processes")
     return 0
 
 
@@ -290,8 +298,8 @@ def _report(selected, seeds, runs, peers, verdicts, ompl_version, args) -> None:
           f"all were found, {args.ompl_time:g} s limit per query):")
     print("| map | mission | free space | realizable | median s | max s | median CPU s "
           "| legs | waypoints | roadmap s | PRM* ok | PRM* s | RRT-C ok | RRT-C s "
-          "| plan / PRM* | roadmap / PRM* | targets |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| plan / PRM* | roadmap / PRM* | targets | PRM* CPU s | RRT-C CPU s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     misses = []
     for spec in selected:
         vs = verdicts[spec.key]
@@ -305,17 +313,22 @@ def _report(selected, seeds, runs, peers, verdicts, ompl_version, args) -> None:
             med, mx = _median(walls), max(walls)
             med_samp = _median([r.sampling for r in rs])
             cols = []
+            cpu_cols = []
             ratio_plan = ratio_samp = "-"
             for planner in ("prm", "rrtc"):
                 if not ompl_version:
                     cols += ["n/a", "n/a"]
+                    cpu_cols.append("n/a")
                     continue
                 if peer is None or peer.note:
                     cols += ["error", "-"]
+                    cpu_cols.append("-")
                     continue
                 oks, secs = peer.ok[planner], peer.seconds[planner]
                 good = [s for s, o in zip(secs, oks) if o]
                 cols += [f"{sum(oks)}/{len(oks)}", _fmt(_median(good), ".3f")]
+                cpu_cols.append(_fmt(_median([c for c, o in zip(peer.cpu[planner], oks) if o]),
+                                     ".3f"))
                 won = [r for r in rs if r.realizable]  # ratios only where both found routes
                 if planner == "prm" and good and won and _median(good) > 0:
                     m = _median(good)
@@ -343,12 +356,14 @@ def _report(selected, seeds, runs, peers, verdicts, ompl_version, args) -> None:
             print(f"| {spec.key} | {mission} | {free} | {n_ok}/{len(rs)} | {med:.2f} | {mx:.2f} "
                   f"| {_median([r.cpu for r in rs]):.2f} | {_fmt(_median([r.legs for r in rs]), 'g')} "
                   f"| {_fmt(_median([r.waypoints for r in rs]), 'g')} | {_fmt(med_samp)} "
-                  f"| {' | '.join(cols)} | {ratio_plan} | {ratio_samp} | {flag} |")
+                  f"| {' | '.join(cols)} | {ratio_plan} | {ratio_samp} | {flag} "
+                  f"| {' | '.join(cpu_cols)} |")
     print("(plan / PRM*: barrierplan's median planning time over its realizable seeds, "
           "certification and synthesis included, over PRM*'s median route time over the seeds "
           "it routed; roadmap / PRM*: the same with barrierplan's roadmap time alone, the "
           "like-for-like ratio. On blocked maps OMPL can only time out: it cannot prove that no "
-          "route exists.)")
+          "route exists. PRM* / RRT-C CPU s: the same medians in CPU time of the OMPL child, "
+          "all its threads.)")
     print()
     missed_runs = {run for run, _ in misses}
     print(f"targets: {len(runs) - len(missed_runs)} of {len(runs)} runs met every target; "

@@ -144,20 +144,20 @@ def run_instance(inst: dict, time_limit: float) -> dict:
         pdef, obj = problem(g)
         keep += [g, pdef, obj]
         if not si.isValid(state(point)):
-            out["prm"][name] = {"ok": False, "seconds": 0.0, "note": "goal state invalid"}
+            out["prm"][name] = {"ok": False, "seconds": 0.0, "cpu": 0.0, "note": "goal state invalid"}
             continue
         prm.clearQuery()
         prm.setProblemDefinition(pdef)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         prm.solve(float(time_limit))
-        dt = time.perf_counter() - t0
-        out["prm"][name] = {"ok": bool(pdef.hasExactSolution()), "seconds": dt,
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
+        out["prm"][name] = {"ok": bool(pdef.hasExactSolution()), "seconds": dt, "cpu": dc,
                             "milestones": int(prm.milestoneCount())}
     for name, centre_lo, centre_hi, _point in inst["targets"]:
         lo = np.maximum(centre_lo, inst["domain"][0])
         hi = np.minimum(centre_hi, inst["domain"][1])
         if np.any(lo > hi):
-            out["rrtc"][name] = {"ok": False, "seconds": 0.0, "note": "centre box outside bounds"}
+            out["rrtc"][name] = {"ok": False, "seconds": 0.0, "cpu": 0.0, "note": "centre box outside bounds"}
             continue
         gspace = _space(ob, lo, hi)
         g = ob.GoalSpace(si)
@@ -167,10 +167,10 @@ def run_instance(inst: dict, time_limit: float) -> dict:
         planner.setProblemDefinition(pdef)
         planner.setup()
         keep += [gspace, g, pdef, obj, planner]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         planner.solve(float(time_limit))
-        dt = time.perf_counter() - t0
-        out["rrtc"][name] = {"ok": bool(pdef.hasExactSolution()), "seconds": dt}
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
+        out["rrtc"][name] = {"ok": bool(pdef.hasExactSolution()), "seconds": dt, "cpu": dc}
     out["state_checks"] = geo.state_checks
     out["motion_checks"] = geo.motion_checks
     out["exact_tube_box_tests"] = geo.exact_tests
