@@ -255,7 +255,7 @@ def main() -> int:
         f"policy {st['time_policy_s'] * 1e3:.1f} ms; memory {st['memory']})  target <= 100 ms"
     )
     print(f"  median of {R}, each on a fresh system with cold formula caches: wall {secs * 1e3:.1f} ms, "
-          f"CPU {cpu * 1e3:.1f} ms (the stage times are the last repetition's)")
+          f"CPU {cpu * 1e3:.1f} ms (the stage times are those of the median repetition)")
     with Clock() as c:
         ok = verify(ts, MISSION, res.policy)
     print(f"independent check of that policy: {'ok' if ok.ok else 'FAILED: ' + ok.reason} ({c.wall:.2f} s, {ok.closed_loop_nodes} nodes; CPU {c.cpu:.2f} s)")

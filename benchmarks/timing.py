@@ -53,16 +53,18 @@ def median_time(fn, repeats: int, setup=None):
     """Median wall and median CPU seconds of ``fn(*setup())`` over ``repeats`` calls.
 
     ``setup`` (untimed) builds fresh arguments for every repetition, so that no call reuses
-    what an earlier one cached on its inputs. Returns (wall, cpu, last result).
+    what an earlier one cached on its inputs. Returns (wall, cpu, result), the result being
+    that of the repetition whose wall time is the median (the lower one of the middle two).
     """
-    walls, cpus, out = [], [], None
+    walls, cpus, outs = [], [], []
     for _ in range(repeats):
         args = setup() if setup is not None else ()
         with Clock() as c:
-            out = fn(*args)
+            outs.append(fn(*args))
         walls.append(c.wall)
         cpus.append(c.cpu)
-    return statistics.median(walls), statistics.median(cpus), out
+    middle = sorted(range(repeats), key=walls.__getitem__)[(repeats - 1) // 2]
+    return statistics.median(walls), statistics.median(cpus), outs[middle]
 
 
 def run_process(cmd: list[str], timeout: float | None = None, **kwargs):
