@@ -150,10 +150,12 @@ def _plan(raw: dict, key: str, mission: str, seed: int, verdict: str) -> Run:
     res = out.result
     stats = getattr(res, "stats", None)
     times = getattr(stats, "times", None) or {}
+    kind = getattr(res, "diagnosis_kind", None)  # a DiagnosisKind (an enum), or None
+    diagnosis = None if res.realizable else getattr(res, "diagnosis", None)  # a Diagnosis
     return Run(key, mission, seed, verdict, bool(res.realizable), wall, cpu,
                getattr(stats, "certified_legs", None), getattr(stats, "waypoints", None),
-               times.get("sampling"), getattr(res, "diagnosis_kind", None),
-               diagnosis=None if res.realizable else getattr(res, "diagnosis", None))
+               times.get("sampling"), getattr(kind, "value", kind),
+               diagnosis=getattr(diagnosis, "message", diagnosis))
 
 
 def _peer_instance(geom: maps.Geometry, fs: maps.FreeSpace) -> dict:
