@@ -107,9 +107,9 @@ def test_the_vehicles_size_is_kept_from_every_obstacle(tmp_path):
     # [vehicle] arm_radius: obstacles grow by it in planning, in the tubes' labels and in the
     # flight's checks; summary.json's clearance is recomputed here from the raw positions.
     text = (EXAMPLES / "sequencing.toml").read_text()
-    assert "[vehicle]" not in text
+    assert text.count("[vehicle]\n") == 1 and "arm_radius" not in text
     p = tmp_path / "arm.toml"
-    p.write_text(text + "\n[vehicle]\narm_radius = 0.75\n")
+    p.write_text(text.replace("[vehicle]\n", "[vehicle]\narm_radius = 0.75\n"))
     r = run_cli("run", p, "--out", tmp_path / "out")
     assert r.returncode == 0, r.stdout + r.stderr
     out = tmp_path / "out"
