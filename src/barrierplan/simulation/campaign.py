@@ -752,19 +752,23 @@ class CampaignRun:
     def steady_runs_per_s(self) -> float | None:
         """Steady-state runs per second of the whole executor, without compilation.
 
-        Each process compiles the batch on its first chunk; the rate is the median over the
-        other chunks of (runs / seconds in the chunk), times the number of processes that
-        flew chunks. None when no process flew a second chunk.
+        Each process compiles the batch on its first chunk. The rate is measured over one wall
+        interval: from the moment the last process finished its first chunk to the end, the
+        runs of the chunks finished in it over its length (not a sum of per-process rates,
+        which would hide the processes slowing each other). None when no chunk finished
+        after every process had compiled.
         """
-        seen: set = set()
-        rates = []
-        for pid, runs, seconds in self.chunk_times:
-            if pid in seen and seconds > 0:
-                rates.append(runs / seconds)
-            seen.add(pid)
-        if not rates:
+        if not self.chunk_times or len(self.chunk_times) != len(self.finished_at):
             return None
-        return float(np.median(rates)) * len(seen)
+        first: dict = {}
+        for (pid, _, _), (stamp, _) in zip(self.chunk_times, self.finished_at, strict=True):
+            first.setdefault(pid, stamp)
+        start = max(first.values())
+        after = [(stamp, runs) for stamp, runs in self.finished_at if stamp > start]
+        if not after:
+            return None
+        end = max(stamp for stamp, _ in after)
+        return float(sum(runs for _, runs in after) / (end - start)) if end > start else None
 
 
 def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float, int]:
