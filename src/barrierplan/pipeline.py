@@ -538,15 +538,23 @@ def mission_on_trace(sc: Scenario, planned: PlanOutcome, trace, states) -> tuple
     return spec, faults
 
 
+def _quiet(stage: str) -> None:
+    """The default progress callback: says nothing."""
+
+
 def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
-        use_barrier: bool = True, compare: bool = True) -> Outcome:
-    """Plan, synthesize, verify and fly the mission (``barrierplan run``)."""
+        use_barrier: bool = True, compare: bool = True, progress=_quiet) -> Outcome:
+    """Plan, synthesize, verify and fly the mission (``barrierplan run``).
+
+    ``progress(stage)`` is called as each stage starts (the CLI prints it on stderr).
+    """
     if seed is not None:
         sc = replace(sc, seed=int(seed))
     if duration is not None:
         if not (duration > 0 and math.isfinite(duration)):
             raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
         sc = replace(sc, duration=float(duration))
+    progress("planning: deciding, sampling, certifying legs, synthesizing")
     planned = plan(sc)
     timings = dict(planned.timings)
     ab = planned.result.abstraction
@@ -571,6 +579,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                        waypoints=ab.waypoints,
                        extra={"plan_map": plan_map(planned.result), "scenario": sc})
 
+    progress("model-checking the policy")
     t0 = time.perf_counter()
     check = verify_policy(planned.system, planned.formula, planned.policy)
     timings["verify_policy"] = time.perf_counter() - t0
@@ -580,16 +589,20 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                    "accepting cycle") if check.ok else check.reason,
     }}
 
+    progress(f"flying {sc.duration:g} s{'' if use_barrier else ' without the barrier'} "
+             "(compiling the loop first)")
     t0 = time.perf_counter()
     supervisor, index = hybrid_supervisor(sc, planned)
     trace = _simulate(sc, supervisor, sc.duration, use_barrier)
     timings["simulate"] = time.perf_counter() - t0
     nominal = None
     if compare and use_barrier:
+        progress("flying the nominal tracker alone under the same wind (the comparison)")
         t0 = time.perf_counter()
         nominal = _simulate(sc, supervisor, sc.duration, False)
         timings["simulate_nominal"] = time.perf_counter() - t0
 
+    progress("checking the flight from the raw trace")
     t0 = time.perf_counter()
     metrics = flight_metrics(sc, trace, planned.formula)
     summary.update(metrics)

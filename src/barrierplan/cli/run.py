@@ -43,6 +43,20 @@ def register(sub) -> None:
     p.set_defaults(handler=_handle)
 
 
+def _stages(args):
+    """Stage lines with the elapsed time on stderr (none with --quiet or --json)."""
+    import time
+
+    t0 = time.perf_counter()
+
+    def say(stage: str) -> None:
+        if not (args.quiet or args.json):
+            print(f"barrierplan: [{time.perf_counter() - t0:6.1f} s] {stage}", file=sys.stderr,
+                  flush=True)
+
+    return say
+
+
 def _handle(args) -> int:
     from barrierplan import outputs
     from barrierplan.errors import ScenarioError
@@ -69,7 +83,10 @@ def _handle(args) -> int:
 
     if args.plant == "rotorpy":
         return _run_rotorpy(sc, args, out)
-    outcome = pipeline.run(sc, duration=args.duration, seed=args.seed, use_barrier=not args.no_barrier)
+    progress = _stages(args)
+    outcome = pipeline.run(sc, duration=args.duration, seed=args.seed,
+                           use_barrier=not args.no_barrier, progress=progress)
+    progress("writing the outputs and the report")
     pipeline.write_outputs(out, sc, outcome)
     s = outcome.summary
     if not s["realizable"]:
