@@ -6,7 +6,9 @@ r"""Language-preserving rewriting of LTL\X formulas before translation.
 purely-universal rules of Etessami–Holzmann and Somenzi–Bloem (``F φ ≡ φ`` when φ is a pure
 eventuality, ``G φ ≡ φ`` when φ is purely universal, ``ψ U φ ≡ φ`` when φ is a pure
 eventuality, ``ψ R φ ≡ φ`` when φ is purely universal), flattening, absorption and
-syntactic implication (Somenzi–Bloem's rules) inside ``&`` / ``|``.
+syntactic implication (Somenzi–Bloem's rules) inside ``&`` / ``|``, and the merges that
+shrink the automata: ``F x | F y ≡ F(x | y)``, ``GF x | GF y ≡ GF(x | y)`` and
+``FG x & FG y ≡ F(G x & G y)`` (``GF p1 | … | GF p5`` becomes one deterministic state).
 """
 
 from __future__ import annotations
@@ -131,6 +133,42 @@ def _complement(f: Formula) -> Formula:
     return nnf(f, negated=True)
 
 
+def _merge(flat: list, ors: bool) -> list | None:
+    """Merge the operands of one ``|`` (``ors``) or ``&`` that share an outer operator.
+
+    - ``F x | F y ≡ F(x | y)`` (always);
+    - ``G e1 | G e2 ≡ G(e1 | e2)`` when every ``e_i`` is a pure eventuality (``F e ≡ e``):
+      ``GF a | GF b ≡ GF(a | b)``;
+    - ``F u1 & F u2 ≡ F(u1 & u2)`` when every ``u_i`` is purely universal (``G u ≡ u``):
+      ``FG a & FG b ≡ F(G a & G b)``.
+
+    ``GF a & GF b`` and ``G x & G y`` are left alone (a tableau state is already a set of
+    obligations). Returns the new operand list (flattened), or None for ``false`` (in an
+    ``&``) / ``true`` (in an ``|``). Only strictly smaller formulas are rebuilt, so this
+    terminates.
+    """
+    if ors:
+        groups = (
+            ([o for o in flat if isinstance(o, Finally)], _mk_f),
+            ([o for o in flat if isinstance(o, Globally) and o.operand.is_eventual], _mk_g),
+        )
+        join, absorbing, kind = _mk_or, _is_true, Or
+    else:
+        groups = (([o for o in flat if isinstance(o, Finally) and o.operand.is_universal], _mk_f),)
+        join, absorbing, kind = _mk_and, _is_false, And
+    groups = [(g, mk) for g, mk in groups if len(g) >= 2]
+    if not groups:
+        return flat
+    merged = {o for g, _ in groups for o in g}
+    out = [o for o in flat if o not in merged]
+    for g, mk in groups:
+        new = mk(join(tuple(o.operand for o in g)))
+        if absorbing(new):
+            return None
+        out.extend(new.operands if isinstance(new, kind) else (new,))
+    return out
+
+
 def _mk_and(ops) -> Formula:
     flat: list[Formula] = []
     for o in ops:
@@ -140,6 +178,10 @@ def _mk_and(ops) -> Formula:
             return FALSE
         elif not _is_true(o):
             flat.append(o)
+    flat = _merge(flat, ors=False)
+    if flat is None:
+        return FALSE
+    flat = [o for o in flat if not _is_true(o)]
     uniq = list(dict.fromkeys(flat))
     kept: list[Formula] = []
     for i, o in enumerate(uniq):
@@ -165,6 +207,10 @@ def _mk_or(ops) -> Formula:
             return TRUE
         elif not _is_false(o):
             flat.append(o)
+    flat = _merge(flat, ors=True)
+    if flat is None:
+        return TRUE
+    flat = [o for o in flat if not _is_false(o)]
     uniq = list(dict.fromkeys(flat))
     kept: list[Formula] = []
     for i, o in enumerate(uniq):
