@@ -4,7 +4,10 @@ r"""Deterministic, complete automata for synthesis.
 and explores it over the letters that matter, removing states with empty language. If that
 automaton is already deterministic (the surveillance mission ``G !o & GF t1 & ... & GF tk``
 is: one state, one acceptance set per target), it is completed with a rejecting sink and
-returned with its generalized Büchi acceptance. Otherwise it is degeneralized to a
+returned with its generalized Büchi acceptance. Safety and guarantee formulas get a subset
+construction; a recurrence chain ``GF(b1 & F(b2 & ... F bn))`` (a patrol) gets an n-state
+deterministic Büchi automaton (`recurrence_chain`), and a conjunction whose parts are all of
+these kinds gets the product of the parts' automata. Otherwise the TGBA is degeneralized to a
 transition-based Büchi automaton and determinized with Safra's construction, using
 Piterman's naming of tree nodes by age so that the result has a min-even parity condition
 directly (N. Piterman, "From nondeterministic Büchi and Streett automata to deterministic
@@ -41,7 +44,8 @@ from .automata import (
     explore,
     prune,
 )
-from .syntax import Formula
+from .semantics import evaluate
+from .syntax import And, Finally, Formula, Globally
 from .translate import translate
 
 __all__ = ["determinize", "is_deterministic_tgba", "minimize"]
@@ -308,6 +312,134 @@ def _powerset(
     )
 
 
+def recurrence_chain(f: Formula) -> tuple[Formula, ...] | None:
+    """``(b1, ..., bn)`` if ``f`` is ``G F(b1 & F(b2 & F(... & F bn)))`` with Boolean ``b_i``.
+
+    This is the patrol shape ``GF(l1 & F(l2 & F(l3 & F l4)))``: visit l1, then l2, ... then
+    ln, infinitely often (each ``F`` includes the present, so one letter may serve several
+    ``b_i``). Returns None for any other formula.
+    """
+    if not (isinstance(f, Globally) and isinstance(f.operand, Finally)):
+        return None
+    chain = []
+    g = f.operand.operand
+    while True:
+        if g.is_boolean:
+            chain.append(g)
+            return tuple(chain)
+        if not isinstance(g, And):
+            return None
+        later = [o for o in g.operands if not o.is_boolean]
+        if len(later) != 1 or not isinstance(later[0], Finally):
+            return None
+        now = [o for o in g.operands if o.is_boolean]
+        chain.append(now[0] if len(now) == 1 else And(tuple(now)))
+        g = later[0].operand
+
+
+def _chain_automaton(chain, aps, letters) -> ExplicitAutomaton:
+    """Deterministic Büchi automaton of ``G F(b1 & F(b2 & ... F bn))`` (``n`` states).
+
+    State i counts the ``b``'s met so far in the current round. On a letter the counter
+    advances greedily over every ``b_{i+1}, b_{i+2}, ...`` the letter satisfies; reaching n
+    completes the round: the edge is accepting and goes back to 0.
+
+    Correctness. If rounds complete infinitely often, round r's greedy positions
+    c1 ≤ c2 ≤ ... ≤ cn (b_m holds at c_m) make ``b1 & F(b2 & ...)`` hold at c1, and c1 grows
+    strictly from round to round: the formula holds. Conversely, if the formula holds but
+    rounds stopped, the counter stays at some i < n from some position p on; take a position
+    j > p where ``b1 & F(...)`` holds, with witnesses j = k1 ≤ k2 ≤ ... ≤ kn: at k_{i+1} the
+    counter is i and b_{i+1} holds, so it advances, a contradiction.
+    """
+    n = len(chain)
+    holds = [[evaluate(b, [], [x]) for b in chain] for x in letters]
+    edges = []
+    for i in range(n):
+        row = {}
+        for x, h in zip(letters, holds, strict=True):
+            j = i
+            while j < n and h[j]:
+                j += 1
+            row[x] = (Edge(0, frozenset({0})),) if j == n else (Edge(j, frozenset()),)
+        edges.append(row)
+    names = [" then ".join(str(b) for b in chain[i:]) + " (then again)" for i in range(n)]
+    return ExplicitAutomaton(
+        aps, [0], Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1), edges, letters, names
+    )
+
+
+def _product(parts, aps, letters, max_states: int) -> ExplicitAutomaton:
+    """Synchronous product of deterministic complete generalized Büchi automata.
+
+    A run of the product is accepting iff each component's run is (its acceptance sets are
+    kept, shifted), so it accepts the intersection of the languages.
+    """
+    offsets = []
+    k = 0
+    for p in parts:
+        offsets.append(k)
+        k += p.acceptance.count
+    start = tuple(p.initial[0] for p in parts)
+    ids = {start: 0}
+    order = [start]
+    edges: list[dict] = []
+    j = 0
+    while j < len(order):
+        qs = order[j]
+        j += 1
+        row = {}
+        for x in letters:
+            target = []
+            marks: set = set()
+            for p, q, off in zip(parts, qs, offsets, strict=True):
+                (e,) = p.edges[q][x]
+                target.append(e.target)
+                marks.update(off + m for m in e.marks)
+            t = tuple(target)
+            i = ids.get(t)
+            if i is None:
+                i = ids[t] = len(order)
+                order.append(t)
+                if len(order) > max_states:
+                    raise SpecError(f"the deterministic automaton exceeds {max_states} states")
+            row[x] = (Edge(i, frozenset(marks)),)
+        edges.append(row)
+    names = None
+    if all(p.names for p in parts):
+        names = [" & ".join(p.names[q] for p, q in zip(parts, qs, strict=True)) for qs in order]
+    return ExplicitAutomaton(
+        aps, [0], Acceptance(AcceptanceKind.GENERALIZED_BUCHI, k), edges, letters, names
+    )
+
+
+def _deterministic_buchi(f: Formula, aps, letters, max_states: int):
+    """A deterministic complete generalized Büchi automaton for the simplified ``f``, built
+    without Safra, or None: a deterministic TGBA, a safety or guarantee formula (subsets), a
+    recurrence chain (`recurrence_chain`), or a conjunction of such (their product)."""
+    chain = recurrence_chain(f)
+    if chain is not None:
+        return minimize(_complete(prune(_chain_automaton(chain, aps, letters))))
+    if isinstance(f, And):
+        parts = []
+        for o in f.operands:
+            p = _deterministic_buchi(o, aps, letters, max_states)
+            if p is None:
+                return None
+            parts.append(p)
+        return minimize(_complete(prune(_product(parts, aps, letters, max_states))))
+    tgba = translate(f, aps=aps)
+    explicit = prune(explore(tgba, letters, max_states=max_states))
+    if is_deterministic_tgba(explicit):
+        return minimize(_complete(explicit))
+    if explicit.acceptance.count == 0:
+        return minimize(_powerset(explicit, None, max_states))
+    if tgba.simplified.is_guarantee:
+        true_states = [q for q in range(explicit.num_states) if explicit.names[q] == "true"]
+        if true_states:
+            return minimize(_powerset(explicit, true_states[0], max_states))
+    return None
+
+
 def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     """Merge bisimilar states of a deterministic automaton (Moore partition refinement).
 
@@ -416,6 +548,10 @@ def determinize(
         true_states = [q for q in range(explicit.num_states) if explicit.names[q] == "true"]
         if true_states:
             return minimize(_powerset(explicit, true_states[0], max_states))
+    # a patrol chain, or a conjunction of parts each deterministic without Safra
+    direct = _deterministic_buchi(tgba.simplified, aps, alphabet, max_states)
+    if direct is not None:
+        return direct
     succ, init, order = _degeneralize(explicit)
     dpa = _safra(succ, init, alphabet, len(order), max_states)
     return minimize(
