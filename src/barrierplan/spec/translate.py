@@ -30,6 +30,7 @@ from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
 from .simplify import implies, simplify
 from .syntax import (
     FALSE,
+    TRUE,
     And,
     FalseConst,
     Finally,
@@ -147,6 +148,7 @@ class TableauAutomaton(AbstractAutomaton):
         self._index: dict = {}
         f = self.simplified
         init = frozenset(f.operands) if isinstance(f, And) else frozenset((f,))
+        init -= {TRUE}  # `true` is the empty obligation set (one state, not two)
         if all(g in self._cbit for g in init):
             n = self._reduce(sum(self._cbit[g] for g in init))
             key = ("false",) if n is None else n
