@@ -49,7 +49,9 @@ def register(sub) -> None:
 
 def _load_word(path: str):
     where = f"word file {path!r}"
-    data = load_json(decode(read_bytes(path, "word file", WordError), where, WordError), where, WordError)
+    data = load_json(
+        decode(read_bytes(path, "word file", WordError), where, WordError), where, WordError
+    )
     return _word_of(data, where)
 
 
@@ -139,16 +141,22 @@ def _check_batch(path: str) -> int:
         sys.stdout.write(json.dumps(result) + "\n")
         sys.stdout.flush()
     if failures:
-        print(f"barrierplan: {failures} batch line(s) had errors (answered in place)", file=sys.stderr)
+        print(
+            f"barrierplan: {failures} batch line(s) had errors (answered in place)", file=sys.stderr
+        )
     return 0
 
 
 def _translate(args) -> int:
     from barrierplan.spec import determinize, parse, to_dot, to_hoa, to_json, translate
     from barrierplan.spec.automata import explore, prune
+    from barrierplan.spec.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
-    aut = determinize(f) if args.deterministic else prune(explore(translate(f)))
+    if args.deterministic:
+        aut = determinize(f)
+    else:
+        aut = reduce_by_simulation(prune(explore(translate(f))))
     match args.format:
         case "hoa":
             sys.stdout.write(to_hoa(aut, name=args.formula))
@@ -164,9 +172,10 @@ def _translate(args) -> int:
 def _info(args) -> int:
     from barrierplan.spec import determinize, parse, propositions, simplify, to_string, translate
     from barrierplan.spec.automata import explore, prune
+    from barrierplan.spec.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
-    tgba = prune(explore(translate(f)))
+    tgba = reduce_by_simulation(prune(explore(translate(f))))
     det = determinize(f)
     info = {
         "formula": to_string(f),

@@ -45,6 +45,7 @@ from .automata import (
     prune,
 )
 from .semantics import evaluate
+from .simulation import reduce_by_simulation
 from .syntax import And, Finally, Formula, Globally
 from .translate import translate
 
@@ -552,6 +553,10 @@ def determinize(
     direct = _deterministic_buchi(tgba.simplified, aps, alphabet, max_states)
     if direct is not None:
         return direct
+    # merge simulation-equivalent states and drop dominated edges before Safra
+    explicit = reduce_by_simulation(explicit)
+    if is_deterministic_tgba(explicit):
+        return minimize(_complete(explicit))
     succ, init, order = _degeneralize(explicit)
     dpa = _safra(succ, init, alphabet, len(order), max_states)
     return minimize(

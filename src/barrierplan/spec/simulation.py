@@ -1,0 +1,115 @@
+r"""Direct-simulation reduction of explicit generalized Büchi automata (language-preserving).
+
+State r *directly simulates* q (q ≤ r) when for every edge q -σ,M-> q' there is an edge
+r -σ,M'-> r' with M ⊆ M' and q' ≤ r'. The largest such relation is computed by refinement
+from all pairs. Then:
+
+1. states that simulate each other are merged (the quotient by direct-simulation
+   equivalence accepts the same language);
+2. an edge q -σ,M-> q1 is dropped when another edge q -σ,M'-> q2 on the same letter has
+   M ⊆ M' and q1 ≤ q2 ("little brothers"), and an initial state is dropped when another
+   initial state simulates it.
+
+Why 2 is safe: dominance between distinct edges of the quotient is a strict partial order, so
+every dropped edge is dominated by a kept one. Given an accepting run of the original
+automaton, build a run of the reduced one that keeps the invariant "the original run's
+state ≤ ours": the original edge q -σ,M-> q' is matched (q ≤ r) by some r -σ,M'-> r' with
+M ⊆ M', q' ≤ r', and that edge by a kept one with even more marks and a larger target; by
+transitivity the invariant holds, and the marks seen are a superset at every step, so the
+new run is accepting. Nothing is added, so no word is gained.
+"""
+
+from __future__ import annotations
+
+from .automata import AcceptanceKind, Edge, ExplicitAutomaton
+
+__all__ = ["simulation_relation", "reduce_by_simulation"]
+
+
+def simulation_relation(aut: ExplicitAutomaton) -> list[set[int]]:
+    """``sim[q]``: the states r with q ≤ r (direct simulation, marks as sets)."""
+    n = aut.num_states
+    letters = aut.letters
+    edges = aut.edges
+    sim = [set(range(n)) for _ in range(n)]
+    changed = True
+    while changed:
+        changed = False
+        for q in range(n):
+            for r in list(sim[q]):
+                if r == q:
+                    continue
+                for x in letters:
+                    rs = edges[r][x]
+                    if not all(
+                        any(e.marks <= f.marks and f.target in sim[e.target] for f in rs)
+                        for e in edges[q][x]
+                    ):
+                        sim[q].discard(r)
+                        changed = True
+                        break
+    return sim
+
+
+def reduce_by_simulation(aut: ExplicitAutomaton, max_states: int = 400) -> ExplicitAutomaton:
+    """Merge simulation-equivalent states and drop dominated edges (see the module docstring).
+
+    Automata with more than ``max_states`` states (or not generalized Büchi) are returned
+    unchanged: the refinement is quadratic in the states.
+    """
+    if aut.acceptance.kind is not AcceptanceKind.GENERALIZED_BUCHI or aut.num_states > max_states:
+        return aut
+    sim = simulation_relation(aut)
+    n = aut.num_states
+    # 1. quotient by mutual simulation; the class of q is named by its least member
+    cls = [min(r for r in sim[q] if q in sim[r]) for q in range(n)]
+    reps = sorted(set(cls))
+    # 2. edges of the quotient: every member's edges, then the dominated ones dropped
+    rows = []
+    for c in reps:
+        row = {}
+        for x in aut.letters:
+            es = {
+                Edge(cls[e.target], e.marks)
+                for q in range(n)
+                if cls[q] == c
+                for e in aut.edges[q][x]
+            }
+            kept = [
+                e
+                for e in es
+                if not any(f != e and e.marks <= f.marks and f.target in sim[e.target] for f in es)
+            ]
+            row[x] = tuple(sorted(kept))
+        rows.append(row)
+    init = sorted({cls[q] for q in aut.initial})
+    init = [
+        q for q in init if not any(r != q and r in sim[q] for r in init)
+    ]  # classes: r ∈ sim[q] and q ∈ sim[r] would mean r == q
+    # renumber in BFS order from the initial states
+    ids: dict[int, int] = {}
+    order: list[int] = []
+    for q in init:
+        ids[q] = len(order)
+        order.append(q)
+    pos = {c: i for i, c in enumerate(reps)}
+    k = 0
+    while k < len(order):
+        c = order[k]
+        k += 1
+        for es in rows[pos[c]].values():
+            for e in es:
+                if e.target not in ids:
+                    ids[e.target] = len(order)
+                    order.append(e.target)
+    edges = [
+        {
+            x: tuple(sorted(Edge(ids[e.target], e.marks) for e in es))
+            for x, es in rows[pos[c]].items()
+        }
+        for c in order
+    ]
+    names = [aut.names[c] for c in order] if aut.names else None
+    return ExplicitAutomaton(
+        aut.aps, [ids[q] for q in init], aut.acceptance, edges, aut.letters, names
+    )
