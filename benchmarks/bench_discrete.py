@@ -41,7 +41,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from timing import Clock, median_time, print_load  # noqa: E402
 
 from barrierplan.discrete import TransitionSystem, synthesize, verify  # noqa: E402
-from barrierplan.spec.simplify import _simp, implies  # noqa: E402
+from barrierplan.ltl.simplify import _simp, implies  # noqa: E402
 
 MISSION = "G !obstacle & GF t1 & GF t2 & GF t3"
 MOVES = {"stay": (0, 0), "n": (0, 1), "s": (0, -1), "e": (1, 0), "w": (-1, 0)}

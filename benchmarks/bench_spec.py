@@ -44,9 +44,9 @@ sys.path.insert(0, str(HERE.parent / "tests" / "spec"))
 from ltl_spin import NeverClaim, to_spin  # noqa: E402
 from timing import print_load, run_process  # noqa: E402
 
-from barrierplan.spec import determinize, explore, parse, prune, translate  # noqa: E402
-from barrierplan.spec import simplify as simplify_module  # noqa: E402, F401
-from barrierplan.spec.simplify import _simp, implies  # noqa: E402
+from barrierplan.ltl import determinize, explore, parse, prune, translate  # noqa: E402
+from barrierplan.ltl import simplify as simplify_module  # noqa: E402, F401
+from barrierplan.ltl.simplify import _simp, implies  # noqa: E402
 
 DATA = HERE.parent / "tests" / "spec" / "data"
 SETS = ("dwyer", "etessami_holzmann", "somenzi_bloem", "menghi_robotic")

@@ -15,7 +15,7 @@ RANK = {
     "_jax": 0,
     "_pytree": 0.5,
     "_validate": 0.5,
-    "spec": 1,
+    "ltl": 1,
     "systems": 1,
     "discrete": 2,
     "barriers": 2,
@@ -86,8 +86,8 @@ def test_imports_flow_down_the_pipeline(unit, target, where):
     )
 
 
-def test_spec_and_systems_import_nothing_internal():
-    for unit in ("spec", "systems"):
+def test_ltl_and_systems_import_nothing_internal():
+    for unit in ("ltl", "systems"):
         for path in (SRC / unit).rglob("*.py"):
             for target, line in _imported_units(path):
                 assert target in (unit, "errors", "_jax", "_pytree", "_validate"), (
@@ -142,4 +142,4 @@ def test_the_checker_sees_a_backward_edge(tmp_path):
     fake = tmp_path / "fake.py"
     fake.write_text("from barrierplan.report import figures\nimport barrierplan.cli\n")
     assert sorted(t for t, _ in _imported_units(fake)) == ["cli", "report"]
-    assert RANK["report"] > RANK["spec"]
+    assert RANK["report"] > RANK["ltl"]

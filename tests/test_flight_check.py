@@ -92,10 +92,10 @@ def test_entries_count_separate_visits():
 ])
 def test_gf_targets_agree_with_the_parser(formula):
     # The checker finds them by text; barrierplan by its parser: two routes, one answer.
-    from barrierplan import spec
+    from barrierplan import ltl
     from barrierplan.pipeline import recurrence_targets
 
-    assert flight_check.recurrence_targets(formula) == list(recurrence_targets(spec.parse(formula)))
+    assert flight_check.recurrence_targets(formula) == list(recurrence_targets(ltl.parse(formula)))
 
 
 # ----------------------------------------------------------------------------- a real flight

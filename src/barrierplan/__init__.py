@@ -1,6 +1,6 @@
 """barrierplan: temporal-logic missions to barrier-certified hybrid controllers.
 
-The pipeline (``docs/design.md``): ``spec`` (LTL\\X) → ``abstraction`` (sampling planner,
+The pipeline (``docs/design.md``): ``ltl`` (LTL\\X) → ``abstraction`` (sampling planner,
 certified legs) → ``discrete`` (synthesis) → ``controllers`` (Theorem 1's hybrid controller,
 the CBF-QP) → ``simulation`` → ``report``; ``pipeline`` chains the stages and ``cli`` parses
 arguments.
@@ -33,11 +33,11 @@ _EXPORTS = {
     "write_outputs": ("barrierplan.pipeline", "write_outputs"),
     "closed_loop": ("barrierplan.pipeline", "closed_loop"),
     # LTL\X
-    "parse_formula": ("barrierplan.spec", "parse"),
-    "evaluate": ("barrierplan.spec", "evaluate"),
-    "translate": ("barrierplan.spec", "translate"),
-    "determinize": ("barrierplan.spec", "determinize"),
-    "Monitor": ("barrierplan.spec", "Monitor"),
+    "parse_formula": ("barrierplan.ltl", "parse"),
+    "evaluate": ("barrierplan.ltl", "evaluate"),
+    "translate": ("barrierplan.ltl", "translate"),
+    "determinize": ("barrierplan.ltl", "determinize"),
+    "Monitor": ("barrierplan.ltl", "Monitor"),
     # discrete synthesis
     "TransitionSystem": ("barrierplan.discrete.transition_system", "TransitionSystem"),
     "Policy": ("barrierplan.discrete.policy", "Policy"),

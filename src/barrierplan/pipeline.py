@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from barrierplan import ltl
 from barrierplan import scenario as scenario_mod
-from barrierplan import spec as ltl
 from barrierplan.abstraction.planner import forbidden_propositions
 from barrierplan.errors import ScenarioError
 from barrierplan.scenario import Scenario

@@ -345,7 +345,7 @@ class Scenario:
     @property
     def forbidden(self) -> frozenset[str]:
         """Propositions the mission forbids everywhere (top-level ``G !p``); empty if unparsable."""
-        from barrierplan import spec as ltl
+        from barrierplan import ltl
         from barrierplan.abstraction.planner import forbidden_propositions
 
         try:
@@ -846,7 +846,7 @@ def check_specification(sc: Scenario):
 
     Returns the parsed formula. Raises ScenarioError naming the unknown proposition.
     """
-    from barrierplan import spec as ltl
+    from barrierplan import ltl
 
     try:
         formula = ltl.parse(sc.specification)
@@ -908,7 +908,7 @@ def _inscribed_radius(region: RegionSpec, weights) -> float:
 def targets(sc: Scenario) -> tuple[RegionSpec, ...]:
     """The regions a mission can ask to visit: a proposition of the mission names them, and
     they are neither obstacles nor forbidden everywhere (``G !p``). Empty if it does not parse."""
-    from barrierplan import spec as ltl
+    from barrierplan import ltl
 
     try:
         props = ltl.propositions(ltl.parse(sc.specification))

@@ -1,7 +1,7 @@
 """Hand-written automata and small system builders for the discrete-layer tests.
 
 The automata are written by hand from the formula's meaning (they do not come from
-barrierplan.spec), so game/solver tests do not depend on the translator.
+barrierplan.ltl), so game/solver tests do not depend on the translator.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from barrierplan.discrete import TransitionSystem
-from barrierplan.spec.automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from barrierplan.ltl.automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
 
 
 class FnAutomaton(AbstractAutomaton):

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from random_cases import PATTERNS, random_formula, random_system
 
-from barrierplan import spec
+from barrierplan import ltl
 from barrierplan.discrete import Policy, synthesize, verify
 from barrierplan.errors import SolverError
 
@@ -69,10 +69,10 @@ def test_random_policies_pass_the_independent_check_many(seed):
 
 def _automaton_memory(ts, f):
     """The deterministic automaton's reachable states on the system's letters, and its moves."""
-    f = spec.parse(f)
-    props = spec.propositions(f)
+    f = ltl.parse(f)
+    props = ltl.propositions(f)
     letters = sorted({L & props for h in ts.labels for L in h}, key=sorted)
-    d = spec.determinize(f, letters=letters)
+    d = ltl.determinize(f, letters=letters)
     aps = frozenset(d.aps)
     seen, todo, delta = {d.initial[0]}, [d.initial[0]], {}
     labels = sorted({L for h in ts.labels for L in h}, key=sorted)
@@ -96,7 +96,7 @@ def _exists_positional_policy(ts, f, s0, limit=400):
         return None
     name = {q: f"q{q}" for q in qs}
     observe = [[name[q], sorted(L), name[delta[(q, L)]]] for q in qs for L in labels]
-    neg = spec.translate(spec.negate(spec.parse(f)))
+    neg = ltl.translate(ltl.negate(ltl.parse(f)))
     for pick in itertools.product(*options):
         pol = Policy.from_dict(
             {
@@ -115,7 +115,7 @@ def _exists_positional_policy(ts, f, s0, limit=400):
 def _is_positional_complete(ts, f) -> bool:
     d, *_ = _automaton_memory(ts, f)
     kind = d.acceptance.kind
-    return kind is spec.automata.AcceptanceKind.PARITY_MIN_EVEN or d.acceptance.count <= 1
+    return kind is ltl.automata.AcceptanceKind.PARITY_MIN_EVEN or d.acceptance.count <= 1
 
 
 def _exhaustive(seed: int, n: int):

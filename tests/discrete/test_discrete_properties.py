@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from random_cases import PATTERNS, random_system
 
 from barrierplan.discrete import TransitionSystem, attractor, build_game, synthesize
-from barrierplan.spec import determinize, parse
+from barrierplan.ltl import determinize, parse
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True)
 

@@ -20,7 +20,7 @@ import itertools
 
 import numpy as np
 
-from barrierplan import spec as ltl
+from barrierplan import ltl
 
 from .regions import Box
 

@@ -43,7 +43,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 from scipy.spatial import cKDTree
 
-from barrierplan import spec as ltl
+from barrierplan import ltl
 from barrierplan.errors import ScenarioError, SolverError
 
 from .freespace import OUTSIDE

@@ -65,7 +65,7 @@ def _word_of(data, where: str):
         raise WordError(f"{where}: unknown keys {shown(unknown)}; expected 'prefix' and 'loop'")
     if "loop" not in data:
         raise WordError(f"{where}: missing 'loop' (the word is prefix · loop^ω, loop non-empty)")
-    from barrierplan.spec.semantics import check_word
+    from barrierplan.ltl.semantics import check_word
 
     try:
         return check_word(data.get("prefix", []), data["loop"])
@@ -93,7 +93,7 @@ def _kind(value) -> str:
 
 
 def _check(args) -> int:
-    from barrierplan.spec import evaluate, parse
+    from barrierplan.ltl import evaluate, parse
 
     if args.batch is not None:
         if args.formula is not None or args.word is not None:
@@ -109,7 +109,7 @@ def _check(args) -> int:
 
 
 def _check_batch(path: str) -> int:
-    from barrierplan.spec import evaluate, parse
+    from barrierplan.ltl import evaluate, parse
 
     failures = 0
     cache: dict = {}
@@ -148,9 +148,9 @@ def _check_batch(path: str) -> int:
 
 
 def _translate(args) -> int:
-    from barrierplan.spec import determinize, parse, to_dot, to_hoa, to_json, translate
-    from barrierplan.spec.automata import explore, prune
-    from barrierplan.spec.simulation import reduce_by_simulation
+    from barrierplan.ltl import determinize, parse, to_dot, to_hoa, to_json, translate
+    from barrierplan.ltl.automata import explore, prune
+    from barrierplan.ltl.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
     if args.deterministic:
@@ -170,9 +170,9 @@ def _translate(args) -> int:
 
 
 def _info(args) -> int:
-    from barrierplan.spec import determinize, parse, propositions, simplify, to_string, translate
-    from barrierplan.spec.automata import explore, prune
-    from barrierplan.spec.simulation import reduce_by_simulation
+    from barrierplan.ltl import determinize, parse, propositions, simplify, to_string, translate
+    from barrierplan.ltl.automata import explore, prune
+    from barrierplan.ltl.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
     tgba = reduce_by_simulation(prune(explore(translate(f))))

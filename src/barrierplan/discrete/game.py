@@ -30,7 +30,7 @@ from functools import cached_property
 import numpy as np
 
 from barrierplan.errors import SolverError
-from barrierplan.spec.automata import AbstractAutomaton, AcceptanceKind
+from barrierplan.ltl.automata import AbstractAutomaton, AcceptanceKind
 
 from .transition_system import TransitionSystem
 

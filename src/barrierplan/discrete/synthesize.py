@@ -1,7 +1,7 @@
 r"""Synthesis entry point: mission + transition system → status, policy and diagnosis.
 
 ``synthesize`` determinizes the mission on the letters the system can show
-(``spec.determinize``), builds the product game (non-deterministic labels with stuttering,
+(``ltl.determinize``), builds the product game (non-deterministic labels with stuttering,
 paper Sections II-D/II-E), solves it (generalized Büchi fixpoint or Zielonka, both with the
 progress-group fairness) and extracts a finite-memory, label-observing policy.
 """
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 from barrierplan.errors import VerificationError
-from barrierplan.spec.automata import AbstractAutomaton
+from barrierplan.ltl.automata import AbstractAutomaton
 
 from .game import build_game
 from .policy import Policy, extract_policy
@@ -71,9 +71,9 @@ def _letters(system: TransitionSystem, props: frozenset[str]):
 
 
 def _automaton(f, system: TransitionSystem) -> AbstractAutomaton:
-    from barrierplan import spec
+    from barrierplan import ltl
 
-    return spec.determinize(f, letters=_letters(system, spec.propositions(f)))
+    return ltl.determinize(f, letters=_letters(system, ltl.propositions(f)))
 
 
 def _winning_initial(system: TransitionSystem, f, automaton=None):
@@ -95,10 +95,10 @@ def synthesize(
     Parameters
     ----------
     system : TransitionSystem
-    formula : str or spec.Formula
+    formula : str or ltl.Formula
         An LTL\X mission in Spot's syntax.
     automaton : AbstractAutomaton, optional
-        A deterministic automaton for ``formula`` to use instead of ``spec.determinize``.
+        A deterministic automaton for ``formula`` to use instead of ``ltl.determinize``.
     verify : bool
         Model-check the policy with :func:`~barrierplan.discrete.verify.verify` (an
         independent algorithm) before returning; a failure raises ``VerificationError``.
@@ -123,11 +123,11 @@ def synthesize(
     >>> synthesize(ts, "GF t").status
     <Status.REALIZABLE: 'realizable'>
     """
-    from barrierplan import spec
+    from barrierplan import ltl
 
     t0 = time.perf_counter()
-    f = spec.parse(formula) if isinstance(formula, str) else formula
-    props = spec.propositions(f)
+    f = ltl.parse(formula) if isinstance(formula, str) else formula
+    props = ltl.propositions(f)
     unused = sorted(props - system.propositions)
     if unused:
         warnings.warn(
@@ -181,11 +181,11 @@ def _certainly_visible(system: TransitionSystem, p: str) -> bool:
 
 
 def _diagnose(system: TransitionSystem, f, losing: tuple[str, ...], can_split: bool) -> str:
-    from barrierplan import spec
+    from barrierplan import ltl
 
-    text = spec.to_string(f)
+    text = ltl.to_string(f)
     lines = [f"initial state(s) {', '.join(losing)} cannot enforce {text}"]
-    parts = list(f.operands) if isinstance(f, spec.And) and can_split else []
+    parts = list(f.operands) if isinstance(f, ltl.And) and can_split else []
 
     def losers(g):
         win = _winning_initial(system, g)
@@ -199,20 +199,20 @@ def _diagnose(system: TransitionSystem, f, losing: tuple[str, ...], can_split: b
             if bad:
                 found = True
                 culprits.append(g)
-                lines.append(f"{spec.to_string(g)} cannot be satisfied from {', '.join(bad)} (even alone)")
+                lines.append(f"{ltl.to_string(g)} cannot be satisfied from {', '.join(bad)} (even alone)")
         if not found:
             for g, h in itertools.combinations(parts, 2):
-                bad = losers(spec.And((g, h)))
+                bad = losers(ltl.And((g, h)))
                 if bad:
                     found = True
                     culprits.append(h)
                     lines.append(
-                        f"{spec.to_string(h)} cannot be satisfied from {', '.join(bad)} while "
-                        f"{spec.to_string(g)} holds (each alone is satisfiable)"
+                        f"{ltl.to_string(h)} cannot be satisfied from {', '.join(bad)} while "
+                        f"{ltl.to_string(g)} holds (each alone is satisfiable)"
                     )
         if not found:
             lines.append("every conjunct and every pair of conjuncts is satisfiable alone; only the whole mission fails")
-    suspects = set().union(*(spec.propositions(g) for g in culprits)) if culprits else spec.propositions(f)
+    suspects = set().union(*(ltl.propositions(g) for g in culprits)) if culprits else ltl.propositions(f)
     for p in sorted(suspects):
         shown = any(p in L for L in system.label_sets)
         if shown and not _certainly_visible(system, p):

@@ -5,7 +5,7 @@ automaton, no fixpoint. It builds the closed loop of the transition system and t
 memory explicitly — with the environment choosing every non-empty finite label sequence in
 :math:`h(\xi)` during a step (eq. (2), stuttering) and every successor — and the product
 with the (possibly non-deterministic) transition-based generalized Büchi automaton of
-:math:`\neg\varphi` (``spec.translate``). A counterexample is a reachable cycle, found by
+:math:`\neg\varphi` (``ltl.translate``). A counterexample is a reachable cycle, found by
 strongly connected components (Emerson–Lei style: one SCC holding every required set), that
 
 - carries every acceptance mark of the TGBA of :math:`\neg\varphi`,
@@ -28,7 +28,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from barrierplan.errors import SpecError
-from barrierplan.spec.automata import AbstractAutomaton, AcceptanceKind
+from barrierplan.ltl.automata import AbstractAutomaton, AcceptanceKind
 
 from .policy import Policy
 from .transition_system import TransitionSystem
@@ -73,10 +73,10 @@ class VerificationResult:
 
 
 def _negated_tgba(formula) -> AbstractAutomaton:
-    from barrierplan import spec
+    from barrierplan import ltl
 
-    f = spec.parse(formula) if isinstance(formula, str) else formula
-    return spec.translate(spec.negate(f))
+    f = ltl.parse(formula) if isinstance(formula, str) else formula
+    return ltl.translate(ltl.negate(f))
 
 
 def verify(
@@ -92,13 +92,13 @@ def verify(
     Parameters
     ----------
     system : TransitionSystem
-    formula : str or spec.Formula
+    formula : str or ltl.Formula
         The mission φ (ignored when ``negated_automaton`` is given).
     policy : Policy
     initial : tuple of int, optional
         Initial states to check from (default: all of ``system.initial``).
     negated_automaton : AbstractAutomaton, optional
-        A generalized Büchi automaton of ¬φ to use instead of ``spec.translate(negate(φ))``.
+        A generalized Büchi automaton of ¬φ to use instead of ``ltl.translate(negate(φ))``.
 
     Returns
     -------

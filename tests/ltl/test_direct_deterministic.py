@@ -11,7 +11,7 @@ import random
 import pytest
 from ltl_random import random_formula, random_lasso
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     FALSE,
     TRUE,
     AcceptanceKind,
@@ -31,7 +31,7 @@ from barrierplan.spec import (
     to_string,
     translate,
 )
-from barrierplan.spec.determinize import recurrence_chain
+from barrierplan.ltl.determinize import recurrence_chain
 
 
 def _boolean(rng, props, size):

@@ -1,6 +1,6 @@
 r"""Deterministic, complete automata for synthesis.
 
-``determinize`` first translates the formula to a TGBA (:mod:`~barrierplan.spec.translate`)
+``determinize`` first translates the formula to a TGBA (:mod:`~barrierplan.ltl.translate`)
 and explores it over the letters that matter, removing states with empty language. If that
 automaton is already deterministic (the surveillance mission ``G !o & GF t1 & ... & GF tk``
 is: one state, one acceptance set per target), it is completed with a rejecting sink and
@@ -522,7 +522,7 @@ def determinize(
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> d = determinize(parse("G !o & GF t1 & GF t2 & GF t3"))
     >>> d.acceptance.kind.name, d.acceptance.count, d.num_states
     ('GENERALIZED_BUCHI', 3, 2)

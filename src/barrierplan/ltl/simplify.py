@@ -335,7 +335,7 @@ def simplify(f: Formula) -> Formula:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse, to_string
+    >>> from barrierplan.ltl import parse, to_string
     >>> to_string(simplify(parse("F F a | (true U G F b) | false")))
     'Fa | GFb'
     >>> to_string(simplify(parse("!(a W b)")))

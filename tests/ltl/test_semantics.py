@@ -3,7 +3,7 @@
 import pytest
 
 from barrierplan.errors import WordError
-from barrierplan.spec import Monitor, Verdict, evaluate, parse
+from barrierplan.ltl import Monitor, Verdict, evaluate, parse
 
 E = []  # the empty letter
 

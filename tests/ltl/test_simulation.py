@@ -5,7 +5,7 @@ import random
 import pytest
 from ltl_random import random_formula, random_lasso
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     Not,
     accepts_lasso,
     evaluate,
@@ -16,7 +16,7 @@ from barrierplan.spec import (
     to_string,
     translate,
 )
-from barrierplan.spec.simulation import reduce_by_simulation
+from barrierplan.ltl.simulation import reduce_by_simulation
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -1,4 +1,4 @@
-r"""spec stage: LTL\X missions — syntax, semantics, automata (see docs/design.md).
+r"""ltl stage: LTL\X missions — syntax, semantics, automata (see docs/design.md).
 
 Public API
 ----------

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import random
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     FALSE,
     TRUE,
     And,

@@ -9,7 +9,7 @@ import pytest
 
 from barrierplan.cli import main
 from barrierplan.errors import SpecError, SpecSyntaxError
-from barrierplan.spec import (
+from barrierplan.ltl import (
     Implies,
     Not,
     Prop,
@@ -22,7 +22,7 @@ from barrierplan.spec import (
     to_string,
     translate,
 )
-from barrierplan.spec.syntax import MAX_DEPTH
+from barrierplan.ltl.syntax import MAX_DEPTH
 
 a = Prop("a")
 

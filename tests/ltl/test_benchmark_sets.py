@@ -8,7 +8,7 @@ import random
 import pytest
 from ltl_spin import SPIN, NeverClaim, run_spin, to_spin
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     Not,
     accepts_lasso,
     determinize,

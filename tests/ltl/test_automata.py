@@ -5,7 +5,7 @@ import re
 import pytest
 
 from barrierplan.errors import SpecError
-from barrierplan.spec import (
+from barrierplan.ltl import (
     AcceptanceKind,
     Not,
     accepts_lasso,
@@ -61,7 +61,7 @@ def test_determinize_over_given_letters_only():
     with pytest.raises(SpecError, match="outside the alphabet"):
         d.successors(0, frozenset({"b"}))
     # agrees with the semantics on words over those letters
-    from barrierplan.spec import evaluate
+    from barrierplan.ltl import evaluate
 
     for prefix, loop in [([], [["a"]]), ([["a"]], [[]]), ([], [["a", "b"], []]), ([], [[], ["a"]])]:
         assert accepts_lasso(d, prefix, loop) == evaluate(f, prefix, loop)

@@ -10,7 +10,7 @@ Pelánek's grammar; ``spot/tl/formula.cc``). The paper's grammar (Section II-B) 
 
 Examples
 --------
->>> from barrierplan.spec import parse, propositions
+>>> from barrierplan.ltl import parse, propositions
 >>> f = parse("G !obstacle & GF t1")
 >>> f.is_recurrence, f.is_safety, sorted(propositions(f))
 (True, False, ['obstacle', 't1'])
@@ -577,7 +577,7 @@ def propositions(f: Formula) -> frozenset[str]:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> sorted(propositions(parse("a U (b R c)")))
     ['a', 'b', 'c']
     """
@@ -637,7 +637,7 @@ def negate(f: Formula) -> Formula:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse, to_string
+    >>> from barrierplan.ltl import parse, to_string
     >>> to_string(negate(parse("G(a -> F b)")))
     'F(a & G!b)'
     """
@@ -754,7 +754,7 @@ def to_string(f: Formula) -> str:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> to_string(parse("[]<>(a) && (b U c U d)"))
     'GFa & b U (c U d)'
     """

@@ -26,7 +26,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from barrierplan.cli import main
-from barrierplan.spec import (
+from barrierplan.ltl import (
     FALSE,
     TRUE,
     And,

@@ -11,7 +11,7 @@ import random
 import pytest
 from ltl_random import random_formula, random_lasso
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     And,
     Finally,
     Globally,

@@ -10,6 +10,6 @@ MODULES = ["syntax", "parse", "semantics", "simplify", "translate", "determinize
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
-    module = importlib.import_module(f"barrierplan.spec.{name}")
+    module = importlib.import_module(f"barrierplan.ltl.{name}")
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

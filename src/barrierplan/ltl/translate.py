@@ -11,7 +11,7 @@ acceptance as in Couvreur's and LTL2BA's translators:
   set *i* unless it postponed eventuality *i* (Couvreur's "promises").
 
 Reductions, all language-preserving: the formula is simplified first
-(:func:`~barrierplan.spec.simplify.simplify`); alternatives dominated by another one (fewer
+(:func:`~barrierplan.ltl.simplify.simplify`); alternatives dominated by another one (fewer
 obligations and fewer postponements) are dropped; a next state drops every formula implied by
 another member (``G F t`` implies ``F t``, which is what makes ``G !o & GF t1 & ... & GF tk``
 a one-state deterministic automaton) and is discarded if two members contradict each other;
@@ -450,7 +450,7 @@ def translate(f: Formula, aps=None) -> TableauAutomaton:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> a = translate(parse("G !o & GF t1 & GF t2"))
     >>> a.acceptance.count, a.successors(a.initial[0], frozenset({"t1"}))
     (2, (Edge(target=0, marks=frozenset({0})),))

@@ -139,7 +139,7 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
     Examples
     --------
-    >>> from barrierplan.spec import parse, translate
+    >>> from barrierplan.ltl import parse, translate
     >>> print(to_hoa(translate(parse("GF a")), name="GFa"))  # doctest: +NORMALIZE_WHITESPACE
     HOA: v1
     name: "GFa"

@@ -2,7 +2,7 @@
 
 import pytest
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     is_guarantee,
     is_obligation,
     is_persistence,

@@ -3,7 +3,7 @@
 import pytest
 
 from barrierplan.errors import SpecSyntaxError
-from barrierplan.spec import (
+from barrierplan.ltl import (
     FALSE,
     TRUE,
     And,
@@ -184,7 +184,7 @@ def test_formulas_pickle_across_processes():
     assert pickle.loads(pickle.dumps(f)) == f
     # another interpreter has another string-hash seed: the cached hash must be rebuilt
     code = (
-        "import pickle, sys; from barrierplan.spec import parse; "
+        "import pickle, sys; from barrierplan.ltl import parse; "
         "g = pickle.loads(sys.stdin.buffer.read()); "
         "f = parse('G !obstacle & GF \"t 1\" & (a U b)'); "
         "assert g == f and hash(g) == hash(f) and {f: 1}[g] == 1"

@@ -17,7 +17,7 @@ letter" has no meaning (Section II-B restricts missions to LTL\X).
 
 Examples
 --------
->>> from barrierplan.spec import parse, to_string
+>>> from barrierplan.ltl import parse, to_string
 >>> to_string(parse("[]<>t1 && []!obstacle"))
 'GFt1 & G!obstacle'
 >>> to_string(parse("a -> b -> c")), to_string(parse("a U b R c"))  # right-associative

@@ -6,7 +6,7 @@ After a finite prefix u the verdict is
 - ``VIOLATED`` if no infinite continuation of u satisfies φ,
 - ``PENDING`` otherwise.
 
-Both are decided with the automata of φ and of ¬φ (:func:`~barrierplan.spec.translate`):
+Both are decided with the automata of φ and of ¬φ (:func:`~barrierplan.ltl.translate`):
 u is VIOLATED iff the states of A_φ reachable on u all have an empty language, and SATISFIED
 iff those of A_¬φ do (Bauer, Leucker and Schallhart's three-valued LTL semantics).
 """
@@ -62,7 +62,7 @@ class Monitor:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> m = Monitor(parse("G !o & F t"))
     >>> m.step({"a"}), m.step({"t"}), m.step({"o"})
     (<Verdict.PENDING: 'pending'>, <Verdict.PENDING: 'pending'>, <Verdict.VIOLATED: 'violated'>)

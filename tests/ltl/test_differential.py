@@ -13,7 +13,7 @@ import pytest
 from ltl_random import random_formula, random_lasso
 from ltl_spin import SPIN, NeverClaim, run_spin, to_spin
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     Not,
     accepts_lasso,
     determinize,

@@ -14,7 +14,7 @@ import shutil
 import subprocess
 import time
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     And,
     Equiv,
     FalseConst,
@@ -31,7 +31,7 @@ from barrierplan.spec import (
     WeakUntil,
     Xor,
 )
-from barrierplan.spec.automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from barrierplan.ltl.automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
 
 SPIN = shutil.which("spin")
 

@@ -211,7 +211,7 @@ def evaluate(f: Formula, prefix, loop) -> bool:
 
     Examples
     --------
-    >>> from barrierplan.spec import parse
+    >>> from barrierplan.ltl import parse
     >>> evaluate(parse("GF a & G !b"), [["b"]], [["a"], []])
     False
     >>> evaluate(parse("GF a & G !b"), [], [["a"], []])

@@ -4,7 +4,7 @@ and agreement of simplification and negation with the semantics."""
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from barrierplan.spec import (
+from barrierplan.ltl import (
     FALSE,
     TRUE,
     And,
