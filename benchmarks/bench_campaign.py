@@ -13,7 +13,7 @@ the projected wall time of ``barrierplan campaign --runs 1000`` with 300 s fligh
 
 Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 64] [--no-dask]``
 
-Besides the steady rate (``CampaignRun.steady_runs_per_s``: the median per-chunk rate times
+Besides the steady rate (``ChunksResult.steady_runs_per_s``: the median per-chunk rate times
 the number of processes), each executor's row has the whole ``run_campaign`` call: its wall
 time, the CPU time of this process and of the worker processes it waited for, and the
 flights per wall second over the whole call (compilation included: a lower bound).
@@ -55,7 +55,7 @@ def main() -> None:
     print(f"plan: {c.wall:.1f} s, {planned.result.abstraction.n_states} abstract states "
           f"(CPU {c.cpu:.1f} s)")
     flight, _ = evidence.flight_for(sc, planned, duration=args.duration)
-    spec = C.CampaignSpec(runs=args.chunk * args.chunks, seed=0, wind="both", chunk=args.chunk)
+    spec = C.DrawPlan(runs=args.chunk * args.chunks, seed=0, wind="both", chunk=args.chunk)
     steps = flight.steps_per_run
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,7 +64,7 @@ def main() -> None:
         local = res.steady_runs_per_s
         first = res.finished_at[0][0]
         rows.append(("local, 1 process", local, first, c, spec.runs))
-        spec2 = C.CampaignSpec(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
+        spec2 = C.DrawPlan(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
                                chunk=args.chunk)
         with Clock() as c:
             res = C.run_campaign(flight, spec2, os.path.join(tmp, "pool"), workers=2)
@@ -76,7 +76,7 @@ def main() -> None:
             with Clock() as c:  # the cluster's start and stop are in it: its workers are reaped then
                 with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, Client(cluster) as client:
-                    spec2 = C.CampaignSpec(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
+                    spec2 = C.DrawPlan(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
                                            chunk=args.chunk)
                     res = C.run_campaign(flight, spec2, os.path.join(tmp, "dask"), executor="dask",
                                          client=client)

@@ -162,7 +162,7 @@ def test_run_no_barrier_defaults_beside_the_real_run(tmp_path, monkeypatch, caps
 
     def fake_run(sc, *, use_barrier, **kw):
         seen["use_barrier"] = use_barrier
-        return pipeline.Outcome(exit_code=1, summary={
+        return pipeline.CommandResult(exit_code=1, summary={
             "realizable": False, "diagnosis": {"kind": "budget", "message": "budget: stub"}})
 
     monkeypatch.setattr(pipeline, "run", fake_run)

@@ -47,12 +47,12 @@ STATUS_NAMES = ("inactive", "active", "infeasible", "degenerate")
 
 def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: float | None = None,
                log_every: int | None = None, max_events: int = 4096):
-    """The campaign :class:`~barrierplan.simulation.campaign.Flight` of a planned scenario.
+    """The campaign :class:`~barrierplan.simulation.campaign.CampaignSetup` of a planned scenario.
 
     Returns ``(flight, index)``, index as from :func:`barrierplan.pipeline.hybrid_supervisor`.
     """
     from barrierplan.controllers.closed_loop import Timing
-    from barrierplan.simulation.campaign import Flight, RegionTable
+    from barrierplan.simulation.campaign import CampaignSetup, RegionTable
 
     supervisor, index = pipeline.hybrid_supervisor(sc, planned)
     s = sc.simulation
@@ -62,7 +62,7 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
     loop = replace(loop, timing=Timing(dt=float(dt), control_every=s.control_every * scale,
                                        log_every=(s.log_every * scale) if log_every is None
                                        else log_every))
-    flight = Flight(
+    flight = CampaignSetup(
         supervisor=supervisor, loop=loop,
         duration=float(sc.duration if duration is None else duration),
         regions=RegionTable.from_regions(sc.body_regions),
@@ -72,13 +72,13 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
 
 
 def wind_specs(profiles: list[dict]) -> tuple:
-    """Scenario :class:`~barrierplan.scenario.WindSpec` values from campaign profile tables."""
+    """Scenario :class:`~barrierplan.scenario.WindConfig` values from campaign profile tables."""
     out = []
     for p in profiles:
         kw = dict(p)
         if "direction" in kw:
             kw["direction"] = tuple(float(v) for v in kw["direction"])
-        out.append(scenario_mod.WindSpec(**kw))
+        out.append(scenario_mod.WindConfig(**kw))
     return tuple(out)
 
 
@@ -167,7 +167,7 @@ def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = 
 
 
 @dataclass(frozen=True)
-class CampaignOutcome:
+class CampaignResult:
     exit_code: int
     summary: dict
     out: Path
@@ -233,7 +233,7 @@ class CampaignConfig:
 
 
 def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
-             planned=None) -> CampaignOutcome:
+             planned=None) -> CampaignResult:
     """Plan once, fly ``config.runs`` flights, falsify, and write ``out/campaign.json``.
 
     Parameters
@@ -247,12 +247,12 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
         Executor, workers, resume, progress, ``time_limit`` (stop launching chunks after that
         many seconds: an honest partial campaign that ``resume`` continues; the exit code
         says it is incomplete). Default: local, one worker.
-    planned : PlanOutcome, optional
+    planned : PlanningResult, optional
         Reuse a plan (tests).
 
     Returns
     -------
-    CampaignOutcome
+    CampaignResult
         ``exit_code`` 0 when every run is safe and satisfies the mission on its observed trace,
         2 otherwise (``messages`` say why).
     """
@@ -270,7 +270,7 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
         raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
     if time_limit is not None and not time_limit > 0:
         raise ScenarioError(f"--time-limit must be > 0 s, got {time_limit}")
-    spec = camp.CampaignSpec(runs=int(runs), seed=seed, wind=wind, chunk=int(chunk))
+    spec = camp.DrawPlan(runs=int(runs), seed=seed, wind=wind, chunk=int(chunk))
     t0 = time.perf_counter()
     if planned is None:
         planned = pipeline.plan(sc)
@@ -308,7 +308,7 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
             "example_detail": next((v["detail"] for v in verdicts if not v["holds"]), None),
         }
         worst_i = int(np.argmin(cols["min_h0"]))
-        run_spec = camp.RunSpec(index=int(cols["run"][worst_i]), family=str(cols["family"][worst_i]),
+        run_spec = camp.RunDraw(index=int(cols["run"][worst_i]), family=str(cols["family"][worst_i]),
                                 x0=tuple(float(cols[f"x0_{j}"][worst_i]) for j in range(12)),
                                 wind=camp.WindDraw.from_row({k: cols[k][worst_i] for k in cols
                                                              if k.startswith("wind_")}))
@@ -379,7 +379,7 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
                       cols["family"], title=f"{sc.name}: {n} runs, wind {wind}")
         summary["figure"] = str(out / "figures" / "campaign.png")
     pipeline.write_json(out / "campaign.json", _finite(summary))
-    return CampaignOutcome(exit_code=0 if ok else 2, summary=summary, out=out, messages=tuple(messages))
+    return CampaignResult(exit_code=0 if ok else 2, summary=summary, out=out, messages=tuple(messages))
 
 
 def _finite(o):
@@ -511,7 +511,7 @@ def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool, horizon
 
     x0 = np.zeros(12)
     x0[:3] = np.asarray(reference(leg, 0.0))
-    spec = camp.RunSpec(index=-1, family="falsify", x0=tuple(x0), wind=res.wind)
+    spec = camp.RunDraw(index=-1, family="falsify", x0=tuple(x0), wind=res.wind)
     d["integration_error"] = integration_error(search, spec, res.t_min_h0, min_h0_dt=res.min_h0)
     if replay:
         sc_w = replace(with_wind(sc, res.wind.profiles()), duration=float(flight.duration),

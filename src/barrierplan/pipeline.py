@@ -146,7 +146,7 @@ def check_waypoints(sc: Scenario, waypoints: np.ndarray) -> None:
 
 
 @dataclass
-class Outcome:
+class CommandResult:
     """What a command produced: the exit status, the summary and what to write."""
 
     exit_code: int
@@ -160,7 +160,7 @@ class Outcome:
 
 
 def fly(sc: Scenario, waypoints: np.ndarray, *, duration: float | None = None,
-        use_barrier: bool = True) -> Outcome:
+        use_barrier: bool = True) -> CommandResult:
     """Fly a given route without planning (``barrierplan fly``)."""
     from barrierplan.simulation.simulate import ScheduleSupervisor
 
@@ -194,7 +194,7 @@ def fly(sc: Scenario, waypoints: np.ndarray, *, duration: float | None = None,
     }
     summary.update(flight_metrics(start_sc, trace, formula))
     summary["timings_s"] = timings
-    return Outcome(exit_code=0, summary=summary, trace=trace, waypoints=waypoints,
+    return CommandResult(exit_code=0, summary=summary, trace=trace, waypoints=waypoints,
                    extra={"scenario": start_sc})
 
 
@@ -289,7 +289,7 @@ def write_json(path: Path, value) -> None:
     path.write_text(json.dumps(value, indent=2, default=_json_default, allow_nan=False) + "\n", encoding="utf-8")
 
 
-def write_outputs(out: Path, sc: Scenario, outcome: Outcome) -> None:
+def write_outputs(out: Path, sc: Scenario, outcome: CommandResult) -> None:
     """Write summary.json, trace.npz, scenario.toml, figures and (for run) the rest."""
     from barrierplan.report import figures, html
 
@@ -342,7 +342,7 @@ def leg_certifier(sc: Scenario):
 
 
 @dataclass
-class PlanOutcome:
+class PlanningResult:
     formula: object
     result: object  # abstraction.planner.PlanResult
     policy: dict | None
@@ -350,7 +350,7 @@ class PlanOutcome:
     timings: dict
 
 
-def plan(sc: Scenario) -> PlanOutcome:
+def plan(sc: Scenario) -> PlanningResult:
     """Decide, sample, certify lazily, abstract (Section III-C) and synthesize (Section II-E)."""
     from barrierplan.abstraction.planner import LegModel, PlannerConfig, planning_problem
     from barrierplan.abstraction.planner import plan as plan_abstraction
@@ -375,7 +375,7 @@ def plan(sc: Scenario) -> PlanOutcome:
     policy = None
     if result.realizable:
         policy = result.result.policy.to_dict()
-    return PlanOutcome(formula=formula, result=result, policy=policy,
+    return PlanningResult(formula=formula, result=result, policy=policy,
                        system=result.abstraction.system_dict, timings=timings)
 
 
@@ -416,7 +416,7 @@ def verify_policy(system: dict, formula, policy: dict):
     return verify(ts, formula, Policy.from_dict(policy, ts))
 
 
-def hybrid_supervisor(sc: Scenario, planned: PlanOutcome):
+def hybrid_supervisor(sc: Scenario, planned: PlanningResult):
     from barrierplan.controllers.hybrid import build_supervisor
 
     ab = planned.result.abstraction
@@ -521,7 +521,7 @@ def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durati
             "detail": f"lasso closed at t-samples {ka}..{kb}, {len(prefix)} + {len(loop)} letters"}
 
 
-def mission_on_trace(sc: Scenario, planned: PlanOutcome, trace, states) -> tuple[dict, int]:
+def mission_on_trace(sc: Scenario, planned: PlanningResult, trace, states) -> tuple[dict, int]:
     """The mission checked on the labels observed along a flight, and the controller's faults.
 
     A flight on which the hybrid controller faulted has no meaningful policy cycle: the
@@ -543,7 +543,7 @@ def _quiet(stage: str) -> None:
 
 
 def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
-        use_barrier: bool = True, compare: bool = True, progress=_quiet) -> Outcome:
+        use_barrier: bool = True, compare: bool = True, progress=_quiet) -> CommandResult:
     """Plan, synthesize, verify and fly the mission (``barrierplan run``).
 
     ``progress(stage)`` is called as each stage starts (the CLI prints it on stderr).
@@ -575,7 +575,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                                 "regions": list(diagnosis.regions),
                                 "blockers": list(diagnosis.blockers)}
         summary["timings_s"] = timings
-        return Outcome(exit_code=1, summary=summary, abstraction=planned.system,
+        return CommandResult(exit_code=1, summary=summary, abstraction=planned.system,
                        waypoints=ab.waypoints,
                        extra={"plan_map": plan_map(planned.result), "scenario": sc})
 
@@ -644,6 +644,6 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
             if not c["ok"]:
                 c["expected_without_barrier"] = True
     # scenario.toml is the scenario as run: --duration and --seed included
-    return Outcome(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,
+    return CommandResult(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,
                    abstraction=planned.system, policy=planned.policy, waypoints=ab.waypoints,
                    extra={"scenario": sc})

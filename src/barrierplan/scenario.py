@@ -38,7 +38,7 @@ class Workspace:
 
 
 @dataclass(frozen=True)
-class RegionSpec:
+class RegionConfig:
     """A named region. ``kind = "box"`` uses lower/upper; ``kind = "polytope"`` uses A r <= b."""
 
     name: str
@@ -63,7 +63,7 @@ class RegionSpec:
     def contains(self, p) -> bool:
         return bool(self.contains_points(p)[0])
 
-    def grown(self, margin: float) -> RegionSpec:
+    def grown(self, margin: float) -> RegionConfig:
         """The region grown by ``margin`` m: a box per axis, a polytope's faces moved out.
 
         Both contain every point within ``margin`` of the region (the body of a vehicle of
@@ -109,7 +109,7 @@ class Start:
 
 
 @dataclass(frozen=True)
-class BarrierSpec:
+class BarrierConfig:
     epsilon: float
     beta: float
     a1: float
@@ -121,7 +121,7 @@ class BarrierSpec:
 
 
 @dataclass(frozen=True)
-class VehicleSpec:
+class VehicleConfig:
     """The airframe (Table I) and its size.
 
     ``arm_radius`` (m) is how far the body reaches beyond its position: obstacles are grown
@@ -135,7 +135,7 @@ class VehicleSpec:
 
 
 @dataclass(frozen=True)
-class WindSpec:
+class WindConfig:
     """One wind profile; the profiles add up and the sum is clipped to D."""
 
     kind: str
@@ -151,13 +151,13 @@ class WindSpec:
 
 
 @dataclass(frozen=True)
-class DisturbanceSpec:
+class DisturbanceConfig:
     bound: float
-    wind: tuple[WindSpec, ...]
+    wind: tuple[WindConfig, ...]
 
 
 @dataclass(frozen=True)
-class TrackerSpec:
+class TrackerConfig:
     """Gains of the geometric SE(3) tracker (Lee, Leok & McClamroch 2010)."""
 
     kx: float
@@ -167,7 +167,7 @@ class TrackerSpec:
 
 
 @dataclass(frozen=True)
-class FilterSpec:
+class FilterConfig:
     r"""The CBF-QP of Section IV; ``lambda_f`` weighs thrust against torque changes.
 
     ``sampled_data_margin`` is δ >= 0 in :math:`\gamma_2 h_1 + \min_{d\in D}\mathcal{L}h_1 \ge \delta`
@@ -185,7 +185,7 @@ class FilterSpec:
 
 
 @dataclass(frozen=True)
-class ReferenceSpec:
+class ReferenceConfig:
     """Limits of the reference r0(t) along a leg, and the hold time in an invariance state."""
 
     max_speed: float
@@ -194,7 +194,7 @@ class ReferenceSpec:
 
 
 @dataclass(frozen=True)
-class PlannerSpec:
+class PlannerSection:
     """The sampling planner's budget and geometry (``"auto"`` in TOML is None here).
 
     ``samples`` (first round), ``max_samples`` and ``connection_radius`` (weighted m) default
@@ -212,7 +212,7 @@ class PlannerSpec:
 
 
 @dataclass(frozen=True)
-class SimulationSpec:
+class SimulationConfig:
     dt: float
     control_every: int
     log_every: int
@@ -225,28 +225,28 @@ class Scenario:
     duration: float
     seed: int
     workspace: Workspace
-    regions: tuple[RegionSpec, ...]
+    regions: tuple[RegionConfig, ...]
     start: Start
-    barrier: BarrierSpec
-    vehicle: VehicleSpec
-    disturbance: DisturbanceSpec
-    tracker: TrackerSpec
-    filter: FilterSpec
-    reference: ReferenceSpec
-    planner: PlannerSpec
-    simulation: SimulationSpec
+    barrier: BarrierConfig
+    vehicle: VehicleConfig
+    disturbance: DisturbanceConfig
+    tracker: TrackerConfig
+    filter: FilterConfig
+    reference: ReferenceConfig
+    planner: PlannerSection
+    simulation: SimulationConfig
 
-    def region(self, name: str) -> RegionSpec:
+    def region(self, name: str) -> RegionConfig:
         for r in self.regions:
             if r.name == name:
                 return r
         raise ScenarioError(f"no region named {name!r}; regions are {[r.name for r in self.regions]}")
 
-    def regions_with(self, proposition: str) -> tuple[RegionSpec, ...]:
+    def regions_with(self, proposition: str) -> tuple[RegionConfig, ...]:
         return tuple(r for r in self.regions if proposition in r.labels)
 
     @property
-    def body_regions(self) -> tuple[RegionSpec, ...]:
+    def body_regions(self) -> tuple[RegionConfig, ...]:
         """The regions as the vehicle's body meets them (one rule for planning and checks).
 
         Obstacles (regions labelled ``obstacle``) and every region carrying a proposition the
@@ -299,7 +299,7 @@ class Scenario:
         """
         from barrierplan.systems import disturbances as dist
 
-        def profile(w: WindSpec):
+        def profile(w: WindConfig):
             match w.kind:
                 case "constant":
                     return dist.ConstantWind(direction=w.direction, amplitude=w.amplitude)
@@ -375,7 +375,7 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
     "tracker": dict(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
     # λ_f = 1 weighs a 1 N thrust change like a 1 N m torque change; thrust/torque limits are
     # infinite by default, as in the paper (its barrier conditions assume unbounded input).
-    # sampled_data_margin None: 100/s times the control period (FilterSpec).
+    # sampled_data_margin None: 100/s times the control period (FilterConfig).
     "filter": dict(lambda_f=1.0, thrust_min=0.0, thrust_max=math.inf, torque_max=math.inf,
                    sampled_data_margin=None),
     "reference": dict(max_speed=4.0, max_acceleration=2.0, dwell=1.0),
@@ -433,7 +433,7 @@ _WHY = {
 #: Numbers that may be ``inf`` (TOML's ``inf``).
 _INF_OK = {"filter.thrust_max", "filter.torque_max", "wind.end"}
 
-#: Default δ of the filter per second of control period (FilterSpec.sampled_data_margin).
+#: Default δ of the filter per second of control period (FilterConfig.sampled_data_margin).
 SAMPLED_DATA_MARGIN_RATE = 100.0
 
 _WIND_KEYS = {
@@ -636,7 +636,7 @@ def _choice(value, choices, key: str) -> str:
     return value
 
 
-def _parse_region(raw: dict, i: int) -> RegionSpec:
+def _parse_region(raw: dict, i: int) -> RegionConfig:
     where = f"regions[{i}]"
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where} must be a table ([[regions]]), got {raw!r}")
@@ -666,7 +666,7 @@ def _parse_region(raw: dict, i: int) -> RegionSpec:
                 raise ScenarioError(
                     f"{where}: lower {_fmt(lo)} must be below upper {_fmt(hi)} in every axis"
                 )
-            return RegionSpec(name=name, kind="box", labels=tuple(labels), lower=lo, upper=hi)
+            return RegionConfig(name=name, kind="box", labels=tuple(labels), lower=lo, upper=hi)
         case _:  # polytope
             A = raw.get("A")
             b = raw.get("b")
@@ -677,7 +677,7 @@ def _parse_region(raw: dict, i: int) -> RegionSpec:
                 )
             rows = tuple(_vector(row, f"{where}.A[{k}]") for k, row in enumerate(A))
             bs = tuple(_number(x, f"{where}.b[{k}]") for k, x in enumerate(b))
-            return RegionSpec(name=name, kind="polytope", labels=tuple(labels), A=rows, b=bs)
+            return RegionConfig(name=name, kind="polytope", labels=tuple(labels), A=rows, b=bs)
 
 
 def _wind_elsewhere(kind: str) -> dict[str, str]:
@@ -689,7 +689,7 @@ def _wind_elsewhere(kind: str) -> dict[str, str]:
     return {key: " / ".join(sorted(ks)) + " winds" for key, ks in other.items()}
 
 
-def _parse_wind(raw: dict, i: int, bound: float, seed: int) -> WindSpec:
+def _parse_wind(raw: dict, i: int, bound: float, seed: int) -> WindConfig:
     where = f"disturbance.wind[{i}]"
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where} must be a table ([[disturbance.wind]]), got {raw!r}")
@@ -719,7 +719,7 @@ def _parse_wind(raw: dict, i: int, bound: float, seed: int) -> WindSpec:
             f"{where}.amplitude {values['amplitude']} exceeds what D = {{|d_i| <= {bound}}} can hold; "
             f"lower it or raise disturbance.bound"
         )
-    return WindSpec(**values)
+    return WindConfig(**values)
 
 
 def _is_prop_name(s: str) -> bool:
@@ -781,30 +781,30 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
         raise ScenarioError("[start] needs position = [x, y, z]")
     start = Start(_vector(st["position"], "start.position"))
 
-    barrier = BarrierSpec(**_section(raw, "barrier"))
-    vehicle = VehicleSpec(**_section(raw, "vehicle"))
+    barrier = BarrierConfig(**_section(raw, "barrier"))
+    vehicle = VehicleConfig(**_section(raw, "vehicle"))
 
     d = _table(raw, "disturbance", {"bound": 0.0})
     bound = _ranged(d.get("bound", 0.0), "disturbance.bound", "disturbance.bound", "number")
     raw_wind = d.get("wind", [])
     if not isinstance(raw_wind, list):
         raise ScenarioError("disturbance.wind must be an array of tables ([[disturbance.wind]])")
-    disturbance = DisturbanceSpec(
+    disturbance = DisturbanceConfig(
         bound=bound, wind=tuple(_parse_wind(w, i, bound, seed) for i, w in enumerate(raw_wind))
     )
 
-    tracker = TrackerSpec(**_section(raw, "tracker"))
+    tracker = TrackerConfig(**_section(raw, "tracker"))
     f = _section(raw, "filter")
     margin = f.pop("sampled_data_margin")
-    filt = FilterSpec(**f)
+    filt = FilterConfig(**f)
     if filt.thrust_max <= vehicle.mass * vehicle.gravity:
         raise ScenarioError(
             f"filter.thrust_max {filt.thrust_max} N cannot even hover the {vehicle.mass} kg vehicle "
             f"({vehicle.mass * vehicle.gravity:.2f} N); raise it"
         )
-    reference = ReferenceSpec(**_section(raw, "reference"))
-    planner = PlannerSpec(**_section(raw, "planner"))
-    simulation = SimulationSpec(**_section(raw, "simulation"))
+    reference = ReferenceConfig(**_section(raw, "reference"))
+    planner = PlannerSection(**_section(raw, "planner"))
+    simulation = SimulationConfig(**_section(raw, "simulation"))
     if simulation.log_every % simulation.control_every:
         raise ScenarioError(
             f"simulation.log_every ({simulation.log_every}) must be a multiple of "
@@ -867,7 +867,7 @@ def check_specification(sc: Scenario):
 # ----------------------------------------------------------------------------- static checks
 
 
-def _support(region: RegionSpec, a: np.ndarray) -> float:
+def _support(region: RegionConfig, a: np.ndarray) -> float:
     """max a·r over the region (a box in closed form, a polytope by a linear program)."""
     if region.kind == "box":
         return float(np.sum(np.maximum(a * np.asarray(region.lower), a * np.asarray(region.upper))))
@@ -878,20 +878,20 @@ def _support(region: RegionSpec, a: np.ndarray) -> float:
     return float(-res.fun) if res.status == 0 else math.inf
 
 
-def _faces(region: RegionSpec) -> tuple[np.ndarray, np.ndarray]:
+def _faces(region: RegionConfig) -> tuple[np.ndarray, np.ndarray]:
     if region.kind == "box":
         eye = np.eye(3)
         return np.vstack([eye, -eye]), np.concatenate([region.upper, -np.asarray(region.lower)])
     return np.asarray(region.A, float), np.asarray(region.b, float)
 
 
-def _inside(inner: RegionSpec, outer: RegionSpec) -> bool:
+def _inside(inner: RegionConfig, outer: RegionConfig) -> bool:
     """Whether ``inner`` lies wholly inside ``outer`` (every face of outer bounds inner)."""
     A, b = _faces(outer)
     return all(_support(inner, a) <= bk + 1e-12 for a, bk in zip(A, b))
 
 
-def _inscribed_radius(region: RegionSpec, weights) -> float:
+def _inscribed_radius(region: RegionConfig, weights) -> float:
     """The radius of the largest ball of the weighted norm ||e||_W inside the region."""
     w = np.asarray(weights, float)
     if region.kind == "box":
@@ -905,7 +905,7 @@ def _inscribed_radius(region: RegionSpec, weights) -> float:
     return float(-res.fun) if res.status == 0 else math.inf
 
 
-def targets(sc: Scenario) -> tuple[RegionSpec, ...]:
+def targets(sc: Scenario) -> tuple[RegionConfig, ...]:
     """The regions a mission can ask to visit: a proposition of the mission names them, and
     they are neither obstacles nor forbidden everywhere (``G !p``). Empty if it does not parse."""
     from barrierplan import ltl
@@ -1065,7 +1065,7 @@ def json_schema() -> dict:
             props[key] = s
         return {"type": "object", "properties": props, "additionalProperties": False}
 
-    wind_types = {f.name: f for f in fields(WindSpec)}
+    wind_types = {f.name: f for f in fields(WindConfig)}
 
     def wind_key(key: str) -> dict:
         if key == "kind":
@@ -1296,9 +1296,9 @@ def builtin() -> Scenario:
 
 
 __all__ = [
-    "Scenario", "Workspace", "RegionSpec", "Start", "BarrierSpec", "VehicleSpec", "WindSpec",
-    "DisturbanceSpec", "TrackerSpec", "FilterSpec", "ReferenceSpec", "PlannerSpec",
-    "SimulationSpec", "from_dict", "load", "loads", "dumps", "save", "to_dict", "builtin",
+    "Scenario", "Workspace", "RegionConfig", "Start", "BarrierConfig", "VehicleConfig", "WindConfig",
+    "DisturbanceConfig", "TrackerConfig", "FilterConfig", "ReferenceConfig", "PlannerSection",
+    "SimulationConfig", "from_dict", "load", "loads", "dumps", "save", "to_dict", "builtin",
     "check_specification", "check_name", "safe_name", "static_warnings", "check_flyable",
     "targets", "json_schema",
 ]

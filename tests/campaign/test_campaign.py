@@ -154,10 +154,10 @@ def test_the_steady_rate_is_one_wall_interval_after_every_process_compiled():
     # at 7, 8, 9 and 10 s: 32 runs in 4 s = 8 runs/s (adding per-process rates would say more)
     stamps = ((4.0, 8), (6.0, 8), (7.0, 8), (8.0, 8), (9.0, 8), (10.0, 8))
     pids = (("A", 8, 4.0), ("B", 8, 6.0), ("A", 8, 3.0), ("B", 8, 2.0), ("A", 8, 2.0), ("B", 8, 2.0))
-    run = C.CampaignRun(columns={}, chunks_flown=6, chunks_resumed=0, wall_s=10.0, fly_s=10.0,
+    run = C.ChunksResult(columns={}, chunks_flown=6, chunks_resumed=0, wall_s=10.0, fly_s=10.0,
                         executor="local", complete=True, finished_at=stamps, chunk_times=pids)
     assert run.steady_runs_per_s == pytest.approx(8.0)
-    one = C.CampaignRun(columns={}, chunks_flown=1, chunks_resumed=0, wall_s=4.0, fly_s=4.0,
+    one = C.ChunksResult(columns={}, chunks_flown=1, chunks_resumed=0, wall_s=4.0, fly_s=4.0,
                         executor="local", complete=True, finished_at=stamps[:1],
                         chunk_times=pids[:1])
     assert one.steady_runs_per_s is None

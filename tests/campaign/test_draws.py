@@ -28,7 +28,7 @@ def _unclipped_force(w: C.WindDraw, t: np.ndarray, lgd: np.ndarray) -> np.ndarra
 
 
 def test_random_winds_stay_inside_D(fl):
-    spec = C.CampaignSpec(runs=60, seed=3, wind="random", chunk=4)
+    spec = C.DrawPlan(runs=60, seed=3, wind="random", chunk=4)
     runs = C.draw_runs(spec, fl, range(60))
     t = np.linspace(0.0, fl.duration + 300.0, 301)
     rng = np.random.default_rng(0)
@@ -43,7 +43,7 @@ def test_random_winds_stay_inside_D(fl):
 
 
 def test_worst_case_runs_fly_the_adversary_at_the_bound(fl):
-    spec = C.CampaignSpec(runs=6, seed=1, wind="both", chunk=4)
+    spec = C.DrawPlan(runs=6, seed=1, wind="both", chunk=4)
     runs = C.draw_runs(spec, fl, range(6))
     assert [r.family for r in runs] == ["random", "worst_case"] * 3
     for r in runs[1::2]:
@@ -53,7 +53,7 @@ def test_worst_case_runs_fly_the_adversary_at_the_bound(fl):
 
 
 def test_initial_states_hover_inside_the_initial_barrier_set(fl):
-    spec = C.CampaignSpec(runs=40, seed=5, wind="random", chunk=4, position_radius=0.9, tilt=0.3)
+    spec = C.DrawPlan(runs=40, seed=5, wind="random", chunk=4, position_radius=0.9, tilt=0.3)
     runs = C.draw_runs(spec, fl, range(40))
     x0 = np.array([r.x0 for r in runs])
     r0 = np.tile([5.0, 5.0, 5.0], (len(runs), 1))
@@ -66,15 +66,15 @@ def test_initial_states_hover_inside_the_initial_barrier_set(fl):
 
 
 def test_run_draws_do_not_depend_on_chunking_or_order(fl):
-    a = C.draw_runs(C.CampaignSpec(runs=10, seed=9, chunk=3), fl, range(10))
-    b = C.draw_runs(C.CampaignSpec(runs=10, seed=9, chunk=5), fl, [7, 2])
+    a = C.draw_runs(C.DrawPlan(runs=10, seed=9, chunk=3), fl, range(10))
+    b = C.draw_runs(C.DrawPlan(runs=10, seed=9, chunk=5), fl, [7, 2])
     assert a[7] == b[0] and a[2] == b[1]
-    c = C.draw_runs(C.CampaignSpec(runs=10, seed=10, chunk=3), fl, [7])
+    c = C.draw_runs(C.DrawPlan(runs=10, seed=10, chunk=3), fl, [7])
     assert c[0] != a[7]
 
 
 def test_wind_rows_round_trip_and_profiles_replay(fl):
-    r = C.draw_run(C.CampaignSpec(runs=1, seed=2, wind="random"), fl, 0)
+    r = C.draw_run(C.DrawPlan(runs=1, seed=2, wind="random"), fl, 0)
     assert C.WindDraw.from_row(r.wind.to_row()) == r.wind
     kinds = {p["kind"] for p in r.wind.profiles()}
     assert kinds <= {"turbulence", "gust", "sinusoid", "constant"}
@@ -101,11 +101,11 @@ def test_falsification_search_space_stays_inside_D():
 ])
 def test_bad_campaign_options_are_rejected(kw, match):
     with pytest.raises(C.CampaignError, match=match):
-        C.CampaignSpec(**kw)
+        C.DrawPlan(**kw)
 
 
 def test_a_small_campaign_is_one_chunk_of_its_own_size():
     # a batch is never padded beyond the campaign (a 3-run campaign flies 3 runs, not 64)
-    spec = C.CampaignSpec(runs=3)
+    spec = C.DrawPlan(runs=3)
     assert spec.chunk == 3 and spec.n_chunks == 1 and list(spec.chunk_runs(0)) == [0, 1, 2]
-    assert C.CampaignSpec(runs=200).chunk == 64
+    assert C.DrawPlan(runs=200).chunk == 64

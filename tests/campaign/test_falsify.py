@@ -18,7 +18,7 @@ def fl():
 def _hover_runs(fl, winds):
     x0 = np.zeros(12)
     x0[:3] = (5.0, 5.0, 5.0)
-    return [C.RunSpec(index=i, family="random", x0=tuple(x0), wind=w) for i, w in enumerate(winds)]
+    return [C.RunDraw(index=i, family="random", x0=tuple(x0), wind=w) for i, w in enumerate(winds)]
 
 
 def test_cma_finds_a_worse_case_than_random_sampling(fl):

@@ -131,7 +131,7 @@ def _run_rotorpy(sc, args, out: Path) -> int:
     planned = pipeline.plan(sc)
     ab = planned.result.abstraction
     if not planned.result.realizable:
-        outcome = pipeline.Outcome(exit_code=1, summary={
+        outcome = pipeline.CommandResult(exit_code=1, summary={
             "command": "run", "plant": "rotorpy", "realizable": False,
             "specification": sc.specification,
             "diagnosis": {"kind": planned.result.diagnosis.kind.value,
@@ -150,7 +150,7 @@ def _run_rotorpy(sc, args, out: Path) -> int:
     summary = {"command": "run", "realizable": True, "specification": sc.specification,
                "waypoints": ab.waypoints.tolist(), "abstract_states": int(ab.n_states),
                "abstract_transitions": int(ab.n_transitions), **res["summary"]}
-    outcome = pipeline.Outcome(exit_code=0 if summary["safe"] and summary["spec_holds_on_trace"] else 2,
+    outcome = pipeline.CommandResult(exit_code=0 if summary["safe"] and summary["spec_holds_on_trace"] else 2,
                                summary=summary, trace=res["trace"], abstraction=planned.system,
                                policy=planned.policy, waypoints=ab.waypoints)
     pipeline.write_outputs(out, sc, outcome)

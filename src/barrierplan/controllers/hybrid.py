@@ -173,7 +173,7 @@ def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) 
         ``abstraction_dict["states"]``.
     policy : dict
         The policy in docs/formats.md's JSON form.
-    regions : sequence of RegionSpec-like objects with ``lower``, ``upper``, ``labels``
+    regions : sequence of RegionConfig-like objects with ``lower``, ``upper``, ``labels``
         (boxes; the labels of x(t) are computed from them).
 
     Returns

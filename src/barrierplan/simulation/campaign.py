@@ -292,7 +292,7 @@ def draw_random_wind(rng: np.random.Generator, bound: float, duration: float) ->
 
 
 @dataclass(frozen=True)
-class Flight:
+class CampaignSetup:
     """Everything the runs of a campaign share: the controller, the model and what to measure.
 
     Parameters
@@ -326,13 +326,13 @@ class Flight:
     def __post_init__(self):
         if len(self.obstacles) != len(self.regions.names):
             raise ScenarioError(
-                f"Flight: obstacles has {len(self.obstacles)} flags for {len(self.regions.names)} regions")
+                f"CampaignSetup: obstacles has {len(self.obstacles)} flags for {len(self.regions.names)} regions")
         if not (isinstance(self.max_events, int) and self.max_events >= 2):
-            raise ScenarioError(f"Flight: max_events must be an integer >= 2, got {self.max_events!r}")
+            raise ScenarioError(f"CampaignSetup: max_events must be an integer >= 2, got {self.max_events!r}")
         if not isinstance(self.loop, ClosedLoop):
-            raise ScenarioError(f"Flight: loop must be a ClosedLoop, got {type(self.loop).__name__}")
+            raise ScenarioError(f"CampaignSetup: loop must be a ClosedLoop, got {type(self.loop).__name__}")
         if not (float(self.loop.disturbance.bound) > 0 and math.isfinite(self.loop.disturbance.bound)):
-            raise ScenarioError("Flight: the disturbance set's bound must be a positive number of N, "
+            raise ScenarioError("CampaignSetup: the disturbance set's bound must be a positive number of N, "
                                 f"got {self.loop.disturbance.bound!r}")
         self.loop.timing.samples(self.duration)
 
@@ -386,14 +386,14 @@ class Flight:
             h.update(np.ascontiguousarray(a).tobytes())
         return h.hexdigest()[:16]
 
-    def host(self) -> Flight:
+    def host(self) -> CampaignSetup:
         """A copy whose arrays are NumPy (cheap to pickle to Dask workers)."""
         to_np = lambda t: jax.tree_util.tree_map(np.asarray, t)  # noqa: E731
         return dataclasses.replace(self, supervisor=to_np(self.supervisor))
 
 
 @dataclass(frozen=True)
-class RunSpec:
+class RunDraw:
     """One drawn run: its index, family, initial state (12,) and wind."""
 
     index: int
@@ -403,7 +403,7 @@ class RunSpec:
 
 
 @dataclass(frozen=True)
-class CampaignSpec:
+class DrawPlan:
     r"""How runs are drawn, and how they are grouped into chunks.
 
     Parameters
@@ -474,7 +474,7 @@ def _initial_barriers(x, r0, leg, barrier, quad):
             h1_lie_derivatives(jnp.asarray(0.0), x, barrier, leg, quad).h)
 
 
-def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpec:
+def draw_run(spec: DrawPlan, flight: CampaignSetup, i: int, *, _leg=None) -> RunDraw:
     """Draw run ``i`` (its own seed; independent of every other run)."""
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, i]))
     family = spec.family(i)
@@ -502,10 +502,10 @@ def draw_run(spec: CampaignSpec, flight: Flight, i: int, *, _leg=None) -> RunSpe
             wind = WindDraw(worst_case_amplitude=float(flight.bound))
         case _:
             raise CampaignError(f"unknown family {family!r}")
-    return RunSpec(index=i, family=family, x0=tuple(float(v) for v in x0), wind=wind)
+    return RunDraw(index=i, family=family, x0=tuple(float(v) for v in x0), wind=wind)
 
 
-def draw_runs(spec: CampaignSpec, flight: Flight, indices: Sequence[int]) -> list[RunSpec]:
+def draw_runs(spec: DrawPlan, flight: CampaignSetup, indices: Sequence[int]) -> list[RunDraw]:
     """Draw several runs (see :func:`draw_run`)."""
     leg = flight.initial_leg()
     return [draw_run(spec, flight, int(i), _leg=leg) for i in indices]
@@ -588,7 +588,7 @@ def _reduce_fn(max_events):
     return fn
 
 
-def _tables(flight: Flight):
+def _tables(flight: CampaignSetup):
     reg = flight.regions
     P = len(reg.propositions)
     return (jnp.asarray(reg.A), jnp.asarray(reg.b), jnp.asarray(np.nan_to_num(reg.lower, nan=0.0)),
@@ -598,7 +598,7 @@ def _tables(flight: Flight):
             jnp.asarray(flight.loop.barrier.norm_weights, float))
 
 
-def fly_chunk(flight: Flight, runs: Sequence[RunSpec], pad_to: int | None = None) -> dict:
+def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None = None) -> dict:
     """Fly runs as one vmapped batch and return their reductions as columns (NumPy arrays).
 
     ``pad_to`` pads the batch with copies of the last run (dropped from the result) so that
@@ -735,7 +735,7 @@ class RunStore:
 
 
 @dataclass(frozen=True)
-class CampaignRun:
+class ChunksResult:
     """What :func:`run_campaign` did: the columns of every finished run and the timings."""
 
     columns: dict
@@ -771,14 +771,14 @@ class CampaignRun:
         return float(sum(runs for _, runs in after) / (end - start)) if end > start else None
 
 
-def _chunk_task(flight: Flight, spec: CampaignSpec, k: int) -> tuple[int, dict, float, int]:
+def _chunk_task(flight: CampaignSetup, spec: DrawPlan, k: int) -> tuple[int, dict, float, int]:
     t0 = time.perf_counter()
     runs = draw_runs(spec, flight, spec.chunk_runs(k))
     cols = fly_chunk(flight, runs, pad_to=spec.chunk)
     return k, cols, time.perf_counter() - t0, os.getpid()
 
 
-def _manifest(flight: Flight, spec: CampaignSpec) -> dict:
+def _manifest(flight: CampaignSetup, spec: DrawPlan) -> dict:
     return {"flight": flight.fingerprint(), "runs": spec.runs, "seed": spec.seed, "wind": spec.wind,
             "chunk": spec.chunk, "position_radius": spec.position_radius, "tilt": spec.tilt}
 
@@ -826,14 +826,14 @@ class Execution:
     workers: int = 1
 
 
-def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike,
-                 execution: Execution = Execution()) -> CampaignRun:
+def run_campaign(flight: CampaignSetup, spec: DrawPlan, out: str | os.PathLike,
+                 execution: Execution = Execution()) -> ChunksResult:
     """Fly the campaign's chunks and stream each finished chunk to ``out``.
 
     Parameters
     ----------
-    flight : Flight
-    spec : CampaignSpec
+    flight : CampaignSetup
+    spec : DrawPlan
     out : path
         The campaign folder; ``manifest.json`` records what is being flown.
     execution : Execution
@@ -841,7 +841,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike,
 
     Returns
     -------
-    CampaignRun
+    ChunksResult
 
     Raises
     ------
@@ -959,7 +959,7 @@ def run_campaign(flight: Flight, spec: CampaignSpec, out: str | os.PathLike,
             raise CampaignError(f"--executor must be local or dask, got {executor!r}")
     cols = store.read()
     complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
-    return CampaignRun(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
+    return ChunksResult(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
                        wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
                        complete=complete, finished_at=tuple(stamps),
                        chunk_times=tuple(times))

@@ -24,7 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from barrierplan.barriers.reference import reference
-from barrierplan.simulation.campaign import CampaignError, Flight, RunSpec, WindDraw, fly_chunk
+from barrierplan.simulation.campaign import (
+    CampaignError,
+    CampaignSetup,
+    RunDraw,
+    WindDraw,
+    fly_chunk,
+)
 
 #: Length of the search vector theta (see :func:`theta_to_wind`).
 DIM = 18
@@ -111,7 +117,7 @@ class FalsificationResult:
 
 
 class _Objective:
-    def __init__(self, flight: Flight, popsize: int, turbulence_seed: int):
+    def __init__(self, flight: CampaignSetup, popsize: int, turbulence_seed: int):
         self.flight, self.popsize, self.seed = flight, popsize, turbulence_seed
         leg = flight.initial_leg()
         x0 = np.zeros(12)
@@ -122,7 +128,7 @@ class _Objective:
 
     def __call__(self, thetas) -> np.ndarray:
         winds = [theta_to_wind(t, self.flight.bound, self.flight.duration, self.seed) for t in thetas]
-        runs = [RunSpec(index=i, family="falsify", x0=self.x0, wind=w) for i, w in enumerate(winds)]
+        runs = [RunDraw(index=i, family="falsify", x0=self.x0, wind=w) for i, w in enumerate(winds)]
         cols = fly_chunk(self.flight, runs, pad_to=self.popsize)
         f = np.asarray(cols["min_h0"], float)
         # A NaN flight is the worst outcome there is, not a value to skip.
@@ -135,13 +141,13 @@ class _Objective:
         return f
 
 
-def falsify(flight: Flight, *, budget: int = 64, popsize: int = 8, seed: int = 0,
+def falsify(flight: CampaignSetup, *, budget: int = 64, popsize: int = 8, seed: int = 0,
             method: str = "cma", sigma0: float = 0.3, turbulence_seed: int = 0) -> FalsificationResult:
     """Search winds inside D for the lowest min h0 of one flight from hover at the start.
 
     Parameters
     ----------
-    flight : Flight
+    flight : CampaignSetup
         The controller and model (its ``duration`` is the horizon searched).
     budget : int
         Flights to fly in all (rounded up to whole generations).
