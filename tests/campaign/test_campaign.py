@@ -161,3 +161,31 @@ def test_the_steady_rate_is_one_wall_interval_after_every_process_compiled():
                         executor="local", complete=True, finished_at=stamps[:1],
                         chunk_times=pids[:1])
     assert one.steady_runs_per_s is None
+
+
+def test_ctrl_c_stops_after_the_flying_chunk_and_keeps_what_finished(tmp_path):
+    # A real SIGINT, sent to the campaign's own process after its first chunk: the campaign
+    # stops (it no longer depends on where Python raises KeyboardInterrupt), keeps the
+    # finished chunk, says so, and --resume continues from it.
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(f"""
+        import os, signal, sys
+        sys.path.insert(0, {str(os.path.dirname(__file__))!r})
+        from campaign_helpers import flight, spec
+        from barrierplan.simulation import campaign as C
+        def progress(done, total):
+            if done:
+                os.kill(os.getpid(), signal.SIGINT)
+        try:
+            C.run_campaign(flight(), spec(), {str(tmp_path)!r}, C.Execution(progress=progress))
+        except KeyboardInterrupt as exc:
+            print("INTERRUPTED", exc)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=600)
+    assert "INTERRUPTED campaign interrupted: 1 of 3 chunks" in out.stdout, out.stdout + out.stderr
+    rest = C.run_campaign(flight(), spec(), tmp_path, C.Execution(resume=True))
+    assert rest.complete and rest.chunks_resumed == 1 and rest.chunks_flown == 2

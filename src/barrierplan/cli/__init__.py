@@ -53,8 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     except Error as exc:
         print(f"barrierplan: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("barrierplan: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"barrierplan: interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0

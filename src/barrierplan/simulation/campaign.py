@@ -849,9 +849,8 @@ def run_campaign(flight: CampaignSetup, spec: DrawPlan, out: str | os.PathLike,
         The folder holds another campaign, or Dask is missing / unreachable.
     """
     ex = execution
-    executor, scheduler, client, resume = ex.executor, ex.scheduler, ex.client, ex.resume
+    executor, resume, workers = ex.executor, ex.resume, ex.workers
     progress, stop_after, fmt, time_limit = ex.progress, ex.stop_after, ex.fmt, ex.time_limit
-    connect_timeout, workers = ex.connect_timeout, ex.workers
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -897,28 +896,91 @@ def run_campaign(flight: CampaignSetup, spec: DrawPlan, out: str | os.PathLike,
         if progress:
             progress(finished, total)
         late = time_limit is not None and time.perf_counter() - t_start > time_limit
-        return late or (stop_after is not None and flown >= stop_after)
+        return late or interrupt.requested or (stop_after is not None and flown >= stop_after)
 
+    with _Interrupt() as interrupt:
+        _fly_chunks(executor, workers, todo, host, spec, record, interrupt, t_start, ex, manifest)
+    cols = store.read()
+    complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
+    if interrupt.requested:
+        raise KeyboardInterrupt(
+            f"campaign interrupted: {len(store.done())} of {spec.n_chunks} chunks are in {out}; "
+            "--resume continues")
+    return ChunksResult(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
+                        wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
+                        complete=complete, finished_at=tuple(stamps),
+                        chunk_times=tuple(times))
+
+
+class _Interrupt:
+    """Ctrl-C during a campaign: a flag the chunk loop reads, not an exception anywhere.
+
+    Python raises KeyboardInterrupt wherever the main thread happens to be, including inside
+    JAX's garbage-collection callbacks, which swallow it (the campaign then ran on). While a
+    campaign flies, SIGINT only sets ``requested``; the loop stops after the chunk that is
+    flying, keeps every finished chunk, and the campaign raises KeyboardInterrupt itself.
+    """
+
+    def __init__(self):
+        self.requested = False
+        self._previous = None
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._set)
+        return self
+
+    def _set(self, signum, frame):
+        self.requested = True
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+        return False
+
+
+def _ignore_sigint():
+    """Worker processes leave Ctrl-C to the parent (which stops after their chunk)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _fly_chunks(executor, workers, todo, host, spec, record, interrupt, t_start, ex, manifest):
+    """Fly the chunks ``todo`` on the executor, handing each finished one to ``record``."""
+    stop_after, time_limit = ex.stop_after, ex.time_limit
+    client, scheduler, connect_timeout = ex.client, ex.scheduler, ex.connect_timeout
     match executor:
         case "local" if workers == 1 or len(todo) <= 1:
             for k in todo:
-                if stop_after is not None and flown >= stop_after:
+                if interrupt.requested or (stop_after is not None and stop_after <= 0):
                     break
                 if time_limit is not None and time.perf_counter() - t_start > time_limit:
                     break
-                record(*_chunk_task(host, spec, k))
+                if record(*_chunk_task(host, spec, k)):
+                    break
         case "local":
             import concurrent.futures as cf
             import multiprocessing
 
             # spawn, not fork: the parent already runs XLA's threads
             pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)),
-                                          mp_context=multiprocessing.get_context("spawn"))
+                                          mp_context=multiprocessing.get_context("spawn"),
+                                          initializer=_ignore_sigint)
             try:
-                futures = [pool.submit(_chunk_task, host, spec, k) for k in todo]
-                for fut in cf.as_completed(futures):
-                    if record(*fut.result()):
-                        break
+                pending = {pool.submit(_chunk_task, host, spec, k) for k in todo}
+                stop = False
+                while pending and not stop:
+                    # poll, so that a Ctrl-C (a flag now) is seen within half a second
+                    done, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
+                    for fut in done:
+                        stop = record(*fut.result()) or stop
+                    stop = stop or interrupt.requested
             finally:
                 pool.shutdown(wait=True, cancel_futures=True)
         case "dask":
@@ -957,12 +1019,6 @@ def run_campaign(flight: CampaignSetup, spec: DrawPlan, out: str | os.PathLike,
                         cluster.close()
         case _:
             raise CampaignError(f"--executor must be local or dask, got {executor!r}")
-    cols = store.read()
-    complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
-    return ChunksResult(columns=cols, chunks_flown=flown, chunks_resumed=len(done),
-                       wall_s=time.perf_counter() - t_start, fly_s=fly_s, executor=executor,
-                       complete=complete, finished_at=tuple(stamps),
-                       chunk_times=tuple(times))
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
