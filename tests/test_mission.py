@@ -89,7 +89,23 @@ def test_no_barrier_run_reports_the_comparison_and_exits_0(tmp_path):
     assert s["max_deviation_m"] == pytest.approx(float(np.sqrt(((tr["position"] - tr["reference"]) ** 2).sum(1)).max()))
     # the summary says the barrier was off, and its failed checks are marked as expected
     assert s["use_barrier"] is False
-    assert all(c.get("expected_without_barrier") for c in s["checks"].values() if not c["ok"])
+    assert all(c.get("expected_without_barrier") for c in s["checks"].values() if c["ok"] is False)
+
+
+def test_a_flight_too_short_for_the_policy_is_undecided_not_failed(tmp_path):
+    # 20 s cannot close the sequencing mission's cycle: safe, so exit 0, and the mission and
+    # the visits are "undecided: too short ... needs about N s", not failed checks
+    r = run_cli("run", EXAMPLES / "sequencing.toml", "--duration", "20", "--out", tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    undecided = {k for k, c in s["checks"].items() if c["ok"] is None}
+    assert undecided == {"mission_on_observed_labels", "targets_visited"}
+    detail = s["checks"]["mission_on_observed_labels"]["detail"]
+    assert "too short to close the policy's cycle (needs about" in detail
+    need = float(detail.split("needs about ")[1].split(" s")[0])
+    assert need > 20 and "undecided: mission_on_observed_labels" in r.stderr
+    assert "check failed" not in r.stderr
+    assert all(c["ok"] for k, c in s["checks"].items() if k not in undecided)
 
 
 def test_run_on_rotorpy_writes_the_same_outputs(tmp_path):

@@ -521,6 +521,32 @@ def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durati
             "detail": f"lasso closed at t-samples {ka}..{kb}, {len(prefix)} + {len(loop)} letters"}
 
 
+def cycle_time(planned: PlanningResult) -> float:
+    """Seconds the policy's closed loop needs to return to a (state, memory) it was in (s).
+
+    Follows the policy on the abstraction, taking each state's first label set and first
+    successor, until a decision point repeats; the durations of the states passed add up to
+    the estimate. An estimate for the message of a too-short flight, not a bound.
+    """
+    policy, system = planned.policy, planned.system
+    decide = {(m, s): (u, m2) for m, s, u, m2 in policy["decide"]}
+    observe = {(m, frozenset(ls)): m2 for m, ls, m2 in policy["observe"]}
+    succ = {(s, u): t for s, u, t in system["transitions"]}
+    labels = {s: [frozenset(ls) for ls in system["labels"].get(s, [[]])] for s in system["states"]}
+    T = planned.result.abstraction.T
+    index = {name: k for k, name in enumerate(system["states"])}
+    s, m, t, seen = system["initial"][0], policy["initial_memory"], 0.0, {}
+    while (s, m) not in seen and len(seen) < 10_000:
+        seen[(s, m)] = t
+        if (m, s) not in decide:
+            break
+        u, m = decide[(m, s)]
+        m = observe.get((m, labels[s][0]), m)
+        t += float(T[index[s]])
+        s = succ.get((s, u), s)
+    return t
+
+
 def mission_on_trace(sc: Scenario, planned: PlanningResult, trace, states) -> tuple[dict, int]:
     """The mission checked on the labels observed along a flight, and the controller's faults.
 
@@ -621,6 +647,14 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     checks["targets_visited"] = {"ok": all(v >= 1 for v in metrics["target_visits"].values()),
                                  "detail": json.dumps(metrics["target_visits"])}
     checks["mission_on_observed_labels"] = {"ok": bool(spec["holds"]), "detail": spec["detail"]}
+    if spec.get("verdict") == MissionVerdict.TOO_SHORT.value:
+        # Undecided, not violated: the flight ended before the policy closed its cycle.
+        need = cycle_time(planned)
+        detail = (f"too short to close the policy's cycle (needs about {need:.0f} s; flew "
+                  f"{metrics['simulated_time_s']:.0f} s): raise --duration")
+        for name in ("mission_on_observed_labels", "targets_visited"):
+            if not checks[name]["ok"]:
+                checks[name] = {"ok": None, "undecided": True, "detail": detail}
     checks["disturbance_within_bound"] = {"ok": metrics["max_disturbance_n"] <= sc.disturbance.bound + 1e-9,
                                           "detail": f"max |d_i| = {metrics['max_disturbance_n']:.2f} N, bound {sc.disturbance.bound}"}
     summary["checks"] = checks
@@ -636,12 +670,12 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
         }
     timings["checks"] = time.perf_counter() - t0
     summary["timings_s"] = timings
-    ok = all(c["ok"] for c in checks.values())
+    ok = all(c["ok"] is not False for c in checks.values())
     # --no-barrier is the comparison the paper motivates: its failed checks are the answer
     # (reported in summary.json, marked expected, and on stderr), not an error of the run.
     if not use_barrier:
         for c in checks.values():
-            if not c["ok"]:
+            if c["ok"] is False:
                 c["expected_without_barrier"] = True
     # scenario.toml is the scenario as run: --duration and --seed included
     return CommandResult(exit_code=0 if ok or not use_barrier else 2, summary=summary, trace=trace, nominal_trace=nominal,

@@ -111,10 +111,13 @@ def _handle(args) -> int:
             f"{s['max_deviation_m']:.4g} m, obstacle samples {s['obstacle_samples']}, visits "
             f"{s['target_visits']}, mission on observed labels: {s['spec_holds_on_trace']} -> {out}"
         )
-    failed = [k for k, c in s.get("checks", {}).items() if not c["ok"]]
+    failed = [k for k, c in s.get("checks", {}).items() if c["ok"] is False]
     word = "expected without the barrier" if args.no_barrier else "check failed"
     for k in failed:
         print(f"barrierplan: {word}: {k}: {s['checks'][k]['detail']}", file=sys.stderr)
+    for k, c in s.get("checks", {}).items():
+        if c["ok"] is None:
+            print(f"barrierplan: undecided: {k}: {c['detail']}", file=sys.stderr)
     return outcome.exit_code
 
 
