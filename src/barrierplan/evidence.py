@@ -37,6 +37,8 @@ from barrierplan.scenario import Scenario
 
 #: A min h0 this far below 0 (beyond the quantified integration error) counts as unsafe.
 H0_TOLERANCE = pipeline.H0_TOLERANCE
+#: The checks about the mission (not safety), which ``--checks safety`` leaves out of the verdict.
+_MISSION_CHECKS = frozenset({"mission_on_observed_labels", "falsification_replay_mission"})
 #: Verdicts that decide nothing about the mission (the flight was too short, or not recorded).
 _UNDECIDED = frozenset({MissionVerdict.TOO_SHORT, MissionVerdict.OVERFLOW})
 STATUS_NAMES = ("inactive", "active", "infeasible", "degenerate")
@@ -220,10 +222,14 @@ class CampaignConfig:
         the worst case is then replayed over the whole duration.
     replay : bool
         Replay the falsification's worst case as a normal ``run`` into ``out/worst_case``.
+    checks : {"all", "safety"}
+        ``safety``: the mission's checks (on the observed labels, of the replay) are reported
+        but do not decide the exit code — for short smoke-test campaigns.
     """
 
     runs: int
     wind: str = "both"
+    checks: str = "all"
     duration: float | None = None
     chunk: int = 64
     seed: int | None = None
@@ -362,15 +368,21 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
     if rate:
         full = 1000 * 300_000
         summary["timing"]["projected_wall_s_1000_runs_300s"] = full / rate
+    if config.checks == "safety":
+        # safety only: the mission's checks are reported but do not decide the exit code
+        for name in _MISSION_CHECKS & set(checks):
+            checks[name] = dict(checks[name], counted=False)
     summary["checks"] = checks
+    summary["checks_asked"] = config.checks
     if limit_stop or not result.complete:
         messages.append(f"campaign incomplete: {n} of {spec.runs} runs finished"
                         + (f" within --time-limit {time_limit:g} s" if limit_stop else "")
                         + "; rerun with --resume to continue")
     for name, c in checks.items():
-        if not c["ok"]:
+        if not c["ok"] and c.get("counted", True):
             messages.append(f"check failed: {name}: {c['detail']}")
-    ok = n == spec.runs and bool(result.complete) and all(c["ok"] for c in checks.values())
+    ok = n == spec.runs and bool(result.complete) and all(
+        c["ok"] for c in checks.values() if c.get("counted", True))
     summary["ok"] = ok
     if n:
         from barrierplan.report.campaign import plot_campaign

@@ -99,3 +99,19 @@ def test_worst_case_campaign_verdict_follows_the_numbers_and_replays(tmp_path, c
     replay = json.loads((out / "worst_case" / "summary.json").read_text())
     assert replay["simulated_time_s"] == pytest.approx(24.0)
     assert f["replay"]["spec_holds_on_trace"] == replay["spec_holds_on_trace"]
+
+
+@pytest.mark.slow
+def test_a_short_smoke_campaign_can_ask_for_safety_only(tmp_path, capsys):
+    # 3 s flights cannot close the mission's cycle: all checks fail on "too short", safety
+    # only does not (the mission's check is reported, not counted)
+    base = ["campaign", SMALL, "--runs", "2", "--chunk", "2", "--duration", "3", "--wind", "random",
+            "--no-progress"]
+    assert main(base + ["--out", str(tmp_path / "all")]) == 2
+    assert "too short to close the policy's cycle" in capsys.readouterr().err
+    assert main(base + ["--out", str(tmp_path / "safe"), "--checks", "safety"]) == 0
+    s = json.loads((tmp_path / "safe" / "campaign.json").read_text())
+    assert s["checks_asked"] == "safety" and s["ok"] is True
+    mission = s["checks"]["mission_on_observed_labels"]
+    assert mission["ok"] is False and mission["counted"] is False
+    assert all(c["ok"] for k, c in s["checks"].items() if c.get("counted", True))

@@ -57,6 +57,9 @@ def register(sub) -> None:
                    help="seconds each falsification candidate flies (default: min(duration, 60))")
     p.add_argument("--time-limit", type=float, metavar="S",
                    help="stop launching chunks after S seconds (partial, resumable; exit 2)")
+    p.add_argument("--checks", choices=("all", "safety"), default="all",
+                   help="safety: the mission's checks are reported but do not decide the exit code "
+                   "(for short smoke-test campaigns); default all")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(handler=_handle)
 
@@ -99,7 +102,7 @@ def _handle(args) -> int:
 
     config = evidence.CampaignConfig(
         runs=args.runs, wind=args.wind, duration=args.duration, chunk=args.chunk, seed=args.seed,
-        falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon)
+        falsify_budget=args.falsify, falsify_horizon=args.falsify_horizon, checks=args.checks)
     execution = Execution(executor=args.executor, scheduler=args.scheduler, resume=args.resume,
                           progress=bar, time_limit=args.time_limit,
                           workers=args.workers or os.cpu_count() or 1)
