@@ -177,24 +177,36 @@ class CampaignResult:
 
 
 def _progress_bar(stream=None):
+    """Campaign progress: a tqdm bar on a terminal; on a log, a line per tenth of the runs.
+
+    A ``\\r`` bar written into a log file is unreadable, so the bar is drawn only when
+    ``stream`` is a terminal (and tqdm, of the campaign extra, is installed).
+    """
     stream = sys.stderr if stream is None else stream
     t0 = time.perf_counter()
-    state = {"first": None}
+    tty = hasattr(stream, "isatty") and stream.isatty()
+    state: dict = {"bar": None, "next": 0.0}
 
     def show(done: int, total: int) -> None:
-        now = time.perf_counter()
-        if state["first"] is None:
-            state["first"] = (done, now)
-        d0, t1 = state["first"]
-        rate = (done - d0) / (now - t1) if now > t1 and done > d0 else 0.0
-        eta = f"{(total - done) / rate:6.0f} s left" if rate > 0 else "   (compiling)" if done < total else ""
-        width = 30
-        fill = int(width * done / max(total, 1))
-        stream.write(f"\rcampaign [{'#' * fill}{'.' * (width - fill)}] {done}/{total} runs "
-                     f"{now - t0:6.0f} s {eta}   ")
-        if done >= total:
-            stream.write("\n")
-        stream.flush()
+        if tty:
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                tqdm = None
+            if tqdm is not None:
+                if state["bar"] is None:
+                    state["bar"] = tqdm(total=total, initial=done, unit="run", desc="campaign",
+                                        file=stream)
+                else:
+                    state["bar"].update(done - state["bar"].n)
+                if done >= total:
+                    state["bar"].close()
+                return
+        if done >= state["next"] or done >= total:
+            stream.write(f"barrierplan: [{time.perf_counter() - t0:6.1f} s] campaign: "
+                         f"{done}/{total} runs flown\n")
+            stream.flush()
+            state["next"] = done + max(1, total // 10)
 
     return show
 

@@ -189,3 +189,16 @@ def test_ctrl_c_stops_after_the_flying_chunk_and_keeps_what_finished(tmp_path):
     assert "INTERRUPTED campaign interrupted: 1 of 3 chunks" in out.stdout, out.stdout + out.stderr
     rest = C.run_campaign(flight(), spec(), tmp_path, C.Execution(resume=True))
     assert rest.complete and rest.chunks_resumed == 1 and rest.chunks_flown == 2
+
+
+def test_progress_on_a_log_is_lines_not_a_carriage_return_bar():
+    import io
+
+    from barrierplan import evidence
+
+    log = io.StringIO()  # not a terminal
+    show = evidence._progress_bar(log)
+    for done in range(0, 101, 5):
+        show(done, 100)
+    text = log.getvalue()
+    assert "\r" not in text and text.count("\n") == 11 and "100/100 runs flown" in text
