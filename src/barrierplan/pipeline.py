@@ -341,7 +341,8 @@ def write_outputs(out: Path, sc: Scenario, outcome: Outcome) -> None:
         except Exception:  # noqa: BLE001
             targets = ()
         figures.write_figures(out, outcome.trace, sc_run, waypoints=outcome.waypoints,
-                              targets=targets, nominal_trace=outcome.nominal_trace)
+                              targets=targets, nominal_trace=outcome.nominal_trace,
+                              summary=outcome.summary)
     if "plan_map" in outcome.extra:
         (out / "figures").mkdir(exist_ok=True)
         formula = ltl.parse(sc.specification)
