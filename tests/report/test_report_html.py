@@ -187,7 +187,7 @@ def test_scene_draws_polytopes_and_the_tube(tmp_path):
     assert len(meshes) == len(sc.regions)
     wedge = next(t for t in meshes if t["hovertext"].startswith("wedge"))
     assert len(wedge["x"]) == 6 and len(wedge["i"]) == 8  # a triangular prism
-    assert any(t["type"] == "surface" and "tube" in t["name"] for t in fig["data"])
+    assert any(t["type"] == "mesh3d" and "tube" in t["name"] for t in fig["data"])
     assert {"vehicle", "ball", "wind", "trail"} <= set(dyn)
     ratio = fig["layout"]["scene"]["aspectratio"]
     assert (ratio["x"], ratio["y"], ratio["z"]) == pytest.approx((1.0, 0.75, 0.25))

@@ -151,8 +151,13 @@ def _region_traces(scenario, categories, highlight=()):
     return traces
 
 
-def _tube(reference, epsilon, weights, n_along=240, n_around=14):
-    """A surface of radius epsilon around the reference path (resampled by arc length)."""
+def _tube(reference, epsilon, weights, n_along=160, n_around=12):
+    """A mesh of radius epsilon around the reference path (resampled by arc length).
+
+    Returns ``(vertices (n_along * n_around, 3), triangles (m, 3))`` or None for a path that
+    does not move. A mesh, not a Plotly surface: the scene redraws it on every slider step,
+    and a surface is many times slower to update.
+    """
     ref = np.asarray(reference, float)
     if len(ref) < 2:
         return None
@@ -176,11 +181,18 @@ def _tube(reference, epsilon, weights, n_along=240, n_around=14):
         norm = np.linalg.norm(n)
         N[k] = n / norm if norm > 1e-9 else N[k - 1]
     B = np.cross(T, N)
-    phi = np.linspace(0.0, 2 * np.pi, n_around)
+    phi = np.linspace(0.0, 2 * np.pi, n_around, endpoint=False)
     scale = epsilon / np.sqrt(np.asarray(weights, float))
     X = P[:, None, :] + (np.cos(phi)[None, :, None] * N[:, None, :]
                          + np.sin(phi)[None, :, None] * B[:, None, :]) * scale
-    return X
+    a_idx = np.arange(n_along - 1)[:, None] * n_around
+    b_idx = np.arange(n_around)[None, :]
+    p00 = (a_idx + b_idx).ravel()
+    p01 = (a_idx + (b_idx + 1) % n_around).ravel()
+    p10 = p00 + n_around
+    p11 = p01 + n_around
+    tris = np.concatenate([np.stack([p00, p10, p01], 1), np.stack([p01, p10, p11], 1)])
+    return X.reshape(-1, 3), tris
 
 
 def _unit_sphere(n_lat=10, n_lon=18):
@@ -250,10 +262,12 @@ def scene_figure(scenario, categories, *, flight=None, waypoints=None, plan_map=
         eps = float(scenario.barrier.epsilon)
         tube = _tube(flight["ref_full"], eps, scenario.barrier.norm_weights)
         if tube is not None:
-            data.append({"type": "surface", "x": _list(tube[..., 0], 3), "y": _list(tube[..., 1], 3),
-                         "z": _list(tube[..., 2], 3), "opacity": 0.12, "showscale": False,
-                         "colorscale": [[0, "#6baed6"], [1, "#6baed6"]], "hoverinfo": "skip",
-                         "name": f"ε-tube around the reference (radius {eps:g} m)", "showlegend": True})
+            V, tris = tube
+            data.append({"type": "mesh3d", "x": _list(V[:, 0], 3), "y": _list(V[:, 1], 3),
+                         "z": _list(V[:, 2], 3), "i": tris[:, 0].tolist(), "j": tris[:, 1].tolist(),
+                         "k": tris[:, 2].tolist(), "opacity": 0.12, "color": "#6baed6",
+                         "hoverinfo": "skip", "name": f"ε-tube around the reference (radius {eps:g} m)",
+                         "showlegend": True})
         ref = flight["reference"]
         data.append({"type": "scatter3d", "mode": "lines", "x": ref[0], "y": ref[1], "z": ref[2],
                      "name": "reference r0(t)", "line": {"color": "#444", "width": 3, "dash": "dash"},
@@ -510,13 +524,36 @@ SCRIPT = r"""
   }
   var dyn = D.dynamic;
   var sph = dyn.sphere, sc = dyn.scale;
-  var lastScene = 0;
+  var scheduled = false;
+  state.drawn = -1;
+  function draw() {
+    // one scene update per animation frame, however many steps were asked for meanwhile
+    scheduled = false;
+    var k = state.index;
+    var x = F.position[0][k], y = F.position[1][k], z = F.position[2][k];
+    var rx = F.reference[0][k], ry = F.reference[1][k], rz = F.reference[2][k];
+    var wx = F.wind[0][k], wy = F.wind[1][k], wz = F.wind[2][k];
+    var bx = [], by = [], bz = [];
+    for (var i = 0; i < sph.length; i++) {
+      bx.push(rx + sc[0] * sph[i][0]); by.push(ry + sc[1] * sph[i][1]); bz.push(rz + sc[2] * sph[i][2]);
+    }
+    var upd = {};
+    upd["shapes[" + D.cursor_shape + "].x0"] = F.t[k];
+    upd["shapes[" + D.cursor_shape + "].x1"] = F.t[k];
+    Promise.all([
+      Plotly.restyle(scene, {
+        x: [F.position[0].slice(0, k + 1), bx, [x, x + wx / 10], [x]],
+        y: [F.position[1].slice(0, k + 1), by, [y, y + wy / 10], [y]],
+        z: [F.position[2].slice(0, k + 1), bz, [z, z + wz / 10], [z]]
+      }, [dyn.trail, dyn.ball, dyn.wind, dyn.vehicle]),
+      Plotly.relayout(plots, upd)
+    ]).then(function () { if (state.index === k) { state.drawn = k; } });
+  }
   function show(k) {
     k = Math.max(0, Math.min(n - 1, k | 0));
     state.index = k;
+    state.drawn = -1;
     slider.value = String(k);
-    var x = F.position[0][k], y = F.position[1][k], z = F.position[2][k];
-    var rx = F.reference[0][k], ry = F.reference[1][k], rz = F.reference[2][k];
     var wx = F.wind[0][k], wy = F.wind[1][k], wz = F.wind[2][k];
     set("bp-time", "t = " + F.t[k].toFixed(2) + " s");
     set("bp-h0", fmt(F.h0[k], 4));
@@ -526,25 +563,9 @@ SCRIPT = r"""
     var st = F.status_names[String(F.status[k])] || ("unknown (" + F.status[k] + ")");
     set("bp-filter", st + " (changes the input on " + Math.round(100 * F.active_fraction[k]) + " % of the samples until the next plotted one)");
     set("bp-mode", modeName(F.mode[k]));
-    set("bp-pos", "(" + x.toFixed(2) + ", " + y.toFixed(2) + ", " + z.toFixed(2) + ")");
+    set("bp-pos", "(" + F.position[0][k].toFixed(2) + ", " + F.position[1][k].toFixed(2) + ", " + F.position[2][k].toFixed(2) + ")");
     if (F.nominal && F.nominal.aligned) { set("bp-h0n", fmt(F.nominal.h0[k], 4)); }
-    var bx = [], by = [], bz = [];
-    for (var i = 0; i < sph.length; i++) {
-      bx.push(rx + sc[0] * sph[i][0]); by.push(ry + sc[1] * sph[i][1]); bz.push(rz + sc[2] * sph[i][2]);
-    }
-    var now = Date.now();
-    if (!state.playing || now - lastScene > 60) {
-      lastScene = now;
-      Plotly.restyle(scene, {
-        x: [F.position[0].slice(0, k + 1), bx, [x, x + wx / 10], [x]],
-        y: [F.position[1].slice(0, k + 1), by, [y, y + wy / 10], [y]],
-        z: [F.position[2].slice(0, k + 1), bz, [z, z + wz / 10], [z]]
-      }, [dyn.trail, dyn.ball, dyn.wind, dyn.vehicle]);
-    }
-    var upd = {};
-    upd["shapes[" + D.cursor_shape + "].x0"] = F.t[k];
-    upd["shapes[" + D.cursor_shape + "].x1"] = F.t[k];
-    Plotly.relayout(plots, upd);
+    if (!scheduled) { scheduled = true; requestAnimationFrame(draw); }
   }
   window.bpReport.show = show;
   slider.addEventListener("input", function () { show(+slider.value); });
