@@ -212,3 +212,21 @@ def test_unrealizable_page_shows_the_diagnosis_and_the_map(tmp_path):
         names = [t.get("name", "") for t in d["scene"]["data"]]
         assert "roadmap joined to the start" in names and "other roadmap waypoints" in names
         assert "flight" not in d
+
+
+def test_the_report_imports_nothing_else_of_barrierplan():
+    """The report draws the plain data it is handed; it must not reach into the pipeline."""
+    import ast
+    from pathlib import Path
+
+    root = Path(html.__file__).parent
+    for path in root.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("barrierplan"):
+                assert node.module.startswith("barrierplan.report"), (path.name, node.module)
+            elif isinstance(node, ast.ImportFrom) and node.level:
+                assert node.level == 1, (path.name, node.module)
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    assert not a.name.startswith("barrierplan") or a.name.startswith("barrierplan.report"), \
+                        (path.name, a.name)

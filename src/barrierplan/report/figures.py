@@ -130,11 +130,14 @@ def plot_trajectory(path, trace, scenario, *, waypoints=None, targets=(), nomina
 
 
 def _symlog(ax, values):
-    """A symmetric-log y axis whose linear part is just below the smallest |value| (not 0)."""
-    v = np.abs(np.asarray(values, float))
-    v = v[np.isfinite(v) & (v > 0)]
-    small = float(v.min()) if v.size else 1.0
-    lin = 10.0 ** math.floor(math.log10(max(small, 1e-6)))
+    """A symmetric-log y axis whose linear part ends one decade below |min| (so a small
+    positive minimum sits visibly above 0, and a negative one is not spread over decades)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    top = float(np.abs(v).max()) if v.size else 1.0
+    ref = abs(float(v.min())) if v.size else 1.0
+    ref = max(ref, 1e-6 * top, 1e-12)
+    lin = 10.0 ** math.floor(math.log10(ref))
     ax.set_yscale("symlog", linthresh=lin, linscale=0.5)
     return lin
 

@@ -84,7 +84,8 @@ def _figures_html(folder: Path) -> str:
         uri = _img(folder, name)
         if uri:
             out += (f"<figure id='fig-{name}'><img src='{uri}' alt='{name}'>"
-                    f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+                    f"<figcaption>{html.escape(caption)} <span class=file>(the PNG beside this page: "
+                    f"<a href='figures/{name}.png'>figures/{name}.png</a>)</span></figcaption></figure>")
     return out
 
 
