@@ -230,3 +230,17 @@ def test_the_report_imports_nothing_else_of_barrierplan():
                 for a in node.names:
                     assert not a.name.startswith("barrierplan") or a.name.startswith("barrierplan.report"), \
                         (path.name, a.name)
+
+
+def test_a_diverged_flight_with_nan_still_gets_a_report(tmp_path):
+    tr = synthetic_trace()
+    for name in ("position", "h0", "h1"):
+        a = np.asarray(getattr(tr, name), float).copy()
+        a[1500:] = np.nan
+        setattr(tr, name, a)
+    doc = _write(tmp_path, trace=tr)
+    if ia.plotly_js() is not None:
+        d = _page_data(doc)  # strict JSON: NaN became null
+        assert d["flight"]["h0"][-1] is None and d["flight"]["min_h0"] == pytest.approx(0.0143)
+    tr.h0[:] = np.nan
+    _write(tmp_path, trace=tr)

@@ -143,7 +143,9 @@ def _symlog(ax, values):
 
 
 def _mark_min(ax, t, values, unit, color):
-    k = int(np.nanargmin(values))
+    if not np.isfinite(values).any():
+        return
+    k = int(np.nanargmin(np.where(np.isfinite(values), values, np.nan)))
     ax.plot([t[k]], [values[k]], marker="v", color=color, ms=6, ls="none",
             label=f"min {values[k]:.4g} {unit} at t = {t[k]:.4g} s")
 
@@ -267,8 +269,8 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
     shade[reach > 0] = (0.55, 0.8, 1.0, 0.45)  # centres a tube from the start may reach
     shade[blocked > 0] = (0.3, 0.3, 0.3, 0.35)  # no free centre at any height
     ax.imshow(np.transpose(shade, (1, 0, 2)), origin="lower", extent=extent, interpolation="nearest")
-    _draw_regions_top(ax, scenario, geo.categorize(scenario.regions, scenario.specification, targets),
-                      highlight=highlight)
+    categories = geo.categorize(scenario.regions, scenario.specification, targets)
+    _draw_regions_top(ax, scenario, categories, highlight=highlight)
     w = np.asarray(plan_map["waypoints"])
     e = np.asarray(plan_map["edges"]).reshape(-1, 2)
     comp = np.asarray(plan_map["components"])
@@ -292,7 +294,9 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
            title="Top view: free space reachable from the start (blue),\nfree but cut off from it "
                  "(orange), blocked at every height (grey)")
     ax.title.set_fontsize(9)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + _category_handles(categories), loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

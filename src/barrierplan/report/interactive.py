@@ -87,6 +87,10 @@ def _list(a, digits=None):
     return out
 
 
+def _g(v) -> str:
+    return "n/a" if v is None else f"{v:.4g}"
+
+
 # ----------------------------------------------------------------------------- 3-D scene
 
 
@@ -290,7 +294,7 @@ def scene_figure(scenario, categories, *, flight=None, waypoints=None, plan_map=
                          "marker": {"size": 2.5, "color": "#222", "opacity": 0.6}})
         k = flight["min_h0_index"]
         data.append({"type": "scatter3d", "mode": "markers", "x": [pos[0][k]], "y": [pos[1][k]],
-                     "z": [pos[2][k]], "name": f"min h0 = {flight['h0'][k]:.4g} m² (t = {flight['t'][k]:.4g} s)",
+                     "z": [pos[2][k]], "name": f"min h0 = {_g(flight['h0'][k])} m² (t = {_g(flight['t'][k])} s)",
                      "marker": {"size": 6, "color": "#d62728", "symbol": "diamond"}})
         # the slider moves these
         dynamic["trail"] = len(data)
@@ -361,7 +365,8 @@ def flight_data(trace, scenario, *, nominal_trace=None, mode_names=None, max_poi
         nom_h0 = np.asarray(nominal_trace.h0, float)
         keep_min.append(nom_h0)
     idx = decimate(n, max_points, keep_min=keep_min)
-    kmin = int(np.nanargmin(h0)) if n else 0
+    finite = np.isfinite(h0)
+    kmin = int(np.argmin(np.where(finite, h0, np.inf))) if finite.any() else 0
     out = {
         "n_samples": n,
         "t": _list(t[idx]),
@@ -380,7 +385,7 @@ def flight_data(trace, scenario, *, nominal_trace=None, mode_names=None, max_poi
         "mode_names": list(mode_names) if mode_names is not None else None,
         "status_names": {str(k): v for k, v in FILTER_STATUS_NAMES.items()},
         "min_h0_index": int(np.searchsorted(idx, kmin)),
-        "min_h0": float(h0[kmin]) if n else None,
+        "min_h0": float(h0[kmin]) if n and finite.any() else None,
         "min_h0_t": float(t[kmin]) if n else None,
         "epsilon": float(scenario.barrier.epsilon),
     }
@@ -434,10 +439,10 @@ def timeseries_figure(flight, scenario, *, no_barrier=False):
     line(flight["h0"], "h0", "h0" + tag, PATH)
     k = flight["min_h0_index"]
     data.append({"type": "scatter", "mode": "markers", "x": [t[k]], "y": [flight["h0"][k]], "xaxis": "x",
-                 "yaxis": axis_of["h0"], "name": f"min h0 = {flight['h0'][k]:.4g} m²",
+                 "yaxis": axis_of["h0"], "name": f"min h0 = {_g(flight['h0'][k])} m²",
                  "marker": {"color": "#d62728", "size": 9, "symbol": "triangle-down"}})
     layout["annotations"].append({"x": t[k], "y": flight["h0"][k], "xref": "x", "yref": axis_of["h0"],
-                                  "text": f"min h0 = {flight['h0'][k]:.4g} m² at t = {t[k]:.4g} s",
+                                  "text": f"min h0 = {_g(flight['h0'][k])} m² at t = {_g(t[k])} s",
                                   "showarrow": True, "arrowhead": 2, "ax": 40, "ay": -30,
                                   "font": {"size": 11}})
     if nominal:
@@ -516,6 +521,7 @@ SCRIPT = r"""
     if (a !== 0 && (a < 1e-3 || a >= 1e5)) { return v.toExponential(d - 1); }
     return v.toPrecision(d);
   }
+  function fixed(v) { return (v === null || v === undefined) ? "n/a" : v.toFixed(2); }
   function set(id, text) { document.getElementById(id).textContent = text; }
   function modeName(m) {
     if (m < 0) { return "controller fault in state " + (-m - 1); }
@@ -555,7 +561,7 @@ SCRIPT = r"""
     state.drawn = -1;
     slider.value = String(k);
     var wx = F.wind[0][k], wy = F.wind[1][k], wz = F.wind[2][k];
-    set("bp-time", "t = " + F.t[k].toFixed(2) + " s");
+    set("bp-time", "t = " + fixed(F.t[k]) + " s");
     set("bp-h0", fmt(F.h0[k], 4));
     set("bp-h1", fmt(F.h1[k], 4));
     set("bp-dev", fmt(F.deviation[k], 4) + " (ε = " + F.epsilon + ")");
@@ -563,7 +569,7 @@ SCRIPT = r"""
     var st = F.status_names[String(F.status[k])] || ("unknown (" + F.status[k] + ")");
     set("bp-filter", st + " (changes the input on " + Math.round(100 * F.active_fraction[k]) + " % of the samples until the next plotted one)");
     set("bp-mode", modeName(F.mode[k]));
-    set("bp-pos", "(" + F.position[0][k].toFixed(2) + ", " + F.position[1][k].toFixed(2) + ", " + F.position[2][k].toFixed(2) + ")");
+    set("bp-pos", "(" + fixed(F.position[0][k]) + ", " + fixed(F.position[1][k]) + ", " + fixed(F.position[2][k]) + ")");
     if (F.nominal && F.nominal.aligned) { set("bp-h0n", fmt(F.nominal.h0[k], 4)); }
     if (!scheduled) { scheduled = true; requestAnimationFrame(draw); }
   }
