@@ -8,7 +8,8 @@ console error and no network request, draw its 3-D scene and its plots (non-blan
 screenshots), let the slider change the displayed time, and show every name as text.
 
 Needs Debian's ``chromium`` and ``chromium-driver``, ``selenium`` and ``plotly``
-(``pip install "barrierplan[report]" selenium``); skipped with the reason when one is missing.
+(``pip install "barrierplan[report]" selenium``); skipped with the reason when one is missing,
+or failed instead when ``BARRIERPLAN_REQUIRE_BROWSER=1`` (CI).
 Set ``BARRIERPLAN_REPORT_SHOTS=DIR`` to keep the screenshots.
 """
 
@@ -45,6 +46,16 @@ CHROMIUM = os.environ.get("BARRIERPLAN_CHROMIUM") or _find(
     ["chromium", "chromium-browser", "google-chrome"], ["/usr/lib/chromium/chromium"])
 DRIVER = os.environ.get("BARRIERPLAN_CHROMEDRIVER") or _find(
     ["chromedriver"], ["/usr/lib/chromium/chromedriver"])
+#: CI sets BARRIERPLAN_REQUIRE_BROWSER=1 so that a missing browser fails instead of skipping.
+REQUIRED = os.environ.get("BARRIERPLAN_REQUIRE_BROWSER", "") not in ("", "0")
+
+
+def _missing(reason):
+    if REQUIRED:
+        pytest.fail(f"{reason}; BARRIERPLAN_REQUIRE_BROWSER is set", pytrace=False)
+    pytest.skip(reason, allow_module_level=True)
+
+
 try:
     import selenium  # noqa: F401
     from selenium import webdriver
@@ -54,16 +65,15 @@ try:
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 except ImportError:
-    pytest.skip("selenium is not installed (pip install selenium)", allow_module_level=True)
+    _missing("selenium is not installed (pip install selenium)")
 if CHROMIUM is None:
-    pytest.skip("no Chromium found (apt-get install chromium)", allow_module_level=True)
+    _missing("no Chromium found (apt-get install chromium)")
 if DRIVER is None:
-    pytest.skip("no chromedriver found (apt-get install chromium-driver)", allow_module_level=True)
+    _missing("no chromedriver found (apt-get install chromium-driver)")
 try:
     import plotly  # noqa: F401
 except ImportError:
-    pytest.skip('plotly is not installed: the interactive report needs it (pip install "barrierplan[report]")',
-                allow_module_level=True)
+    _missing('plotly is not installed: the interactive report needs it (pip install "barrierplan[report]")')
 from PIL import Image  # noqa: E402  (matplotlib's dependency)
 
 ESCAPE_TOML = """
