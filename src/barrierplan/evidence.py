@@ -403,6 +403,10 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
                       cols["family"], title=f"{sc.name}: {n} runs, wind {wind}")
         summary["figure"] = str(out / "figures" / "campaign.png")
     pipeline.write_json(out / "campaign.json", _finite(summary))
+    if n:
+        from barrierplan.report.campaign import write_campaign_report
+
+        write_campaign_report(out)
     return CampaignResult(exit_code=0 if ok else 2, summary=summary, out=out, messages=tuple(messages))
 
 

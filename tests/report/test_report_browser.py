@@ -76,8 +76,10 @@ except ImportError:
     _missing('plotly is not installed: the interactive report needs it (pip install "barrierplan[report]")')
 from PIL import Image  # noqa: E402  (matplotlib's dependency)
 
+# Scenario names are restricted to a safe set (they name the output folder); region names are
+# free text, so the markup rides on them.
 ESCAPE_TOML = """
-name = "<script>window.__bp_pwned = 1</script><b>bold</b> & \\"quoted\\" $x$"
+name = "escape"
 specification = "G !obstacle & GF t1"
 duration = 20.0
 [workspace]
@@ -93,6 +95,11 @@ name = "<script>window.__bp_pwned = 3</script>"
 lower = [22.0, 22.0, 2.0]
 upper = [28.0, 28.0, 8.0]
 labels = ["t1"]
+[[regions]]
+name = "<script>window.__bp_pwned = 1</script><b>bold</b> & \\"quoted\\" $x$"
+lower = [2.0, 22.0, 2.0]
+upper = [6.0, 26.0, 6.0]
+labels = ["zone"]
 [start]
 position = [3.0, 3.0, 5.0]
 """
@@ -355,13 +362,13 @@ def test_no_barrier_flight_is_labelled(browser, outputs):
 def test_names_stay_text(browser, outputs):
     _open(browser, outputs["nob"])
     assert browser.execute_script("return window.__bp_pwned") is None
-    assert ESCAPE_NAME in browser.title
-    assert browser.find_element(By.CSS_SELECTOR, "#bp-title .scenario-name").text == ESCAPE_NAME
+    assert "escape" in browser.title
+    assert browser.find_element(By.CSS_SELECTOR, "#bp-title .scenario-name").text == "escape"
     cells = [e.text for e in browser.find_elements(By.CSS_SELECTOR, "td.region-name")]
-    assert set(ESCAPE_REGIONS) <= set(cells), cells
+    assert set(ESCAPE_REGIONS) | {ESCAPE_NAME} <= set(cells), cells
     assert browser.execute_script("return document.querySelectorAll('img[src=\"x\"], #bp-title b').length") == 0
     scene_title = browser.execute_script("return document.querySelector('#bp-scene .gtitle').textContent")
-    assert scene_title.startswith(ESCAPE_NAME + " — NO BARRIER"), scene_title
+    assert scene_title.startswith("escape — NO BARRIER"), scene_title
     # a region's hover text is its escaped name, which Plotly shows as text
     hovers = browser.execute_script(
         "return document.getElementById('bp-scene').data.filter(function (t) { return t.type === 'mesh3d'; })"

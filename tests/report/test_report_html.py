@@ -154,7 +154,7 @@ EVIL = "<script>window.__bp_pwned = 1</script><b>bold</b> & \"q\""
 
 def test_names_are_escaped_everywhere(tmp_path):
     raw = dict(__import__("tomllib").loads(__import__("report_helpers").MIXED_TOML))
-    raw["name"] = EVIL
+    raw["regions"][1]["name"] = EVIL  # scenario names are a safe set; region names are text
     raw["regions"][2]["name"] = "<img src=x onerror=alert(1)>"
     raw["regions"][2]["labels"] = ["t1"]
     from barrierplan import scenario as scenario_mod
