@@ -31,7 +31,6 @@ _EXPORTS = {
     "run": ("barrierplan.pipeline", "run"),
     "fly": ("barrierplan.pipeline", "fly"),
     "write_outputs": ("barrierplan.pipeline", "write_outputs"),
-    "closed_loop": ("barrierplan.pipeline", "closed_loop"),
     # LTL\X
     "parse_formula": ("barrierplan.ltl", "parse"),
     "evaluate": ("barrierplan.ltl", "evaluate"),

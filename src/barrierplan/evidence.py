@@ -35,8 +35,6 @@ from barrierplan.errors import ScenarioError
 from barrierplan.pipeline import MissionVerdict
 from barrierplan.scenario import Scenario
 
-#: A min h0 this far below 0 (beyond the quantified integration error) counts as unsafe.
-H0_TOLERANCE = pipeline.H0_TOLERANCE
 #: The checks about the mission (not safety), which ``--checks safety`` leaves out of the verdict.
 _MISSION_CHECKS = frozenset({"mission_on_observed_labels", "falsification_replay_mission"})
 #: Verdicts that decide nothing about the mission (the flight was too short, or not recorded).
@@ -60,7 +58,7 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
     s = sc.simulation
     dt = s.dt if dt is None else dt
     scale = max(1, int(round(s.dt / dt)))
-    loop = pipeline.closed_loop(sc)
+    loop = sc.closed_loop()
     loop = replace(loop, timing=Timing(dt=float(dt), control_every=s.control_every * scale,
                                        log_every=(s.log_every * scale) if log_every is None
                                        else log_every))
@@ -347,7 +345,7 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
         f_tol = fe["error_bound"] if (fe["error_bound"] <= 0.01 * float(flight.loop.barrier.epsilon) ** 2
                                       and fe["min_h0_dt_half"] >= fe["min_h0_dt"] - 1e-12) else 0.0
         checks["falsification_worst_case_safe"] = {
-            "ok": f["min_h0"] >= -(f_tol + H0_TOLERANCE)
+            "ok": f["min_h0"] >= -(f_tol + pipeline.H0_TOLERANCE)
             and f.get("replay", {}).get("obstacle_samples", 0) == 0,
             "detail": f"worst min h0 found {f['min_h0']:.4g} after {f['evaluations']} flights ({f['method']})",
         }
@@ -486,7 +484,7 @@ def _checks(s: dict, flight) -> dict:
     # (at most 1 % of h0's range eps^2) and the dip not deeper at dt/2 than at dt.
     credible = (ie["error_bound"] <= 0.01 * eps2
                 and ie["min_h0_dt_half"] >= ie["min_h0_dt"] - 1e-12)
-    tol = (ie["error_bound"] if credible else 0.0) + H0_TOLERANCE
+    tol = (ie["error_bound"] if credible else 0.0) + pipeline.H0_TOLERANCE
     m = s["mission"]
     eps = float(flight.loop.barrier.epsilon)
     return {
@@ -579,7 +577,7 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
     supervisor, index = pipeline.hybrid_supervisor(sc, planned)
     t0 = time.perf_counter()
     trace, info = fly_rotorpy(
-        pipeline.closed_loop(sc), supervisor, pipeline.wind_model(sc),
+        sc.closed_loop(), supervisor, sc.wind_model(),
         pipeline.hover_state(sc.start.position), duration,
         motor_time_constant=motor_time_constant, aero=aero)
     wall = time.perf_counter() - t0

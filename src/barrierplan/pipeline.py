@@ -81,16 +81,6 @@ def mission_targets(formula) -> tuple[str, ...]:
 # ----------------------------------------------------------------------------- conversions
 
 
-def closed_loop(sc: Scenario):
-    """The scenario's closed loop (:meth:`barrierplan.scenario.Scenario.closed_loop`)."""
-    return sc.closed_loop()
-
-
-def wind_model(sc: Scenario, winds=None):
-    """The wind a flight of the scenario meets (:meth:`barrierplan.scenario.Scenario.wind_model`)."""
-    return sc.wind_model(winds)
-
-
 def hover_state(position) -> np.ndarray:
     x0 = np.zeros(12)
     x0[:3] = position
@@ -110,7 +100,7 @@ def leg_duration(sc: Scenario, r_from, r_to) -> float:
 def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, winds=None):
     from barrierplan.simulation.simulate import simulate
 
-    return simulate(closed_loop(sc), supervisor, wind_model(sc, winds),
+    return simulate(sc.closed_loop(), supervisor, sc.wind_model(winds),
                     hover_state(sc.start.position), duration, use_barrier=use_barrier)
 
 
@@ -333,7 +323,7 @@ def leg_certifier(sc: Scenario):
     """
     from barrierplan.barriers.verify import certify_leg
 
-    loop = closed_loop(sc)
+    loop = sc.closed_loop()
 
     def certify(r_from, r_to, duration) -> bool:
         return bool(certify_leg(loop, np.asarray(r_from, float), np.asarray(r_to, float),

@@ -50,7 +50,7 @@ from .freespace import OUTSIDE
 from .mission import needed_propositions, satisfiable, workspace_letters
 from .planning_relation import Abstraction, LegTable, build_abstraction, certify_legs
 from .regions import Box, Region, Relation, center_box, relations
-from .roadmap import Roadmap, build_roadmap
+from .roadmap import FLOOR_RHO, Roadmap, ball_volume, build_roadmap
 
 __all__ = [
     "DiagnosisKind",
@@ -441,12 +441,18 @@ def _lengths(roadmap: Roadmap, edges: np.ndarray) -> np.ndarray:
     return np.sqrt(np.sum(roadmap.weights * d * d, axis=1)) + 1e-9
 
 
+def _open_directions(roadmap: Roadmap, legs: LegTable) -> tuple[np.ndarray, np.ndarray]:
+    """Per roadmap edge (i, j): whether i → j and j → i are not known to fail (two bools)."""
+    e = roadmap.edges.tolist()
+    fwd = np.array([legs.legs.get((i, j), (0, None))[1] is not False for i, j in e], bool)
+    bwd = np.array([legs.legs.get((j, i), (0, None))[1] is not False for i, j in e], bool)
+    return fwd, bwd
+
+
 def _usable(roadmap: Roadmap, legs: LegTable) -> np.ndarray:
     """Roadmap edges with at least one direction not rejected."""
-    e = roadmap.edges
-    bad = np.array([legs.legs.get((i, j), (0, None))[1] is False
-                    and legs.legs.get((j, i), (0, None))[1] is False for i, j in e.tolist()], bool)
-    return e[~bad] if e.size else e
+    fwd, bwd = _open_directions(roadmap, legs)
+    return roadmap.edges[fwd | bwd] if roadmap.edges.size else roadmap.edges
 
 
 def _skeleton(roadmap: Roadmap, legs: LegTable, hubs) -> list[tuple[int, int]]:
@@ -455,8 +461,7 @@ def _skeleton(roadmap: Roadmap, legs: LegTable, hubs) -> list[tuple[int, int]]:
     e = roadmap.edges
     if e.size == 0:
         return []
-    fwd = np.array([legs.legs.get((i, j), (0, None))[1] is not False for i, j in e.tolist()])
-    bwd = np.array([legs.legs.get((j, i), (0, None))[1] is not False for i, j in e.tolist()])
+    fwd, bwd = _open_directions(roadmap, legs)
     w = _lengths(roadmap, e)
     rows = np.concatenate([e[fwd, 0], e[bwd, 1]])
     cols = np.concatenate([e[fwd, 1], e[bwd, 0]])
@@ -639,8 +644,7 @@ class _Run:
 
 
 def _auto_samples(roadmap: Roadmap) -> int:
-    ball = 4.0 / 3.0 * math.pi * (6.0 * roadmap.rho) ** 3 if roadmap.workspace.dim == 3 else (
-        math.pi * (6.0 * roadmap.rho) ** 2)
+    ball = ball_volume(FLOOR_RHO * roadmap.rho, roadmap.workspace.dim)
     return int(min(1000, max(60, math.ceil(2.0 * roadmap.free_volume / ball))))
 
 

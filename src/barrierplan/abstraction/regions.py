@@ -51,7 +51,6 @@ __all__ = [
     "Shape",
     "Tube",
     "center_box",
-    "inflate",
     "intersect_shapes",
     "label_sets",
     "label_sets_batch",
@@ -788,29 +787,3 @@ def label_sets(tube: Tube | Ball, regions) -> frozenset[frozenset[str]]:
     t = tube.as_tube()
     return label_sets_batch(t.r_from[None], t.r_to[None], t.radius, t.weights, regions)[0]
 
-
-def inflate(shape: Shape, margin: float) -> Shape:
-    r"""Return a shape containing every point within ``margin`` (Euclidean m) of ``shape``.
-
-    The vehicle's body reaches ``arm_radius`` beyond its position: the position must stay
-    out of the obstacle grown by that much. A box grows by ``margin`` per axis (it contains
-    the rounded Minkowski sum), a polytope's faces move out by ``margin`` (``b + margin ‖A_k‖``);
-    both contain the exact sum, so the tests on the grown shape stay sound.
-
-    Examples
-    --------
-    >>> g = inflate(Box([0, 0, 0], [1, 1, 1]), 0.5)
-    >>> g.lower.tolist(), g.upper.tolist()
-    ([-0.5, -0.5, -0.5], [1.5, 1.5, 1.5])
-    """
-    if not (np.isfinite(margin) and margin >= 0):
-        raise ScenarioError(f"an inflation margin must be >= 0 m, got {margin}")
-    if margin == 0:
-        return shape
-    match shape:
-        case Box():
-            return Box(shape.lower - margin, shape.upper + margin)
-        case Polytope():
-            return Polytope(shape.A, shape.b + margin * np.linalg.norm(shape.A, axis=1))
-        case _:
-            raise TypeError(f"unsupported shape {type(shape).__name__}")

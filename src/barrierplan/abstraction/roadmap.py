@@ -55,8 +55,15 @@ from .regions import Box, Region, Relation, Shape, center_box, relations
 
 __all__ = ["Roadmap", "build_roadmap", "prm_star_radius"]
 
-#: Below this many voxels of the start's component the coverage sampler is exact per voxel.
+#: Volume of the unit ball in 1, 2 and 3 dimensions (ζ_d of PRM*'s bound).
 _UNIT_BALL = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}
+#: Legs are never shorter than this many tube radii ρ: r(n) is floored at FLOOR_RHO · ρ.
+FLOOR_RHO = 6.0
+
+
+def ball_volume(radius: float, dim: int) -> float:
+    """Volume of a ball of ``radius`` in ``dim`` dimensions (m^dim)."""
+    return _UNIT_BALL[dim] * radius ** dim
 
 
 def _frozen(a, dtype=float) -> np.ndarray:
@@ -156,7 +163,7 @@ class Roadmap:
         """The connection radius (weighted m) when the roadmap has ``n`` waypoints."""
         if self.connection_radius is not None:
             return self.connection_radius
-        return prm_star_radius(n, self.free_volume, self.workspace.dim, 6.0 * self.rho)
+        return prm_star_radius(n, self.free_volume, self.workspace.dim, FLOOR_RHO * self.rho)
 
     # ----------------------------------------------------------------------------------
     def _admissible(self, points: np.ndarray) -> np.ndarray:
@@ -477,7 +484,8 @@ def build_roadmap(
         Start position r_0 (m); its ball must be disjoint from every forbidden region.
     workspace : Box
     regions : sequence of Region
-        Forbidden ones already grown by the vehicle's size (see :func:`~.regions.inflate`).
+        Forbidden ones already grown by the vehicle's size
+        (:attr:`barrierplan.scenario.Scenario.body_regions`).
     epsilon : float
         ε of eq. (13) (weighted m).
     weights : array_like, shape (d,)
