@@ -14,7 +14,7 @@ from barrierplan.abstraction.regions import (
     relations,
     segment_box_distance,
 )
-from barrierplan.abstraction.roadmap import build_roadmap
+from barrierplan.abstraction.roadmap import RoadmapSettings, build_roadmap
 
 W1 = np.ones(3)
 WS = Box([0, 0, 0], [30, 30, 10])
@@ -88,8 +88,9 @@ def test_the_roadmap_joins_every_pair_within_the_radius():
     # symmetric connection: the edges are exactly the free pairs within r(n)
     walls = [Region("a", Box([0, 14, 0], [12, 16, 10]), frozenset({"obstacle"})),
              Region("b", Box([17, 14, 0], [30, 16, 10]), frozenset({"obstacle"}))]
-    rm = build_roadmap([5, 5, 5], WS, walls, epsilon=2.0, weights=W1, forbidden={"obstacle"},
-                       n_samples=150, rng=2, clearance=0.25, connection_radius=9.0)
+    rm = build_roadmap([5, 5, 5], WS, walls,
+                       RoadmapSettings(2.0, W1, clearance=0.25, connection_radius=9.0),
+                       forbidden={"obstacle"}, n_samples=150, rng=2)
     p = rm.waypoints
     i, j = np.triu_indices(rm.n_waypoints, 1)
     near = np.linalg.norm(p[i] - p[j], axis=1) <= 9.0

@@ -7,7 +7,7 @@ import pytest
 
 from barrierplan.abstraction.planning_relation import build_abstraction, certify_legs
 from barrierplan.abstraction.regions import Box, Region
-from barrierplan.abstraction.roadmap import build_roadmap
+from barrierplan.abstraction.roadmap import RoadmapSettings, build_roadmap
 from barrierplan.errors import SolverError
 
 W1 = np.ones(3)
@@ -22,10 +22,8 @@ def _fig4(certify=lambda a, b, T: True, regions=(TARGET,), **kw):
         [2.0, 4.0, 5.0],
         WS,
         regions,
-        epsilon=2.0,
-        weights=W1,
+        RoadmapSettings(epsilon=2.0, weights=W1, connection_radius=30.0),
         forbidden=set(),
-        connection_radius=30.0,
     )
     rm = rm.add_waypoints(POINTS)
     dur = kw.pop("duration", lambda a, b: float(np.linalg.norm(b - a)))
@@ -128,7 +126,7 @@ def test_certify_sees_the_leg_and_its_duration():
 
 def test_leg_table_is_reused():
     rm = build_roadmap(
-        [2.0, 4.0, 5.0], WS, [], epsilon=2.0, weights=W1, forbidden=set(), connection_radius=30.0
+        [2.0, 4.0, 5.0], WS, [], RoadmapSettings(2.0, W1, connection_radius=30.0), forbidden=set()
     ).add_waypoints(POINTS)
     legs = certify_legs(rm, duration=lambda a, b: 1.0, certify=lambda a, b, T: True)
 
@@ -142,7 +140,7 @@ def test_leg_table_is_reused():
 def test_bad_durations_are_reported():
     with pytest.raises(SolverError, match="positive, finite"):
         _fig4(duration=lambda a, b: 0.0)
-    rm = build_roadmap([2.0, 4.0, 5.0], WS, [], epsilon=2.0, weights=W1, forbidden=set())
+    rm = build_roadmap([2.0, 4.0, 5.0], WS, [], RoadmapSettings(2.0, W1), forbidden=set())
     with pytest.raises(SolverError, match="dwell"):
         build_abstraction(rm, duration=lambda a, b: 1.0, certify=lambda a, b, T: True, dwell=0)
     with pytest.raises(SolverError, match="needs `duration`"):

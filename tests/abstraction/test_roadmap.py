@@ -5,7 +5,7 @@ import pytest
 from abstraction_standin import paper_layout
 
 from barrierplan.abstraction.regions import Box, Region, Relation, Tube, relations
-from barrierplan.abstraction.roadmap import build_roadmap
+from barrierplan.abstraction.roadmap import RoadmapSettings, build_roadmap
 from barrierplan.errors import ScenarioError
 
 W1 = np.ones(3)
@@ -17,13 +17,10 @@ def _paper_roadmap(n=80, seed=0, clearance=0.25):
         start,
         ws,
         regions,
-        epsilon=2.0,
-        weights=W1,
+        RoadmapSettings(epsilon=2.0, weights=W1, clearance=clearance, connection_radius=14.0),
         forbidden={"obstacle"},
         n_samples=n,
         rng=seed,
-        clearance=clearance,
-        connection_radius=14.0,
     )
 
 
@@ -106,12 +103,10 @@ def test_a_walled_in_target_is_never_sampled_nor_connected():
         [2, 2, 5],
         ws,
         [*walls, target],
-        epsilon=2.0,
-        weights=W1,
+        RoadmapSettings(epsilon=2.0, weights=W1, connection_radius=14.0),
         forbidden={"obstacle"},
         n_samples=120,
         rng=0,
-        connection_radius=14.0,
     )
     # nothing is sampled where no tube from the start can go: the enclosed corner stays empty
     assert rm.visits("t").size == 0
@@ -122,14 +117,14 @@ def test_a_walled_in_target_is_never_sampled_nor_connected():
 def test_start_inside_an_obstacle_is_rejected():
     ws, regions, _ = paper_layout()
     with pytest.raises(ScenarioError, match="o1"):
-        build_roadmap([12, 20, 5], ws, regions, epsilon=2.0, weights=W1, forbidden={"obstacle"})
+        build_roadmap([12, 20, 5], ws, regions, RoadmapSettings(2.0, W1), forbidden={"obstacle"})
     with pytest.raises(ScenarioError, match="outside the workspace"):
-        build_roadmap([50, 20, 5], ws, regions, epsilon=2.0, weights=W1, forbidden={"obstacle"})
+        build_roadmap([50, 20, 5], ws, regions, RoadmapSettings(2.0, W1), forbidden={"obstacle"})
 
 
 def test_goal_fits_reports_a_target_too_small_for_the_ball():
     ws = Box([0, 0, 0], [40, 40, 15])
     small = Region("t2", Box([30, 30, 2], [33.9, 38, 8]), frozenset({"t2"}))
-    rm = build_roadmap([2, 2, 5], ws, [small], epsilon=2.0, weights=W1, forbidden=set())
+    rm = build_roadmap([2, 2, 5], ws, [small], RoadmapSettings(2.0, W1), forbidden=set())
     assert rm.goal_fits() == {"t2": False}
     assert rm.visits("t2").size == 0

@@ -25,7 +25,7 @@ from .planner import (
 )
 from .planning_relation import Abstraction, LegTable, build_abstraction, certify_legs
 from .regions import Ball, Box, Polytope, Region, Relation, Tube, label_sets, relation, relations
-from .roadmap import Roadmap, build_roadmap
+from .roadmap import Roadmap, RoadmapSettings, build_roadmap
 
 __all__ = [
     "Abstraction",
@@ -45,6 +45,7 @@ __all__ = [
     "Region",
     "Relation",
     "Roadmap",
+    "RoadmapSettings",
     "Tube",
     "build_abstraction",
     "build_roadmap",

@@ -50,7 +50,7 @@ from .freespace import OUTSIDE
 from .mission import needed_propositions, satisfiable, workspace_letters
 from .planning_relation import Abstraction, LegTable, build_abstraction, certify_legs
 from .regions import Box, Region, Relation, center_box, relations
-from .roadmap import FLOOR_RHO, Roadmap, ball_volume, build_roadmap
+from .roadmap import FLOOR_RHO, Roadmap, RoadmapSettings, ball_volume, build_roadmap
 
 __all__ = [
     "DiagnosisKind",
@@ -201,6 +201,25 @@ class PlannerConfig:
             raise SolverError(f"planner max_rounds must be a positive integer, got {self.max_rounds!r}")
         if not (math.isfinite(self.time_budget) and self.time_budget > 0):
             raise SolverError(f"planner time_budget must be positive, got {self.time_budget}")
+
+    def roadmap_settings(self, epsilon: float, weights) -> RoadmapSettings:
+        """Return the roadmap's settings for tubes of radius ε under the norm W.
+
+        Parameters
+        ----------
+        epsilon : float
+            ε of eq. (13), the tube radius (weighted m).
+        weights : array_like, shape (d,)
+            The barrier's norm weights W.
+
+        Returns
+        -------
+        RoadmapSettings
+            This configuration's clearance and connection radius; the sampling shares at
+            their defaults.
+        """
+        return RoadmapSettings(epsilon, weights, clearance=self.clearance,
+                               connection_radius=self.connection_radius)
 
 
 @dataclass(frozen=True)
@@ -679,11 +698,9 @@ def plan(problem: PlanningProblem, legs: LegModel, config: PlannerConfig = Plann
     needed = () if diagnosis else needed_propositions(formula, letters, targets)
     times["specification"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    roadmap = build_roadmap(
-        problem.start, problem.workspace, problem.regions, epsilon=problem.epsilon,
-        weights=problem.weights, forbidden=problem.forbidden, goals=targets,
-        clearance=config.clearance, connection_radius=config.connection_radius,
-    )
+    roadmap = build_roadmap(problem.start, problem.workspace, problem.regions,
+                            config.roadmap_settings(problem.epsilon, problem.weights),
+                            forbidden=problem.forbidden, goals=targets)
     if diagnosis is None:
         diagnosis = _geometry(roadmap, needed)
     times["geometry"] = time.perf_counter() - t0

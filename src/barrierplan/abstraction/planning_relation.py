@@ -301,10 +301,10 @@ def build_abstraction(
     Examples
     --------
     >>> from barrierplan.abstraction.regions import Box
-    >>> from barrierplan.abstraction.roadmap import build_roadmap
-    >>> rm = build_roadmap([1, 1, 1], Box([0, 0, 0], [10, 10, 10]), [], epsilon=0.5,
-    ...                    weights=[1, 1, 1], forbidden=set(), n_samples=2, rng=0,
-    ...                    connection_radius=20.0)
+    >>> from barrierplan.abstraction.roadmap import RoadmapSettings, build_roadmap
+    >>> rm = build_roadmap([1, 1, 1], Box([0, 0, 0], [10, 10, 10]), [],
+    ...                    RoadmapSettings(0.5, [1, 1, 1], connection_radius=20.0),
+    ...                    forbidden=set(), n_samples=2, rng=0)
     >>> ab = build_abstraction(rm, duration=lambda a, b: 1.0, certify=lambda a, b, T: True,
     ...                        dwell=2.0)
     >>> ab.state_names

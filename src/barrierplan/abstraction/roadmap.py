@@ -53,7 +53,7 @@ from .freespace import FreeSpace
 from .obstacles import ObstacleIndex
 from .regions import Box, Region, Relation, Shape, center_box, relations
 
-__all__ = ["Roadmap", "build_roadmap", "prm_star_radius"]
+__all__ = ["Roadmap", "RoadmapSettings", "build_roadmap", "prm_star_radius"]
 
 #: Volume of the unit ball in 1, 2 and 3 dimensions (ζ_d of PRM*'s bound).
 _UNIT_BALL = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}
@@ -81,7 +81,7 @@ def prm_star_radius(n: int, free_volume: float, dim: int, floor: float) -> float
     Examples
     --------
     >>> round(prm_star_radius(100, 20000.0, 3, 0.0), 2)
-    13.68
+    14.61
     """
     n = max(int(n), 2)
     gamma = 1.1 * 2.0 * (1.0 + 1.0 / dim) ** (1.0 / dim) * (free_volume / _UNIT_BALL[dim]) ** (
@@ -458,23 +458,51 @@ def _near_pairs(lo: np.ndarray, hi: np.ndarray, reach: float) -> tuple[np.ndarra
     return a[near], b[near]
 
 
+@dataclass(frozen=True, eq=False)
+class RoadmapSettings:
+    """How a roadmap's tubes are sized and its samples drawn; one value for every round.
+
+    :func:`build_roadmap` checks the values against the workspace (the norm's dimension) and
+    raises :class:`~barrierplan.errors.ScenarioError` on one out of range.
+
+    Attributes
+    ----------
+    epsilon : float
+        ε of eq. (13), the tube radius (weighted m, > 0).
+    weights : array_like, shape (d,)
+        The barrier's ``norm_weights`` W (> 0) of ‖·‖_W.
+    clearance : float
+        Extra margin (weighted m, >= 0) kept from forbidden regions and the workspace boundary;
+        the tubes' radius is ρ = ε + clearance. Default 0.
+    connection_radius : float or None
+        Fixed largest edge length (weighted m); None (default): PRM*'s r(n) (module docstring).
+    goal_bias, gap_bias, bridge_bias : float
+        Shares in [0, 1] (sum <= 0.75) of goal, gap and bridge samples; defaults 0.25, 0.2,
+        0.1.
+    min_separation : float or None
+        Smallest weighted distance (m) between two waypoints; None (default): ε / 4.
+    """
+
+    epsilon: float
+    weights: object
+    clearance: float = 0.0
+    connection_radius: float | None = None
+    goal_bias: float = 0.25
+    gap_bias: float = 0.2
+    bridge_bias: float = 0.1
+    min_separation: float | None = None
+
+
 def build_roadmap(
     start,
     workspace: Box,
     regions,
+    settings: RoadmapSettings,
     *,
-    epsilon: float,
-    weights,
     forbidden,
     goals=None,
     n_samples: int = 0,
     rng: np.random.Generator | int | None = 0,
-    clearance: float = 0.0,
-    connection_radius: float | None = None,
-    goal_bias: float = 0.25,
-    gap_bias: float = 0.2,
-    bridge_bias: float = 0.1,
-    min_separation: float | None = None,
 ) -> Roadmap:
     r"""Return a roadmap with the start as waypoint 0 plus ``n_samples`` sampled waypoints.
 
@@ -486,25 +514,21 @@ def build_roadmap(
     regions : sequence of Region
         Forbidden ones already grown by the vehicle's size
         (:attr:`barrierplan.scenario.Scenario.body_regions`).
-    epsilon : float
-        ε of eq. (13) (weighted m).
-    weights : array_like, shape (d,)
-        The barrier's ``norm_weights``.
+    settings : RoadmapSettings
+        Tube radius, norm, clearance, connection radius and sampling shares.
     forbidden : iterable of str
         Propositions the mission forbids (``G !p``).
     goals : iterable of str, optional
         Propositions to bias sampling toward; default: every label not forbidden.
     n_samples : int
+        Waypoints sampled after the start (0: the start alone).
     rng : numpy.random.Generator or int or None
         Generator or seed.
-    clearance : float
-        Extra margin (weighted m) kept from forbidden regions and the workspace boundary.
-    connection_radius : float, optional
-        Fixed largest edge length (weighted m); default PRM*'s r(n) (module docstring).
-    goal_bias, gap_bias, bridge_bias : float in [0, 1], sum <= 0.75
-        Shares of goal, gap and bridge samples.
-    min_separation : float, optional
-        Default ε / 4.
+
+    Returns
+    -------
+    Roadmap
+        Waypoint 0 at ``start`` plus the accepted samples, joined by every free tube.
 
     Raises
     ------
@@ -515,13 +539,18 @@ def build_roadmap(
     --------
     >>> ws = Box([0, 0, 0], [40, 40, 15])
     >>> obstacle = Region("o1", Box([10, 10, 0], [14, 30, 15]), frozenset({"obstacle"}))
-    >>> rm = build_roadmap([2, 2, 5], ws, [obstacle], epsilon=2.0, weights=[1, 1, 1],
+    >>> rm = build_roadmap([2, 2, 5], ws, [obstacle], RoadmapSettings(2.0, [1, 1, 1]),
     ...                    forbidden={"obstacle"}, n_samples=20, rng=1)
     >>> rm.n_waypoints, rm.waypoints[0].tolist()
     (21, [2.0, 2.0, 5.0])
     """
     if not isinstance(workspace, Box):
         raise ScenarioError(f"workspace must be a Box, got {type(workspace).__name__}")
+    if not isinstance(settings, RoadmapSettings):
+        raise ScenarioError(f"settings must be a RoadmapSettings, got {type(settings).__name__}")
+    epsilon, weights, clearance = settings.epsilon, settings.weights, settings.clearance
+    connection_radius, min_separation = settings.connection_radius, settings.min_separation
+    goal_bias, gap_bias, bridge_bias = settings.goal_bias, settings.gap_bias, settings.bridge_bias
     regions = tuple(regions)
     forbidden = frozenset(forbidden)
     if goals is None:

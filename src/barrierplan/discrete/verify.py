@@ -214,12 +214,31 @@ def verify(
     bad = np.flatnonzero(acc == required)
     if bad.size == 0:
         return VerificationResult(True, closed_loop_nodes=n)
-    return _counterexample(
-        int(bad[0]), comp, src_a, dst_a, bits_a, required, parent, info, edge_letter, system, policy, n
-    )
+    product = _ProductGraph(src_a, dst_a, bits_a, comp, tuple(parent), tuple(info), tuple(edge_letter))
+    return _counterexample(product, int(bad[0]), required, system, policy)
 
 
-def _counterexample(c, comp, src, dst, bits, required, parent, info, edge_letter, system, policy, n):
+@dataclass(frozen=True, eq=False)
+class _ProductGraph:
+    """The explored closed loop × TGBA graph that a counterexample is read off.
+
+    ``src[e] → dst[e]`` is edge e, carrying the acceptance bits ``bits[e]`` and the letter
+    ``edge_letter[e]`` (None: not a letter edge); ``comp`` is each node's SCC, ``parent`` its
+    BFS-tree parent (-1 at an initial node), ``info`` its (closed-loop node, TGBA state) key.
+    """
+
+    src: np.ndarray
+    dst: np.ndarray
+    bits: np.ndarray
+    comp: np.ndarray
+    parent: tuple[int, ...]
+    info: tuple[tuple, ...]
+    edge_letter: tuple[frozenset | None, ...]
+
+
+def _counterexample(graph: _ProductGraph, c: int, required: int, system, policy):
+    src, dst, bits, comp = graph.src, graph.dst, graph.bits, graph.comp
+    parent, info, edge_letter, n = graph.parent, graph.info, graph.edge_letter, len(graph.info)
     members = comp == c
     inner = np.flatnonzero(members[src] & members[dst])
     out: dict[int, list[int]] = {}
