@@ -143,3 +143,73 @@ def test_the_checker_sees_a_backward_edge(tmp_path):
     fake.write_text("from barrierplan.report import figures\nimport barrierplan.cli\n")
     assert sorted(t for t, _ in _imported_units(fake)) == ["cli", "report"]
     assert RANK["report"] > RANK["ltl"]
+
+
+# No function in src/ takes more than this many parameters (issue #12): settings travel as one
+# frozen value (PlannerConfig, ClosedLoop, RoadmapSettings), so a new knob changes one class.
+MAX_PARAMETERS = 8
+# Fixed on branch system / memory; remove on merge.
+TOO_MANY_PARAMETERS_ALLOWED = frozenset({
+    "barriers/verify.py::_margins",
+    "barriers/verify.py::_check",
+    "barriers/verify.py::_check_samples",
+    "simulation/campaign.py::_fly_chunks",
+})
+
+
+def _parameter_counts(path: pathlib.Path):
+    """Yield (qualified name, line, count) for every function and method defined in ``path``.
+
+    Positional-only, positional, keyword-only, ``*args`` and ``**kwargs`` count; a method's
+    ``self``/``cls`` does not. Nested functions count too: they are functions in src/.
+    """
+    tree = ast.parse(path.read_text(), filename=str(path))
+
+    def walk(node, prefix, in_class):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                a = child.args
+                names = [x.arg for x in a.posonlyargs + a.args]
+                if in_class and names and names[0] in ("self", "cls") and not any(
+                        isinstance(d, ast.Name) and d.id == "staticmethod" for d in child.decorator_list):
+                    names = names[1:]
+                count = len(names) + len(a.kwonlyargs) + (a.vararg is not None) + (a.kwarg is not None)
+                yield f"{prefix}{child.name}", child.lineno, count
+                yield from walk(child, f"{prefix}{child.name}.", False)
+            elif isinstance(child, ast.ClassDef):
+                yield from walk(child, f"{prefix}{child.name}.", True)
+            else:
+                yield from walk(child, prefix, in_class)
+
+    yield from walk(tree, "", False)
+
+
+def _too_many_parameters():
+    for path in sorted(SRC.rglob("*.py")):
+        for name, line, count in _parameter_counts(path):
+            if count > MAX_PARAMETERS:
+                yield f"{path.relative_to(SRC).as_posix()}::{name}", line, count
+
+
+def test_no_function_takes_more_than_eight_parameters():
+    found = {key: (line, count) for key, line, count in _too_many_parameters()}
+    offenders = sorted(f"{k} (line {line}): {count} parameters"
+                       for k, (line, count) in found.items() if k not in TOO_MANY_PARAMETERS_ALLOWED)
+    assert not offenders, (
+        f"bundle the settings into one frozen value (at most {MAX_PARAMETERS} parameters): {offenders}")
+    stale = sorted(TOO_MANY_PARAMETERS_ALLOWED - set(found))
+    assert not stale, f"now within {MAX_PARAMETERS} parameters; drop from the allowlist: {stale}"
+
+
+def test_the_parameter_count_sees_every_kind_of_parameter(tmp_path):
+    # The rule above must be able to fail: every kind of parameter counts, self does not.
+    fake = tmp_path / "fake.py"
+    fake.write_text(
+        "def f(a, /, b, *args, c, **kw):\n"
+        "    def inner(x, y):\n        pass\n"
+        "class K:\n"
+        "    def m(self, a, b=1):\n        pass\n"
+        "    @staticmethod\n    def s(self, a):\n        pass\n"
+        "    @classmethod\n    def c(cls, *, a):\n        pass\n")
+    assert [(n, c) for n, _, c in _parameter_counts(fake)] == [
+        ("f", 5), ("f.inner", 2), ("K.m", 2), ("K.s", 2), ("K.c", 1)]
