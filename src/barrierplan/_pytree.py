@@ -65,5 +65,18 @@ def pytree_dataclass(cls=None, *, static: tuple[str, ...] = ()) -> Callable:
 
 
 def replace(obj, **changes):
-    """Return a copy of a pytree dataclass with some fields changed (validated again)."""
+    """Return a copy of a pytree dataclass with some fields changed (validated again).
+
+    Parameters
+    ----------
+    obj : pytree dataclass
+        The value to copy.
+    **changes
+        New values by field name.
+
+    Returns
+    -------
+    same type as ``obj``
+        The copy, validated by its ``__post_init__``.
+    """
     return dataclasses.replace(obj, **changes)

@@ -8,7 +8,27 @@ from barrierplan.errors import ScenarioError
 
 
 def finite_array(key: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:
-    """Return ``value`` as a read-only float64 array, or raise ScenarioError naming ``key``."""
+    """Return ``value`` as a read-only float64 array, or raise ScenarioError naming ``key``.
+
+    Parameters
+    ----------
+    key : str
+        The scenario key or field the value came from, named in the error.
+    value : array_like
+        Numbers, in the unit of ``key``.
+    shape : tuple of int, optional
+        Required shape; None: any.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64, read-only, every entry finite.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``value`` is not numbers, has another shape, or holds inf/NaN.
+    """
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -22,7 +42,20 @@ def finite_array(key: str, value, shape: tuple[int, ...] | None = None) -> np.nd
 
 
 def finite_scalar(key: str, value) -> float:
-    """Return ``value`` as a finite float, or raise ScenarioError naming ``key``."""
+    """Return ``value`` as a finite float, or raise ScenarioError naming ``key``.
+
+    Parameters
+    ----------
+    key : str
+        The scenario key or field the value came from, named in the error.
+    value : float
+        One number (a bool is refused), in the unit of ``key``.
+
+    Returns
+    -------
+    float
+        ``value``, finite.
+    """
     if isinstance(value, bool):
         raise ScenarioError(f"{key}: expected a number, got {value!r}")
     arr = finite_array(key, value, ())
@@ -30,7 +63,20 @@ def finite_scalar(key: str, value) -> float:
 
 
 def positive(key: str, value) -> float:
-    """Return a finite float > 0, or raise ScenarioError naming ``key``."""
+    """Return a finite float > 0, or raise ScenarioError naming ``key``.
+
+    Parameters
+    ----------
+    key : str
+        The scenario key or field the value came from, named in the error.
+    value : float
+        One number, in the unit of ``key``.
+
+    Returns
+    -------
+    float
+        ``value``, finite and > 0.
+    """
     v = finite_scalar(key, value)
     if not v > 0.0:
         raise ScenarioError(f"{key}: must be > 0, got {v!r}; give a positive value")
@@ -38,7 +84,20 @@ def positive(key: str, value) -> float:
 
 
 def nonnegative(key: str, value) -> float:
-    """Return a finite float >= 0, or raise ScenarioError naming ``key``."""
+    """Return a finite float >= 0, or raise ScenarioError naming ``key``.
+
+    Parameters
+    ----------
+    key : str
+        The scenario key or field the value came from, named in the error.
+    value : float
+        One number, in the unit of ``key``.
+
+    Returns
+    -------
+    float
+        ``value``, finite and >= 0.
+    """
     v = finite_scalar(key, value)
     if not v >= 0.0:
         raise ScenarioError(f"{key}: must be >= 0, got {v!r}")
@@ -46,7 +105,18 @@ def nonnegative(key: str, value) -> float:
 
 
 def is_concrete(*values) -> bool:
-    """True when no value is a JAX tracer (validation is skipped inside traces)."""
+    """True when no value is a JAX tracer (validation is skipped inside traces).
+
+    Parameters
+    ----------
+    *values
+        Field values of a parameter dataclass.
+
+    Returns
+    -------
+    bool
+        False inside ``jax.jit``/``jax.vmap`` (a value is a tracer).
+    """
     from barrierplan._jax import jax
 
     return not any(isinstance(v, jax.core.Tracer) for v in values)

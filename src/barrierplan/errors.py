@@ -93,6 +93,17 @@ def shown(value) -> str:
     ``np.float64(-1.0)``); long strings and long or deeply nested containers are cut with
     ``...``, so that a message stays one readable line whatever the input was.
 
+    Parameters
+    ----------
+    value : object
+        What arrived at a boundary (number, array, string, container).
+
+    Returns
+    -------
+    str
+        One line: strings and other reprs cut at 60 characters, containers at 6 items and
+        3 levels.
+
     Examples
     --------
     >>> import numpy as np

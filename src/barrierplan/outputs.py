@@ -60,13 +60,39 @@ class OutputError(Error, ValueError):
 
 
 def safe_component(name: str) -> str:
-    """``name`` as one safe path component: [A-Za-z0-9_.-] only, no leading '.' or '-'."""
+    """``name`` as one safe path component: [A-Za-z0-9_.-] only, no leading '.' or '-'.
+
+    Parameters
+    ----------
+    name : str
+        A scenario name, or any text.
+
+    Returns
+    -------
+    str
+        At most 100 characters; ``"scenario"`` when nothing safe is left.
+    """
     text = _SAFE.sub("_", str(name)).lstrip(".-")[:100]
     return text or "scenario"
 
 
 def default_out(name: str, suffix: str = "", root: str | Path = "out") -> Path:
-    """``root/<name><suffix>``, the name made a safe component; never outside ``root``."""
+    """``root/<name><suffix>``, the name made a safe component; never outside ``root``.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    suffix : str
+        Appended to the name (e.g. ``"-campaign"``).
+    root : str or pathlib.Path
+        The folder of all default outputs.
+
+    Returns
+    -------
+    pathlib.Path
+        ``root/<safe name><suffix>``.
+    """
     root = Path(root)
     folder = root / safe_component(f"{name}{suffix}")
     if folder.resolve().parent != root.resolve():  # defence in depth: cannot happen after safe_component
@@ -112,6 +138,22 @@ def _has_finished_runs(folder: Path) -> bool:
 
 def check(out: str | Path, command: str, *, force: bool = False, resume: bool = False) -> list[Path]:
     """What :func:`prepare` would do, without doing it: the stale paths it would remove.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The ``--out`` folder (need not exist).
+    command : str
+        The writing command: ``"run"``, ``"fly"`` or ``"campaign"``.
+    force : bool
+        Write into a folder barrierplan did not write, or over a campaign's finished runs.
+    resume : bool
+        A campaign continuing the finished runs in ``out`` (they are kept).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Files and folders an earlier command wrote in ``out``; empty for a new folder.
 
     Raises
     ------
@@ -162,6 +204,27 @@ def prepare(out: str | Path, command: str, *, force: bool = False, resume: bool 
 
     Checks it as :func:`check` does (raising the same OutputError), removes the files an
     earlier command wrote there, creates it and writes the marker.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The ``--out`` folder (created if missing).
+    command : str
+        The writing command: ``"run"``, ``"fly"`` or ``"campaign"``.
+    force : bool
+        As for :func:`check`.
+    resume : bool
+        As for :func:`check`.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``, existing, with its marker written.
+
+    Raises
+    ------
+    OutputError
+        As :func:`check`, or the folder cannot be written.
     """
     out = Path(out)
     for path in check(out, command, force=force, resume=resume):
@@ -181,19 +244,55 @@ def prepare(out: str | Path, command: str, *, force: bool = False, resume: bool 
 
 
 def trace_fields() -> int:
-    """Numbers per logged sample of a trace (``simulation.trace.FIELDS``)."""
+    """Numbers per logged sample of a trace (``simulation.trace.FIELDS``).
+
+    Returns
+    -------
+    int
+        Sum over the trace's fields of their per-sample sizes.
+    """
     from barrierplan.simulation.trace import FIELDS
 
     return sum(math.prod(shape) for shape in FIELDS.values())
 
 
 def trace_samples(duration: float, dt: float, log_every: int) -> int:
-    """Logged samples of a flight of ``duration`` s (t = 0, Δ, …, with Δ = dt log_every)."""
+    """Logged samples of a flight of ``duration`` s (t = 0, Δ, …, with Δ = dt log_every).
+
+    Parameters
+    ----------
+    duration : float
+        Flight duration, s.
+    dt : float
+        Integration step, s.
+    log_every : int
+        Integration steps per logged sample.
+
+    Returns
+    -------
+    int
+        ⌊duration / (dt · log_every)⌋ + 1.
+    """
     return int(math.floor(duration / (dt * log_every) + 1e-9)) + 1
 
 
 def trace_bytes(duration: float, dt: float, log_every: int) -> int:
-    """Bytes of one flight's trace: samples x fields x 8."""
+    """Bytes of one flight's trace: samples x fields x 8.
+
+    Parameters
+    ----------
+    duration : float
+        Flight duration, s.
+    dt : float
+        Integration step, s.
+    log_every : int
+        Integration steps per logged sample.
+
+    Returns
+    -------
+    int
+        Bytes (float64 entries).
+    """
     return trace_samples(duration, dt, log_every) * trace_fields() * 8
 
 
@@ -205,9 +304,31 @@ def check_trace_size(sc, duration: float | None = None, *, traces: int = 1,
                      limit: int = MAX_TRACE_BYTES, what: str = "trace", fix: str = "") -> int:
     """Refuse a flight whose ``traces`` traces together would exceed ``limit`` bytes.
 
-    ``sc`` is the scenario (its ``simulation.dt`` and ``log_every``; its ``duration`` unless
-    ``duration`` is given); ``what`` names the traces and ``fix`` is a further remedy put
-    before the usual ones (e.g. ``"lower --chunk, "``). Returns the estimate in bytes.
+    Parameters
+    ----------
+    sc : Scenario
+        Gives ``simulation.dt`` (s), ``log_every`` and, by default, ``duration`` (s).
+    duration : float, optional
+        Flight duration, s; default the scenario's.
+    traces : int
+        Flights held at once (e.g. a campaign chunk).
+    limit : int
+        Largest total size, bytes.
+    what : str
+        What the traces are, for the message.
+    fix : str
+        A further remedy put before the usual ones (e.g. ``"lower --chunk, "``).
+
+    Returns
+    -------
+    int
+        The estimate, bytes (0 for a non-positive or infinite duration).
+
+    Raises
+    ------
+    OutputError
+        The estimate exceeds ``limit``; the message gives the longest duration and the smallest
+        ``log_every`` that fit.
     """
     duration = float(sc.duration if duration is None else duration)
     s = sc.simulation

@@ -33,13 +33,37 @@ from barrierplan.errors import ScenarioError, SpecError, SpecSyntaxError
 
 @dataclass(frozen=True)
 class Workspace:
+    """The box the vehicle flies in (``[workspace]``, required).
+
+    Attributes
+    ----------
+    lower, upper : tuple of 3 float
+        Opposite corners, m (world frame); lower < upper per axis. No default.
+    """
+
     lower: tuple[float, float, float]
     upper: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class RegionConfig:
-    """A named region. ``kind = "box"`` uses lower/upper; ``kind = "polytope"`` uses A r <= b."""
+    """A named region. ``kind = "box"`` uses lower/upper; ``kind = "polytope"`` uses A r <= b.
+
+    Attributes
+    ----------
+    name : str
+        Unique, non-empty; names the region in messages and reports. No default.
+    kind : str
+        ``"box"`` (default) or ``"polytope"``.
+    labels : tuple of str
+        Propositions true inside (closed region); default ``(name,)``.
+    lower, upper : tuple of 3 float or None
+        A box's corners, m; None for a polytope.
+    A : tuple of tuple of 3 float or None
+        A polytope's face normals (rows; unit rows make ``b`` a distance in m); None for a box.
+    b : tuple of float or None
+        A polytope's offsets, m for unit rows of ``A``: the set {r : A r <= b}; None for a box.
+    """
 
     name: str
     kind: str
@@ -50,7 +74,18 @@ class RegionConfig:
     b: tuple[float, ...] | None = None
 
     def contains_points(self, points) -> np.ndarray:
-        """Which of ``points`` (N, 3) lie in the closed region (boundary included): (N,) bool."""
+        """Which of ``points`` (N, 3) lie in the closed region (boundary included): (N,) bool.
+
+        Parameters
+        ----------
+        points : array_like, shape (N, 3)
+            Positions r, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (N,)
+            True where the point is in the region.
+        """
         pts = np.asarray(points, float).reshape(-1, 3)
         match self.kind:
             case "box":
@@ -61,6 +96,18 @@ class RegionConfig:
                 raise ScenarioError(f"region '{self.name}': unknown kind {self.kind!r}")
 
     def contains(self, p) -> bool:
+        """Whether position ``p`` (m, shape (3,)) lies in the closed region.
+
+        Parameters
+        ----------
+        p : array_like, shape (3,)
+            A position r, m.
+
+        Returns
+        -------
+        bool
+            True inside or on the boundary.
+        """
         return bool(self.contains_points(p)[0])
 
     def grown(self, margin: float) -> RegionConfig:
@@ -68,6 +115,16 @@ class RegionConfig:
 
         Both contain every point within ``margin`` of the region (the body of a vehicle of
         that arm radius touches the region only if its position is in the grown one).
+
+        Parameters
+        ----------
+        margin : float
+            Growth, m (>= 0); 0 returns the region itself.
+
+        Returns
+        -------
+        RegionConfig
+            The grown region, same name and labels.
         """
         if margin == 0:
             return self
@@ -88,6 +145,16 @@ class RegionConfig:
 
         Exact for boxes; for polytopes the largest face distance, a lower bound that is exact
         when the nearest point lies on a face.
+
+        Parameters
+        ----------
+        points : array_like, shape (N, 3)
+            Positions r, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            Distance, m (0 inside).
         """
         pts = np.asarray(points, float).reshape(-1, 3)
         match self.kind:
@@ -105,11 +172,41 @@ class RegionConfig:
 
 @dataclass(frozen=True)
 class Start:
+    """Where the vehicle starts, hovering at rest (``[start]``, required).
+
+    Attributes
+    ----------
+    position : tuple of 3 float
+        r(0), m; inside the workspace and not inside a region labelled ``obstacle``. No default.
+    """
+
     position: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class BarrierConfig:
+    """The barrier of eqs. (13)–(14), Table I (``[barrier]``).
+
+    Attributes
+    ----------
+    epsilon : float
+        Tube radius ε, m (> 0); default 2.0.
+    beta : float
+        β in (0, 1), the share of ε² given to the attitude (arctan) term; default 0.05.
+    a1 : float
+        a1 in [−1, 1) of eq. (13) (dimensionless); default 0.25.
+    a2 : float
+        Slope of the arctan argument, 1/m; default 2.0.
+    a3 : float
+        Offset of the arctan argument (dimensionless); default −2.0.
+    gamma1 : float
+        Class-K gain γ1 of eq. (14), 1/s (> 0); default 1.5.
+    gamma2 : float
+        Class-K gain γ2 of the QP, 1/s (> 0); default 4.5.
+    norm_weights : tuple of 3 float
+        W of ‖e‖_W = √(Σ w_i e_i²) (dimensionless, > 0); default (1, 1, 1).
+    """
+
     epsilon: float
     beta: float
     a1: float
@@ -136,7 +233,29 @@ class VehicleConfig:
 
 @dataclass(frozen=True)
 class WindConfig:
-    """One wind profile; the profiles add up and the sum is clipped to D."""
+    """One wind profile; the profiles add up and the sum is clipped to D.
+
+    Attributes
+    ----------
+    kind : str
+        ``"constant"``, ``"gust"``, ``"sinusoid"``, ``"turbulence"`` or ``"worst_case"``.
+    amplitude : float
+        Force, N (>= 0; at most bound · √3 except ``worst_case``, whose default is the bound).
+    direction : tuple of 3 float
+        Direction the force pushes (normalised when flown); default (−1, 0, 0), "from the east".
+    start, end : float
+        A gust's window, s (start < end); defaults 0 and inf.
+    rise : float
+        A gust's C² ramp time, s (> 0; 2 · rise <= end − start); default 2.0.
+    period : float
+        A sinusoid's period, s (> 0); default 10.0 (required in TOML).
+    phase : float
+        A sinusoid's phase, rad; default 0.0.
+    correlation_time : float
+        Turbulence's correlation time τ_c, s (> 0); default 1.0.
+    seed : int
+        Turbulence's seed (>= 0); default the scenario's ``seed``.
+    """
 
     kind: str
     amplitude: float
@@ -152,13 +271,36 @@ class WindConfig:
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
+    """The disturbance set D and the wind actually applied (``[disturbance]``).
+
+    Attributes
+    ----------
+    bound : float
+        D = {d : |d_i| <= bound}, N (>= 0); what the barrier guards against and what the applied
+        wind is clipped to. Default 0.0 (D = {0}).
+    wind : tuple of WindConfig
+        The ``[[disturbance.wind]]`` profiles; their sum is the applied force. Default none.
+    """
+
     bound: float
     wind: tuple[WindConfig, ...]
 
 
 @dataclass(frozen=True)
 class TrackerConfig:
-    """Gains of the geometric SE(3) tracker (Lee, Leok & McClamroch 2010)."""
+    """Gains of the geometric SE(3) tracker (Lee, Leok & McClamroch 2010).
+
+    Attributes
+    ----------
+    kx : float
+        Position gain, N/m (> 0); default 10.0.
+    kv : float
+        Velocity gain, N s/m (> 0); default 14.0.
+    kR : float
+        Attitude gain, N m/rad (> 0); default 4.0.
+    kOmega : float
+        Angular-rate gain, N m s/rad (> 0); default 0.36.
+    """
 
     kx: float
     kv: float
@@ -175,6 +317,19 @@ class FilterConfig:
     worst-case wind are held, and under the worst-case wind h0 then dips to about −5e-4 at a
     1 ms period with δ = 0 (the dip halves with the period). The default, 100/s times the
     control period (0.1 at 1 ms), keeps it positive (measured in tests and the README).
+
+    Attributes
+    ----------
+    lambda_f : float
+        Weight of a thrust change against a torque change (dimensionless, > 0); default 1.0.
+    thrust_min : float
+        Lowest thrust f_z, N (>= 0); default 0.0.
+    thrust_max : float
+        Highest thrust, N (> mass · gravity); default inf (no bound, as in the paper).
+    torque_max : float
+        Largest torque per axis, N m (> 0); default inf.
+    sampled_data_margin : float
+        δ, m²/s² (>= 0); default 100/s × dt × control_every (0.1 at the defaults).
     """
 
     lambda_f: float
@@ -186,7 +341,17 @@ class FilterConfig:
 
 @dataclass(frozen=True)
 class ReferenceConfig:
-    """Limits of the reference r0(t) along a leg, and the hold time in an invariance state."""
+    """Limits of the reference r0(t) along a leg, and the hold time in an invariance state.
+
+    Attributes
+    ----------
+    max_speed : float
+        Largest speed of r0(t), m/s (> 0); default 4.0.
+    max_acceleration : float
+        Largest acceleration of r0(t), m/s² (> 0); default 2.0.
+    dwell : float
+        Time held in an invariance state ξ_jj before moving on, s (> 0); default 1.0.
+    """
 
     max_speed: float
     max_acceleration: float
@@ -201,6 +366,22 @@ class PlannerSection:
     to values derived from the free volume, ε and the clearance (see
     ``barrierplan.abstraction.planner.PlannerConfig``); ``clearance`` (m) is kept from
     obstacles and the workspace boundary on top of ε; ``time_budget`` (s) is wall time.
+
+    Attributes
+    ----------
+    samples : int or None
+        Waypoints of the first round (>= 1); default None (``"auto"``).
+    max_samples : int or None
+        Largest roadmap, waypoints (>= 1); default None (``"auto"``).
+    connection_radius : float or None
+        Largest edge length, weighted m (> 0); default None (``"auto"``, PRM*'s r(n)).
+    clearance : float
+        Margin beyond ε from forbidden regions and the workspace boundary, weighted m (>= 0);
+        default 0.25.
+    max_rounds : int
+        Sampling rounds at most (>= 1); default 30.
+    time_budget : float
+        Wall-clock budget, s (> 0); default 60.0.
     """
 
     samples: int | None
@@ -213,6 +394,18 @@ class PlannerSection:
 
 @dataclass(frozen=True)
 class SimulationConfig:
+    """The simulator's clock (``[simulation]``).
+
+    Attributes
+    ----------
+    dt : float
+        RK4 integration step, s (> 0, <= 0.02); default 0.001.
+    control_every : int
+        Integration steps per control update (u held in between, >= 1); default 1.
+    log_every : int
+        Integration steps per logged sample, a multiple of ``control_every``; default 10.
+    """
+
     dt: float
     control_every: int
     log_every: int
@@ -220,6 +413,44 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class Scenario:
+    r"""A whole scenario (docs/formats.md, section 7), every default filled in.
+
+    Build one with :func:`from_dict`, :func:`load`, :func:`loads` or :func:`builtin`.
+
+    Attributes
+    ----------
+    name : str
+        Names the default output folder ``out/<name>``; default the file's stem.
+    specification : str
+        The LTL\X mission over the regions' labels; default ``"G !obstacle"``.
+    duration : float
+        Flight time of ``run`` and ``campaign``, s (> 0); default 300.0.
+    seed : int
+        Planner sampling, default turbulence and campaign seed (>= 0); default 0.
+    workspace : Workspace
+        The flight box (required).
+    regions : tuple of RegionConfig
+        The labelled regions; default none.
+    start : Start
+        The initial position (required).
+    barrier : BarrierConfig
+        ε, β, a1–a3, γ1, γ2 and W of eqs. (13)–(14).
+    vehicle : VehicleConfig
+        Mass, inertia, gravity and arm radius (Table I).
+    disturbance : DisturbanceConfig
+        The set D and the applied wind.
+    tracker : TrackerConfig
+        The SE(3) tracker's gains.
+    filter : FilterConfig
+        The CBF-QP's weight, input bounds and margin δ.
+    reference : ReferenceConfig
+        Speed and acceleration limits of r0(t) and the dwell time.
+    planner : PlannerSection
+        The sampling planner's budget and geometry.
+    simulation : SimulationConfig
+        Integration step and control and logging periods.
+    """
+
     name: str
     specification: str
     duration: float
@@ -237,12 +468,41 @@ class Scenario:
     simulation: SimulationConfig
 
     def region(self, name: str) -> RegionConfig:
+        """Return the region called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A region's ``name``.
+
+        Returns
+        -------
+        RegionConfig
+            That region.
+
+        Raises
+        ------
+        barrierplan.errors.ScenarioError
+            No region has that name; the message lists the names.
+        """
         for r in self.regions:
             if r.name == name:
                 return r
         raise ScenarioError(f"no region named {name!r}; regions are {[r.name for r in self.regions]}")
 
     def regions_with(self, proposition: str) -> tuple[RegionConfig, ...]:
+        """Return the regions labelled ``proposition``.
+
+        Parameters
+        ----------
+        proposition : str
+            A proposition of the mission.
+
+        Returns
+        -------
+        tuple of RegionConfig
+            In file order; empty when no region carries it.
+        """
         return tuple(r for r in self.regions if proposition in r.labels)
 
     @property
@@ -292,6 +552,11 @@ class Scenario:
 
     def wind_model(self, winds=None):
         """The applied wind: the profiles of ``[[disturbance.wind]]`` (or ``winds``), clipped to D.
+
+        Parameters
+        ----------
+        winds : sequence of WindConfig, optional
+            Profiles to fly instead of the scenario's (e.g. a campaign's drawn wind).
 
         Returns
         -------
@@ -354,11 +619,23 @@ class Scenario:
             return frozenset()
 
     def labels_at(self, p) -> frozenset[str]:
-        """The propositions true at position ``p`` (h_X of Section II-C)."""
+        """The propositions true at position ``p`` (h_X of Section II-C).
+
+        Parameters
+        ----------
+        p : array_like, shape (3,)
+            A position r, m (regions as written, not grown).
+
+        Returns
+        -------
+        frozenset of str
+            The labels of every region containing ``p``.
+        """
         return frozenset(lab for r in self.regions if r.contains(p) for lab in r.labels)
 
     @property
     def propositions(self) -> frozenset[str]:
+        """Every label some region carries (the propositions a mission may name)."""
         return frozenset(lab for r in self.regions for lab in r.labels)
 
 
@@ -611,13 +888,36 @@ def _section(raw: dict, name: str) -> dict:
 
 
 def safe_name(text: str) -> str:
-    """``text`` made a valid scenario name: other characters become '_', no leading '.'/'-'."""
+    """``text`` made a valid scenario name: other characters become '_', no leading '.'/'-'.
+
+    Parameters
+    ----------
+    text : str
+        Any text (e.g. a file stem).
+
+    Returns
+    -------
+    str
+        At most ``NAME_MAX_LENGTH`` characters matching ``NAME_PATTERN``; ``"scenario"`` if
+        nothing is left.
+    """
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", str(text)).lstrip(".-")[:NAME_MAX_LENGTH]
     return name or "scenario"
 
 
 def check_name(name) -> str:
-    """The scenario name, if it is a safe folder name (it names ``out/<name>``); else ScenarioError."""
+    """The scenario name, if it is a safe folder name (it names ``out/<name>``); else ScenarioError.
+
+    Parameters
+    ----------
+    name : str
+        The ``name`` key as read.
+
+    Returns
+    -------
+    str
+        ``name`` unchanged.
+    """
     name = _string(name, "name")
     if len(name) > NAME_MAX_LENGTH or re.fullmatch(NAME_PATTERN, name) is None:
         raise ScenarioError(
@@ -741,6 +1041,18 @@ def _table(raw: dict, name: str, default=None) -> dict:
 def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     """Build a :class:`Scenario` from a parsed TOML table, checking every key.
 
+    Parameters
+    ----------
+    raw : dict
+        The TOML document as ``tomllib`` parses it.
+    source : str
+        Where it came from (a path, or ``"scenario"``); its stem is the default ``name``.
+
+    Returns
+    -------
+    Scenario
+        Every key checked, every default filled in.
+
     Raises
     ------
     ScenarioError
@@ -845,6 +1157,16 @@ def check_specification(sc: Scenario):
     """Parse the mission and check that every proposition it names is some region's label.
 
     Returns the parsed formula. Raises ScenarioError naming the unknown proposition.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its ``specification`` and regions are read.
+
+    Returns
+    -------
+    barrierplan.ltl.syntax.Formula
+        The parsed mission.
     """
     from barrierplan import ltl
 
@@ -907,7 +1229,17 @@ def _inscribed_radius(region: RegionConfig, weights) -> float:
 
 def targets(sc: Scenario) -> tuple[RegionConfig, ...]:
     """The regions a mission can ask to visit: a proposition of the mission names them, and
-    they are neither obstacles nor forbidden everywhere (``G !p``). Empty if it does not parse."""
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its mission and regions are read.
+
+    Returns
+    -------
+    tuple of RegionConfig
+        In file order.
+    """
     from barrierplan import ltl
 
     try:
@@ -926,6 +1258,16 @@ def static_warnings(sc: Scenario) -> list[str]:
       can be inside it without touching the obstacle;
     * a target in which the ε-ball of the barrier (weighted norm) does not fit: no tube fits
       inside it, so a visit is never certain (the planner may then answer "geometry").
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its targets, obstacles (grown by the arm radius), ε and W are read.
+
+    Returns
+    -------
+    list of str
+        One warning per problem; empty when none.
     """
     out = []
     obstacles = [r for r in sc.body_regions if "obstacle" in r.labels]
@@ -960,6 +1302,11 @@ def check_flyable(sc: Scenario) -> None:
     Asks :func:`barrierplan.controllers.hybrid.build_supervisor` itself, on a one-state
     abstraction, so that what it rejects (polytope regions, too many propositions) is found
     before planning rather than after.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its regions, as the vehicle's body meets them, are read.
     """
     from barrierplan.controllers.hybrid import build_supervisor
     from barrierplan.errors import TransitionSystemError
@@ -995,7 +1342,23 @@ def _decode(data: bytes | str, where: str) -> str:
 
 
 def load(path: str | Path) -> Scenario:
-    """Read a scenario TOML file (UTF-8, a byte-order mark allowed)."""
+    """Read a scenario TOML file (UTF-8, a byte-order mark allowed).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A ``.toml`` file; its stem is the default ``name``.
+
+    Returns
+    -------
+    Scenario
+        As :func:`from_dict` builds it.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        The file is missing, unreadable, not UTF-8, not TOML, or not a valid scenario.
+    """
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -1012,7 +1375,20 @@ def load(path: str | Path) -> Scenario:
 
 
 def loads(text: str | bytes, *, source: str = "scenario") -> Scenario:
-    """Read a scenario from TOML text (a byte-order mark allowed); ``source`` names it in errors."""
+    """Read a scenario from TOML text (a byte-order mark allowed); ``source`` names it in errors.
+
+    Parameters
+    ----------
+    text : str or bytes
+        TOML text (bytes: UTF-8).
+    source : str
+        Names the text in errors; its stem is the default ``name``.
+
+    Returns
+    -------
+    Scenario
+        As :func:`from_dict` builds it.
+    """
     text = _decode(text, source)
     try:
         raw = tomllib.loads(text)
@@ -1032,6 +1408,11 @@ def json_schema() -> dict:
     types, defaults and ranges the loader checks one key at a time; checks that relate keys
     (regions inside the workspace, ``thrust_max`` above the weight, the mission's
     propositions) are the loader's alone.
+
+    Returns
+    -------
+    dict
+        The schema, JSON-ready.
     """
     def number(rule: str, kind: str = "number") -> dict:
         s: dict[str, Any] = {"type": kind}
@@ -1146,7 +1527,18 @@ def json_schema() -> dict:
 
 
 def to_dict(sc: Scenario) -> dict:
-    """The scenario as a TOML-ready table with every default filled in (TOML writes ``inf``)."""
+    """The scenario as a TOML-ready table with every default filled in (TOML writes ``inf``).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario to write.
+
+    Returns
+    -------
+    dict
+        TOML-ready; ``"auto"`` for a planner value left to the planner, None entries dropped.
+    """
 
     def clean(x):
         if isinstance(x, tuple):
@@ -1182,12 +1574,33 @@ def to_dict(sc: Scenario) -> dict:
 
 
 def dumps(sc: Scenario) -> str:
+    """Return the scenario as TOML text, every default filled in (the ``scenario.toml`` of a run).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario to write.
+
+    Returns
+    -------
+    str
+        TOML that :func:`loads` reads back to an equal scenario.
+    """
     import tomli_w
 
     return tomli_w.dumps(to_dict(sc), indent=0).replace(",\n", ", ").replace("[\n", "[").replace(", ]", "]")
 
 
 def save(sc: Scenario, path: str | Path) -> None:
+    """Write the scenario as TOML (:func:`dumps`) to ``path``, UTF-8.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario to write.
+    path : str or pathlib.Path
+        The file to (over)write.
+    """
     Path(path).write_text(dumps(sc), encoding="utf-8")
 
 
@@ -1291,7 +1704,13 @@ rise = 2.0
 
 
 def builtin() -> Scenario:
-    """The built-in scenario reproducing the paper's Section IV (see ``BUILTIN_TOML``)."""
+    """The built-in scenario reproducing the paper's Section IV (see ``BUILTIN_TOML``).
+
+    Returns
+    -------
+    Scenario
+        Named ``paper``.
+    """
     return from_dict(tomllib.loads(BUILTIN_TOML), source="paper")
 
 

@@ -87,6 +87,11 @@ class FreeSpace:
         max_voxels : int
             Resolution: the voxel edge is the larger of ρ/4 (in the heaviest-weighted axis)
             and the edge that gives this many voxels.
+
+        Returns
+        -------
+        FreeSpace
+            The voxel map, its blockers and its components.
         """
         w = np.asarray(weights, float)
         start = np.asarray(start, float)
@@ -120,13 +125,35 @@ class FreeSpace:
 
     # ------------------------------------------------------------------------------------
     def voxel_of(self, points) -> np.ndarray:
-        """Grid index (n, d) of the voxel holding each point (clipped to the grid)."""
+        """Grid index (n, d) of the voxel holding each point (clipped to the grid).
+
+        Parameters
+        ----------
+        points : array_like, shape (n, d)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray of int, shape (n, d)
+            Voxel indices per axis.
+        """
         p = np.atleast_2d(np.asarray(points, float))
         idx = np.floor((p - self.lower) / self.cell).astype(np.int64)
         return np.clip(idx, 0, np.array(self.component.shape) - 1)
 
     def component_at(self, points) -> np.ndarray:
-        """Component of each point's voxel (0: the voxel is blocked)."""
+        """Component of each point's voxel (0: the voxel is blocked).
+
+        Parameters
+        ----------
+        points : array_like, shape (n, d)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray of int, shape (n,)
+            Component ids (1, 2, …; 0 blocked).
+        """
         return self.component[tuple(self.voxel_of(points).T)]
 
     def _window(self, box: Box) -> tuple[slice, ...]:
@@ -135,7 +162,18 @@ class FreeSpace:
         return tuple(slice(a, b + 1) for a, b in zip(first, last, strict=True))
 
     def components_meeting(self, box: Box) -> frozenset[int]:
-        """Components of the unblocked voxels that meet ``box`` (m)."""
+        """Components of the unblocked voxels that meet ``box`` (m).
+
+        Parameters
+        ----------
+        box : Box
+            A window of the workspace, m.
+
+        Returns
+        -------
+        frozenset of int
+            Component ids (1, 2, …).
+        """
         ids = np.unique(self.component[self._window(box)])
         return frozenset(int(i) for i in ids if i > 0)
 
@@ -143,6 +181,18 @@ class FreeSpace:
         """Blockers of the voxels bordering ``components`` (or, if none, those in ``box``).
 
         Returns shape indices, and ``OUTSIDE`` when the workspace boundary takes part.
+
+        Parameters
+        ----------
+        components : iterable of int
+            Component ids (1, 2, …); empty: use ``box``.
+        box : Box, optional
+            A window of the workspace, m.
+
+        Returns
+        -------
+        frozenset of int
+            Indices into the shapes the map was built from, and possibly ``OUTSIDE``.
         """
         if components:
             mask = np.isin(self.component, list(components))
@@ -156,6 +206,7 @@ class FreeSpace:
 
     @property
     def n_components(self) -> int:
+        """The number of connected components of unblocked voxels."""
         return int(self.component.max())
 
 

@@ -41,6 +41,20 @@ def workspace_letters(regions, aps, workspace: Box) -> tuple[frozenset[str], ...
     labels may be on or off anywhere (all subsets). Too many regions or propositions: every
     subset (or None when even that is too many).
 
+    Parameters
+    ----------
+    regions : sequence of Region
+        The labelled regions (m).
+    aps : iterable of str
+        The propositions that matter (the mission's).
+    workspace : Box
+        The flight box, m.
+
+    Returns
+    -------
+    tuple of frozenset of str or None
+        The label sets restricted to ``aps``; None when there are too many to list.
+
     Examples
     --------
     >>> ws = Box([0, 0, 0], [10, 10, 10])
@@ -85,6 +99,18 @@ def workspace_letters(regions, aps, workspace: Box) -> tuple[frozenset[str], ...
 def satisfiable(formula, letters) -> bool:
     """Whether some infinite word over ``letters`` satisfies ``formula`` (None: all letters).
 
+    Parameters
+    ----------
+    formula : Formula or str
+        An LTL\\X formula.
+    letters : sequence of frozenset of str or None
+        The letters a word may use; None: every subset of the formula's propositions.
+
+    Returns
+    -------
+    bool
+        True when an infinite word over ``letters`` satisfies ``formula``.
+
     Examples
     --------
     >>> satisfiable(ltl.parse("G !a & F a"), None)
@@ -100,6 +126,20 @@ def satisfiable(formula, letters) -> bool:
 
 def needed_propositions(formula, letters, candidates) -> tuple[str, ...]:
     """The propositions among ``candidates`` that every word satisfying ``formula`` visits.
+
+    Parameters
+    ----------
+    formula : Formula or str
+        The LTL\\X mission.
+    letters : sequence of frozenset of str or None
+        The label sets the workspace can show (:func:`workspace_letters`); None: every subset.
+    candidates : iterable of str
+        Propositions to test (the mission's targets).
+
+    Returns
+    -------
+    tuple of str
+        Sorted; each one ``formula & G !p`` makes unsatisfiable over ``letters``.
 
     Examples
     --------

@@ -79,6 +79,11 @@ class ObstacleIndex:
             ρ, weighted m (> 0).
         extent : Box
             Where tube centres lie (the workspace).
+
+        Returns
+        -------
+        ObstacleIndex
+            The boxes' grid and the polytopes, ready for :meth:`tubes_free`.
         """
         shapes = tuple(shapes)
         w = np.array(weights, float)
@@ -115,7 +120,18 @@ class ObstacleIndex:
 
     # ------------------------------------------------------------------------------------
     def tubes_free(self, r_from, r_to) -> np.ndarray:
-        """Return which tubes [r_from, r_to] (shape (n, d), m) keep ρ from every shape."""
+        """Return which tubes [r_from, r_to] (shape (n, d), m) keep ρ from every shape.
+
+        Parameters
+        ----------
+        r_from, r_to : array_like, shape (n, d)
+            End points of the tubes' axes, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (n,)
+            True where the tube is disjoint from every shape.
+        """
         a = np.atleast_2d(np.asarray(r_from, float))
         b = np.atleast_2d(np.asarray(r_to, float))
         free = np.ones(a.shape[0], bool)
@@ -144,7 +160,18 @@ class ObstacleIndex:
         return free
 
     def balls_free(self, centers) -> np.ndarray:
-        """Return which balls of radius ρ about ``centers`` (n, d) miss every shape."""
+        """Return which balls of radius ρ about ``centers`` (n, d) miss every shape.
+
+        Parameters
+        ----------
+        centers : array_like, shape (n, d)
+            Ball centres, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (n,)
+            True where the ball is disjoint from every shape.
+        """
         c = np.atleast_2d(np.asarray(centers, float))
         return self.tubes_free(c, c)
 

@@ -247,6 +247,29 @@ class PlanStats:
     ``rejected_legs`` failed; ``samples`` and ``max_samples`` are the budgets in effect,
     ``connection_radius`` the last r(n) (weighted m); ``voxel_m`` and
     ``free_space_components`` describe the free-space map.
+
+    Attributes
+    ----------
+    rounds : int
+        Sampling rounds run.
+    waypoints, edges : int
+        Size of the final roadmap.
+    states, inputs, transitions : int
+        Size of the returned abstraction.
+    rejected_legs, certified_legs : int
+        Leg certificates that failed, and certificate calls in all (legs are certified lazily).
+    synthesis_calls : int
+        Games solved.
+    samples, max_samples : int
+        The sampling budgets in effect, waypoints.
+    connection_radius : float
+        The last r(n), weighted m.
+    voxel_m : float
+        Edge of the free-space map's voxels, m.
+    free_space_components : int
+        Connected components of that map.
+    times : Mapping of str to float
+        Wall time per stage, s, summed over rounds.
     """
 
     rounds: int
@@ -295,11 +318,23 @@ class PlanResult:
 
     @property
     def diagnosis_kind(self) -> DiagnosisKind | None:
+        """The kind of the diagnosis (specification, geometry or budget); None when realizable."""
         return None if self.diagnosis is None else self.diagnosis.kind
 
 
 def default_synthesizer(formula) -> SynthesizeFn:
-    """barrierplan.discrete's exact synthesis, with the automaton built once for all rounds."""
+    """barrierplan.discrete's exact synthesis, with the automaton built once for all rounds.
+
+    Parameters
+    ----------
+    formula : Formula
+        The mission; determinized here, once.
+
+    Returns
+    -------
+    callable (system_dict, formula) -> SynthesisOutcome
+        Synthesizes on one abstraction (the formula argument is ignored: it is ``formula``).
+    """
     from barrierplan.discrete.policy import reachable_states
     from barrierplan.discrete.synthesize import (
         Status,
@@ -801,7 +836,35 @@ def _budget(roadmap, run: _Run, needed, targets, out, config: PlannerConfig, n_m
 
 def planning_problem(start, workspace: Box, regions, formula, *, epsilon: float, weights,
                      dwell: float) -> PlanningProblem:
-    """Build a :class:`PlanningProblem`, deriving the forbidden propositions from the formula."""
+    """Build a :class:`PlanningProblem`, deriving the forbidden propositions from the formula.
+
+    Parameters
+    ----------
+    start : array_like, shape (d,)
+        Hover position at t = 0, m.
+    workspace : Box
+        The flight box, m.
+    regions : iterable of Region
+        The labelled regions, forbidden ones already grown by the vehicle's size.
+    formula : Formula or str
+        The LTL\\X mission.
+    epsilon : float
+        ε of eq. (13), the tube radius (weighted m).
+    weights : array_like, shape (d,)
+        The barrier's norm weights W.
+    dwell : float
+        Hold time in an invariance state ξ_jj, s.
+
+    Returns
+    -------
+    PlanningProblem
+        With ``forbidden`` = :func:`forbidden_propositions` of the formula.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``start`` has not the workspace's dimension.
+    """
     formula = ltl.parse(formula) if isinstance(formula, str) else formula
     start = np.asarray(start, float)
     if start.shape != (workspace.dim,):
@@ -816,6 +879,16 @@ def forbidden_propositions(formula) -> frozenset[str]:
 
     The planner keeps every waypoint ball and tube away from regions carrying them; the
     synthesis still sees the labels, so this is only a pruning, never a change of meaning.
+
+    Parameters
+    ----------
+    formula : Formula
+        A parsed LTL\\X mission.
+
+    Returns
+    -------
+    frozenset of str
+        Empty when the mission forbids nothing everywhere.
     """
     out: set[str] = set()
     stack = [formula]

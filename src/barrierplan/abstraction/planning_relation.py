@@ -53,12 +53,34 @@ CertifyFn = Callable[[np.ndarray, np.ndarray, float], bool]
 
 
 def state_name(i: int, j: int) -> str:
-    """Return the name of ξ_ij, e.g. ``state_name(3, 7) == "xi_3_7"``."""
+    """Return the name of ξ_ij, e.g. ``state_name(3, 7) == "xi_3_7"``.
+
+    Parameters
+    ----------
+    i, j : int
+        Leg's start and target waypoint indices (i == j: the invariance state).
+
+    Returns
+    -------
+    str
+        ``"xi_<i>_<j>"``.
+    """
     return f"xi_{i}_{j}"
 
 
 def input_name(j: int) -> str:
-    """Return the name of μ_j, e.g. ``input_name(7) == "mu_7"``."""
+    """Return the name of μ_j, e.g. ``input_name(7) == "mu_7"``.
+
+    Parameters
+    ----------
+    j : int
+        Target waypoint index.
+
+    Returns
+    -------
+    str
+        ``"mu_<j>"``.
+    """
     return f"mu_{j}"
 
 
@@ -75,6 +97,11 @@ class LegTable:
     ``legs[(i, j)] == (T_ij, verdict)`` with verdict True (certified), False (rejected) or
     None (timed but not yet certified: the planner certifies lazily). Waypoint indices are
     stable under :meth:`Roadmap.extend`, so the planner reuses the table across rounds.
+
+    Attributes
+    ----------
+    legs : Mapping of (int, int) to (float, bool or None)
+        Per directed leg (i, j): T_ij in s and the verdict.
     """
 
     legs: Mapping[tuple[int, int], tuple[float, bool | None]]
@@ -83,16 +110,43 @@ class LegTable:
         object.__setattr__(self, "legs", MappingProxyType(dict(self.legs)))
 
     def certified(self) -> list[tuple[int, int]]:
+        """Return the legs whose certificate holds, sorted.
+
+        Returns
+        -------
+        list of (int, int)
+            Directed legs (i, j).
+        """
         return sorted(e for e, (_, ok) in self.legs.items() if ok is True)
 
     def rejected(self) -> list[tuple[int, int]]:
+        """Return the legs whose certificate failed, sorted.
+
+        Returns
+        -------
+        list of (int, int)
+            Directed legs (i, j).
+        """
         return sorted(e for e, (_, ok) in self.legs.items() if ok is False)
 
     def candidates(self) -> list[tuple[int, int]]:
-        """Legs not known to fail (certified or not yet decided)."""
+        """Legs not known to fail (certified or not yet decided).
+
+        Returns
+        -------
+        list of (int, int)
+            Sorted directed legs (i, j).
+        """
         return sorted(e for e, (_, ok) in self.legs.items() if ok is not False)
 
     def unknown(self) -> list[tuple[int, int]]:
+        """Return the legs timed but not yet certified, sorted.
+
+        Returns
+        -------
+        list of (int, int)
+            Directed legs (i, j).
+        """
         return sorted(e for e, (_, ok) in self.legs.items() if ok is None)
 
 
@@ -122,6 +176,11 @@ def certify_legs(
         Legs already timed or decided (never recomputed).
     only : iterable of (int, int), optional
         Certify only these directed legs (default: every undecided one).
+
+    Returns
+    -------
+    LegTable
+        ``previous``'s legs plus the new ones, the asked-for legs decided.
 
     Raises
     ------
@@ -178,6 +237,8 @@ class Abstraction:
     dwell : float
     rejected_legs : tuple of (int, int)
         Directed roadmap legs whose certificate failed (not in the abstraction).
+    label_sets : tuple of frozenset of frozenset of str
+        h(ξ) per state: the label sets a position in the state's tube can show.
     """
 
     state_names: tuple[str, ...]
@@ -200,14 +261,17 @@ class Abstraction:
 
     @property
     def n_states(self) -> int:
+        """The number of abstract states ξ_ij."""
         return len(self.state_names)
 
     @property
     def n_inputs(self) -> int:
+        """The number of inputs μ_j."""
         return len(self.input_names)
 
     @property
     def n_transitions(self) -> int:
+        """The number of transitions (state, input, successor)."""
         return self.transitions.shape[0]
 
     @property
@@ -219,7 +283,13 @@ class Abstraction:
         return json.loads(self._json)
 
     def to_json(self) -> str:
-        """Return ``system_dict`` serialized (compact, deterministic)."""
+        """Return ``system_dict`` serialized (compact, deterministic).
+
+        Returns
+        -------
+        str
+            The transition system as JSON (docs/formats.md).
+        """
         return self._json
 
     @property
@@ -230,14 +300,36 @@ class Abstraction:
         return TransitionSystem.from_dict(self.system_dict)
 
     def index(self, name: str) -> int:
-        """Return the index of a state name ("xi_i_j")."""
+        """Return the index of a state name ("xi_i_j").
+
+        Parameters
+        ----------
+        name : str
+            An abstract state's name, ``"xi_i_j"``.
+
+        Returns
+        -------
+        int
+            Its row in every per-state array.
+
+        Raises
+        ------
+        KeyError
+            The state was purged or never built.
+        """
         try:
             return self._index[name]
         except KeyError:
             raise KeyError(f"no abstract state {name!r} (purged or never built)") from None
 
     def successor_table(self) -> np.ndarray:
-        """Return ``next[state, input]`` (int, shape (n_states, n_inputs)); -1 where undefined."""
+        """Return ``next[state, input]`` (int, shape (n_states, n_inputs)); -1 where undefined.
+
+        Returns
+        -------
+        numpy.ndarray of int, shape (n_states, n_inputs)
+            The successor's state index.
+        """
         table = np.full((self.n_states, self.n_inputs), -1, dtype=np.int64)
         s, u, t = self.transitions.T
         table[s, u] = t

@@ -173,20 +173,44 @@ class Box(_ArrayValue):
 
     @property
     def dim(self) -> int:
+        """The dimension d."""
         return self.lower.size
 
     def contains(self, points) -> np.ndarray:
-        """Return which points (shape (..., d)) lie in the closed box."""
+        """Return which points (shape (..., d)) lie in the closed box.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., d)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (...)
+            True inside or on a face.
+        """
         p = np.asarray(points, dtype=float)
         return np.all((p >= self.lower) & (p <= self.upper), axis=-1)
 
     def as_polytope(self) -> Polytope:
-        """Return the same set as a :class:`Polytope`."""
+        """Return the same set as a :class:`Polytope`.
+
+        Returns
+        -------
+        Polytope
+            ``[I; −I] r <= [upper; −lower]``.
+        """
         eye = np.eye(self.dim)
         return Polytope(np.vstack([eye, -eye]), np.concatenate([self.upper, -self.lower]))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return (lower, upper) of the smallest enclosing box (the box itself)."""
+        """Return (lower, upper) of the smallest enclosing box (the box itself).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(lower, upper)``, m.
+        """
         return self.lower, self.upper
 
 
@@ -197,7 +221,9 @@ class Polytope(_ArrayValue):
     Parameters
     ----------
     A : array_like, shape (m, d)
+        Face normals, one row per face (nonzero).
     b : array_like, shape (m,)
+        Offsets, m for unit rows of ``A``.
 
     Raises
     ------
@@ -252,18 +278,45 @@ class Polytope(_ArrayValue):
 
     @property
     def dim(self) -> int:
+        """The dimension d."""
         return self.A.shape[1]
 
     def contains(self, points, tol: float = 0.0) -> np.ndarray:
-        """Return which points (shape (..., d)) satisfy ``A r <= b + tol``."""
+        """Return which points (shape (..., d)) satisfy ``A r <= b + tol``.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., d)
+            Positions, m.
+        tol : float
+            Slack added to ``b``, m for unit rows of ``A`` (>= 0).
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (...)
+            True inside or on a face.
+        """
         p = np.asarray(points, dtype=float)
         return np.all(p @ self.A.T <= self.b + tol, axis=-1)
 
     def as_polytope(self) -> Polytope:
+        """Return the polytope itself.
+
+        Returns
+        -------
+        Polytope
+            ``self``.
+        """
         return self
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return (lower, upper) of the smallest enclosing box (from 2d LPs)."""
+        """Return (lower, upper) of the smallest enclosing box (from 2d LPs).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(lower, upper)``, m.
+        """
         return self._lower, self._upper
 
 
@@ -304,6 +357,16 @@ def intersect_shapes(a: Shape, b: Shape) -> Shape | None:
     """Return the intersection of two shapes, or None when it is empty.
 
     Box ∩ box is a (possibly degenerate) box; anything with a polytope is a polytope.
+
+    Parameters
+    ----------
+    a, b : Box or Polytope
+        The shapes, m.
+
+    Returns
+    -------
+    Box or Polytope or None
+        The intersection.
     """
     match a, b:
         case Box(), Box():
@@ -351,7 +414,17 @@ class Region:
 
 @dataclass(frozen=True, eq=False)
 class Ball(_ArrayValue):
-    r"""The set :math:`X_i = \{r : \|r - r_i\|_W \le \epsilon\}` (Section IV)."""
+    r"""The set :math:`X_i = \{r : \|r - r_i\|_W \le \epsilon\}` (Section IV).
+
+    Attributes
+    ----------
+    center : numpy.ndarray, shape (d,)
+        r_i, m.
+    radius : float
+        ε, weighted m.
+    weights : numpy.ndarray, shape (d,)
+        W of ‖·‖_W (> 0).
+    """
 
     center: np.ndarray
     radius: float
@@ -364,10 +437,28 @@ class Ball(_ArrayValue):
         _check_radius(self.radius)
 
     def contains(self, points) -> np.ndarray:
-        """Return which points (shape (..., d)) lie in the closed ball."""
+        """Return which points (shape (..., d)) lie in the closed ball.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., d)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (...)
+            True inside or on the sphere.
+        """
         return weighted_norm(np.asarray(points, float) - self.center, self.weights) <= self.radius
 
     def as_tube(self) -> Tube:
+        """Return the ball as a tube of zero length (the same set).
+
+        Returns
+        -------
+        Tube
+            From ``center`` to ``center``.
+        """
         return Tube(self.center, self.center, self.radius, self.weights)
 
 
@@ -376,6 +467,15 @@ class Tube(_ArrayValue):
     r"""The capsule swept by the ball of radius ε whose centre moves on [r_from, r_to].
 
     It over-approximates :math:`\mathcal{R}^{-1}(\xi_{ij})` of eq. (10) in position space.
+
+    Attributes
+    ----------
+    r_from, r_to : numpy.ndarray, shape (d,)
+        The segment's end points r_i and r_j, m.
+    radius : float
+        ε, weighted m.
+    weights : numpy.ndarray, shape (d,)
+        W of ‖·‖_W (> 0).
     """
 
     r_from: np.ndarray
@@ -394,7 +494,18 @@ class Tube(_ArrayValue):
         _check_radius(self.radius)
 
     def contains(self, points) -> np.ndarray:
-        """Return which points (shape (..., d)) lie in the closed capsule."""
+        """Return which points (shape (..., d)) lie in the closed capsule.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., d)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (...)
+            True inside or on the capsule's surface.
+        """
         p = np.asarray(points, dtype=float)
         sw = np.sqrt(self.weights)
         a, d = self.r_from * sw, (self.r_to - self.r_from) * sw
@@ -405,6 +516,13 @@ class Tube(_ArrayValue):
         return np.linalg.norm(q - closest, axis=-1) <= self.radius
 
     def as_tube(self) -> Tube:
+        """Return the tube itself.
+
+        Returns
+        -------
+        Tube
+            ``self``.
+        """
         return self
 
 
@@ -593,6 +711,18 @@ def _polytope_disjoint(ya, yb, radius, A, b, bounds, sw) -> np.ndarray:
 def relation(tube: Tube | Ball, shape: Shape) -> Relation:
     """Return how one tube or ball relates to a shape (see :func:`relations`).
 
+    Parameters
+    ----------
+    tube : Tube or Ball
+        The set swept (m).
+    shape : Box or Polytope
+        The region's shape, m.
+
+    Returns
+    -------
+    Relation
+        ``CONTAINED``, ``INTERSECTS`` or ``DISJOINT``.
+
     Examples
     --------
     >>> box = Box([0, 0, 0], [10, 10, 10])
@@ -608,7 +738,24 @@ def relation(tube: Tube | Ball, shape: Shape) -> Relation:
 
 
 def relations_matrix(r_from, r_to, radius, weights, regions) -> np.ndarray:
-    """Return Relation codes, shape (n_tubes, n_regions), of many tubes against regions."""
+    """Return Relation codes, shape (n_tubes, n_regions), of many tubes against regions.
+
+    Parameters
+    ----------
+    r_from, r_to : array_like, shape (n_tubes, d)
+        The tubes' end points, m.
+    radius : float
+        ε, weighted m.
+    weights : array_like, shape (d,)
+        W of ‖·‖_W (> 0).
+    regions : sequence of Region
+        The labelled regions.
+
+    Returns
+    -------
+    numpy.ndarray of int8, shape (n_tubes, n_regions)
+        :class:`Relation` values.
+    """
     a = np.atleast_2d(np.asarray(r_from, float))
     out = np.empty((a.shape[0], len(regions)), dtype=np.int8)
     for k, region in enumerate(regions):
@@ -622,6 +769,20 @@ def center_box(shape: Shape, radius: float, weights) -> Shape | None:
     For a box it is the box shrunk by radius/√w_i per axis, for a polytope
     ``A c <= b − radius ‖A_k diag(w)^{-1/2}‖``; None when empty. The proof margin
     ``TOLERANCE`` is included, so every centre in the result passes :func:`relations`.
+
+    Parameters
+    ----------
+    shape : Box or Polytope
+        The region, m.
+    radius : float
+        The ball's radius, weighted m.
+    weights : array_like, shape (d,)
+        W of ‖·‖_W (> 0).
+
+    Returns
+    -------
+    Box or Polytope or None
+        Same kind as ``shape``.
 
     Examples
     --------
@@ -773,6 +934,18 @@ def label_sets_batch(
 
 def label_sets(tube: Tube | Ball, regions) -> frozenset[frozenset[str]]:
     """Return every label set a point of ``tube`` can have (see :func:`label_sets_batch`).
+
+    Parameters
+    ----------
+    tube : Tube or Ball
+        The set swept (m).
+    regions : sequence of Region
+        The labelled regions.
+
+    Returns
+    -------
+    frozenset of frozenset of str
+        h(ξ): each label set some point of ``tube`` shows.
 
     Examples
     --------

@@ -62,7 +62,20 @@ FLOOR_RHO = 6.0
 
 
 def ball_volume(radius: float, dim: int) -> float:
-    """Volume of a ball of ``radius`` in ``dim`` dimensions (m^dim)."""
+    """Volume of a ball of ``radius`` in ``dim`` dimensions (m^dim).
+
+    Parameters
+    ----------
+    radius : float
+        The ball's radius, m.
+    dim : int
+        1, 2 or 3.
+
+    Returns
+    -------
+    float
+        ζ_d · radius^d, m^dim.
+    """
     return _UNIT_BALL[dim] * radius ** dim
 
 
@@ -77,6 +90,22 @@ def prm_star_radius(n: int, free_volume: float, dim: int, floor: float) -> float
 
     :math:`\max(\text{floor}, \gamma (\log n / n)^{1/d})` with γ 10% above Karaman and
     Frazzoli's bound :math:`2(1 + 1/d)^{1/d}(\mu_{free}/\zeta_d)^{1/d}`.
+
+    Parameters
+    ----------
+    n : int
+        Number of waypoints (at least 2 is used).
+    free_volume : float
+        μ_free, the volume of the free centres, m^dim.
+    dim : int
+        The dimension d (1, 2 or 3).
+    floor : float
+        Smallest radius returned, weighted m.
+
+    Returns
+    -------
+    float
+        r(n), weighted m.
 
     Examples
     --------
@@ -120,6 +149,8 @@ class Roadmap:
         The conservative voxel map of the free centres (components, what blocks them).
     rejected_samples : int
         Candidates drawn but not admissible (a diagnostic).
+    obstacles : ObstacleIndex
+        The forbidden shapes indexed for tubes of radius ρ = ε + clearance.
     """
 
     waypoints: np.ndarray
@@ -146,6 +177,7 @@ class Roadmap:
 
     @property
     def n_waypoints(self) -> int:
+        """The number of waypoints, the start included."""
         return self.waypoints.shape[0]
 
     @property
@@ -160,7 +192,18 @@ class Roadmap:
                      * np.sqrt(np.prod(self.weights)))
 
     def radius(self, n: int) -> float:
-        """The connection radius (weighted m) when the roadmap has ``n`` waypoints."""
+        """The connection radius (weighted m) when the roadmap has ``n`` waypoints.
+
+        Parameters
+        ----------
+        n : int
+            Number of waypoints.
+
+        Returns
+        -------
+        float
+            ``connection_radius`` if fixed, else PRM*'s r(n) floored at ``FLOOR_RHO`` · ρ.
+        """
         if self.connection_radius is not None:
             return self.connection_radius
         return prm_star_radius(n, self.free_volume, self.workspace.dim, FLOOR_RHO * self.rho)
@@ -273,6 +316,12 @@ class Roadmap:
         Parameters
         ----------
         points : array_like, shape (k, d)
+            New waypoints, m; each ball (grown by the clearance) must be free.
+
+        Returns
+        -------
+        Roadmap
+            A new roadmap; ``self`` is unchanged.
 
         Raises
         ------
@@ -313,7 +362,23 @@ class Roadmap:
         return np.stack([i[free][order], j[free][order]], axis=1).astype(np.int64)
 
     def with_edges(self, edges) -> Roadmap:
-        """Return the same waypoints with only ``edges`` (a subset, as (i, j) pairs, i < j)."""
+        """Return the same waypoints with only ``edges`` (a subset, as (i, j) pairs, i < j).
+
+        Parameters
+        ----------
+        edges : iterable of (int, int)
+            Edges of this roadmap, either orientation.
+
+        Returns
+        -------
+        Roadmap
+            Same waypoints, only those edges.
+
+        Raises
+        ------
+        ValueError
+            An edge is not in this roadmap.
+        """
         e = np.array(sorted({(min(a, b), max(a, b)) for a, b in edges}), dtype=np.int64)
         known = {tuple(x) for x in self.edges.tolist()}
         extra = [tuple(x) for x in e.reshape(-1, 2).tolist() if tuple(x) not in known]
@@ -326,6 +391,16 @@ class Roadmap:
         """Return the indices of waypoints whose ball lies inside a region labelled so.
 
         Only such waypoints certainly show ``proposition`` while hovering (state ξ_ii).
+
+        Parameters
+        ----------
+        proposition : str
+            A label of some region.
+
+        Returns
+        -------
+        numpy.ndarray of int
+            Waypoint indices, ascending.
         """
         hit = np.zeros(self.n_waypoints, bool)
         for region in self.regions:
@@ -337,7 +412,13 @@ class Roadmap:
         return np.flatnonzero(hit)
 
     def components(self) -> np.ndarray:
-        """Return the connected-component index of every waypoint (component of 0 is 0)."""
+        """Return the connected-component index of every waypoint (component of 0 is 0).
+
+        Returns
+        -------
+        numpy.ndarray of int, shape (n,)
+            Component ids numbered by first appearance.
+        """
         n = self.n_waypoints
         e = self.edges
         graph = coo_matrix((np.ones(e.shape[0]), (e[:, 0], e[:, 1])), shape=(n, n))
@@ -348,7 +429,13 @@ class Roadmap:
         return rank[inverse]
 
     def goal_fits(self) -> dict[str, bool]:
-        """Return, per goal proposition, whether some region carrying it can hold a ball."""
+        """Return, per goal proposition, whether some region carrying it can hold a ball.
+
+        Returns
+        -------
+        dict of str to bool
+            Sorted by proposition; False: no region of it holds an ε-ball.
+        """
         return {
             p: any(center_box(r.shape, self.epsilon, self.weights) is not None
                    for r in self.regions if p in r.labels)
