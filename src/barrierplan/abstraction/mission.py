@@ -57,6 +57,7 @@ def workspace_letters(regions, aps, workspace: Box) -> tuple[frozenset[str], ...
 
     Examples
     --------
+    >>> from barrierplan.abstraction.regions import Region
     >>> ws = Box([0, 0, 0], [10, 10, 10])
     >>> a = Region("a", Box([0, 0, 0], [2, 2, 2]), frozenset({"a"}))
     >>> b = Region("b", Box([5, 5, 5], [6, 6, 6]), frozenset({"b"}))
