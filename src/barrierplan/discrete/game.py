@@ -40,7 +40,18 @@ SINK_PRIORITY = 1
 
 
 def unique_ints(x: np.ndarray) -> np.ndarray:
-    """Sorted unique values of an int array (sort-based; NumPy 2's hash path is slow here)."""
+    """Sorted unique values of an int array (sort-based; NumPy 2's hash path is slow here).
+
+    Parameters
+    ----------
+    x : numpy.ndarray of int, shape (n,)
+        Values.
+
+    Returns
+    -------
+    numpy.ndarray of int
+        Sorted, distinct.
+    """
     if x.size < 2:
         return x.copy()
     xs = np.sort(x)
@@ -51,7 +62,18 @@ def unique_ints(x: np.ndarray) -> np.ndarray:
 
 
 def unique_counts(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted unique values and their multiplicities."""
+    """Sorted unique values and their multiplicities.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Values (ints).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(values, counts)``.
+    """
     if x.size == 0:
         return x.copy(), np.zeros(0, dtype=np.int64)
     xs = np.sort(x)
@@ -60,7 +82,18 @@ def unique_counts(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def unique_first(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted unique values and the index of each one's first occurrence."""
+    """Sorted unique values and the index of each one's first occurrence.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Values (ints).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(values, first_index)``.
+    """
     if x.size == 0:
         return x.copy(), np.zeros(0, dtype=np.int64)
     order = np.argsort(x, kind="stable")
@@ -74,6 +107,20 @@ def ragged_gather(ptr: np.ndarray, rows: np.ndarray, with_owner: bool = False):
 
     Returns ``(positions, owner)`` where ``owner[i]`` is the index into ``rows`` that
     position ``i`` came from (``None`` unless ``with_owner``). Time linear in the output.
+
+    Parameters
+    ----------
+    ptr : numpy.ndarray of int, shape (R+1,)
+        CSR row pointers.
+    rows : numpy.ndarray of int
+        Rows to gather, in order.
+    with_owner : bool
+        Also return each position's row.
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray or None)
+        ``(positions, owner)``, int64.
     """
     starts = ptr[rows]
     counts = ptr[rows + 1] - starts
@@ -116,6 +163,22 @@ def step_closure(
     ``acc`` is the bitmask of the marks met (generalized Büchi) or the least priority met
     (parity). Reading a letter on which the automaton has no edge leads to ``sink``
     (rejecting: no marks; priority :data:`SINK_PRIORITY`), which loops on every letter.
+
+    Parameters
+    ----------
+    automaton : AbstractAutomaton
+        Deterministic, parity or generalized Büchi.
+    q : int
+        Start state as the automaton numbers it.
+    letters : tuple of frozenset of str
+        The label sets of one transition-system state, h(ξ).
+    sink : int
+        The index used for the rejecting sink.
+
+    Returns
+    -------
+    tuple of (int, int)
+        Sorted outcomes ``(q', acc)``.
     """
     parity = automaton.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN
 
@@ -195,8 +258,9 @@ class ProductGame:
     choice_fair : (n_groups, C) bool
         ``choice_fair[g, c]``: choice ``c`` stays inside progress group ``g`` (its state is
         in ``G_g`` and its input in ``U_g``).
-    letter_class : (S,) int64 and class_letters : tuple of tuple of frozenset
-        ``h(\xi)`` restricted to the automaton's propositions, as class indices.
+    letter_class, class_letters : (S,) int64; tuple of tuple of frozenset
+        ``h(\xi)`` restricted to the automaton's propositions: each state's class index, and
+        each class's label sets.
     closure : dict
         ``(q, class) -> ((q', acc), ...)``, the step closures.
     aut_ids : dict
@@ -238,14 +302,17 @@ class ProductGame:
 
     @property
     def n_vertices(self) -> int:
+        """The number of reachable vertices P."""
         return int(self.vertex_state.size)
 
     @property
     def n_choices(self) -> int:
+        """The number of choices C (vertex, enabled input)."""
         return int(self.choice_owner.size)
 
     @property
     def n_edges(self) -> int:
+        """The number of outcome edges E."""
         return int(self.edge_target.size)
 
     @cached_property
@@ -254,7 +321,20 @@ class ProductGame:
         return self.vertex_state * self.n_aut + self.vertex_aut
 
     def vertex_of(self, state: int, q: int) -> int:
-        """The vertex index of ``(state, q)``, or ``-1`` if not reachable."""
+        """The vertex index of ``(state, q)``, or ``-1`` if not reachable.
+
+        Parameters
+        ----------
+        state : int
+            Index ξ of the transition system's state.
+        q : int
+            Automaton index.
+
+        Returns
+        -------
+        int
+            Vertex index, or -1.
+        """
         code = state * self.n_aut + q
         i = int(np.searchsorted(self.vertex_code, code))
         if i < self.vertex_code.size and self.vertex_code[i] == code:
@@ -270,7 +350,20 @@ class ProductGame:
         return tuple(out)
 
     def letter_step(self, q: int, letter: frozenset[str]) -> tuple[int, int]:
-        """Read one letter from automaton index ``q``: ``(q', marks bitmask or priority)``."""
+        """Read one letter from automaton index ``q``: ``(q', marks bitmask or priority)``.
+
+        Parameters
+        ----------
+        q : int
+            Automaton index (``0..n_aut-1``).
+        letter : frozenset of str
+            A label set.
+
+        Returns
+        -------
+        tuple of (int, int)
+            The successor's index and the marks bitmask (Büchi) or priority (parity) met.
+        """
         if q == self.sink:
             return self.sink, (SINK_PRIORITY if self.parity else 0)
         edges = self.automaton.successors(self.aut_states[q], letter)
@@ -293,6 +386,18 @@ class ProductGame:
 
         Single-edge choices are read directly; ``reduceat`` (slow per segment) only runs on
         the choices with several outcomes.
+
+        Parameters
+        ----------
+        values : numpy.ndarray, shape (E,)
+            One number per edge.
+        fill_min, fill_max : scalar
+            Unused: every choice has at least one outcome edge, so no choice needs a fill.
+
+        Returns
+        -------
+        tuple of numpy.ndarray, shape (C,) each
+            ``(min, max)`` per choice.
         """
         lo = values[self.edge_ptr[:-1]].copy()
         hi = lo.copy()

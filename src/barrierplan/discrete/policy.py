@@ -89,15 +89,42 @@ class Policy:
 
     @property
     def label_index(self) -> Mapping[frozenset[str], int]:
+        """Map from each indexed label set to its column of ``observe_memory``."""
         return {L: i for i, L in enumerate(self.label_sets)}
 
     def decide(self, m: int, s: int) -> tuple[int, int] | None:
-        """``(u, m')`` at a decision point, ``None`` if undefined."""
+        """``(u, m')`` at a decision point, ``None`` if undefined.
+
+        Parameters
+        ----------
+        m : int
+            Memory state index.
+        s : int
+            Transition-system state index (a decision point).
+
+        Returns
+        -------
+        tuple of (int, int) or None
+            Input index u and the next memory index m'.
+        """
         u = int(self.decide_input[m, s])
         return None if u < 0 else (u, int(self.decide_memory[m, s]))
 
     def observe(self, m: int, label: frozenset[str]) -> int | None:
-        """Memory after observing ``label`` (``None`` if undefined)."""
+        """Memory after observing ``label`` (``None`` if undefined).
+
+        Parameters
+        ----------
+        m : int
+            Memory state index.
+        label : frozenset of str
+            The label set observed.
+
+        Returns
+        -------
+        int or None
+            The next memory index.
+        """
         li = self.label_index.get(frozenset(label))
         if li is None:
             return None
@@ -106,10 +133,17 @@ class Policy:
 
     @property
     def n_memory(self) -> int:
+        """The number of memory states M."""
         return len(self.memory)
 
     def to_dict(self) -> dict:
-        """docs/formats.md's policy JSON object."""
+        """docs/formats.md's policy JSON object.
+
+        Returns
+        -------
+        dict
+            ``memory``, ``initial_memory``, ``decide`` and ``observe``, by name.
+        """
         decide = [
             [self.memory[m], self.states[s], self.inputs[int(self.decide_input[m, s])], self.memory[int(self.decide_memory[m, s])]]
             for m, s in zip(*np.nonzero(self.decide_input >= 0), strict=True)
@@ -128,6 +162,18 @@ class Policy:
     @classmethod
     def from_dict(cls, data: Mapping, system: TransitionSystem) -> Policy:
         """Read docs/formats.md's policy JSON for ``system`` (names must match it).
+
+        Parameters
+        ----------
+        data : Mapping
+            The parsed JSON object.
+        system : TransitionSystem
+            The system the policy is for; its state, input and label names index the tables.
+
+        Returns
+        -------
+        Policy
+            With ``memory_info`` None.
 
         Raises
         ------
@@ -352,6 +398,16 @@ def extract_policy(solution: GameSolution) -> Policy:
     so each equals it and the closed loop never leaves it). Among winning moves the policy
     takes the one that reaches the next acceptance mark in the fewest steps, or in the least
     worst-case time when the system has durations (paper, Section III-D).
+
+    Parameters
+    ----------
+    solution : GameSolution
+        A solved product game (generalized Büchi, parity or fair parity).
+
+    Returns
+    -------
+    Policy
+        Memory states named by (q, j), ``memory_info`` set.
     """
     game = solution.game
     system = game.system
@@ -506,6 +562,18 @@ def reachable_states(system: TransitionSystem, policy: Policy) -> np.ndarray:
     Undefined table entries end a branch (the independent model check reports them). This is
     what a controller refining the policy can ever run: the planner certifies exactly these
     states' legs.
+
+    Parameters
+    ----------
+    system : TransitionSystem
+        The abstraction.
+    policy : Policy
+        A policy for it.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (S,)
+        True for the states the closed loop can visit.
     """
     labels = [tuple(ls) for ls in system.labels]
     seen_decision: set[tuple[int, int]] = set()

@@ -95,6 +95,8 @@ class GameSolution:
         ``winning``).
     parity_choice : (P,) int64 or None
         Parity: the positional winning choice of each winning vertex.
+    fair_parity : FairParity or None
+        Fair parity: the extended arena and its winning choices.
     """
 
     game: ProductGame
@@ -327,6 +329,16 @@ def doomed(game: ProductGame) -> np.ndarray:
 
     A finite run is losing whatever the fairness assumption says, so these vertices lose
     every objective; removing them first saves the fixpoints a round.
+
+    Parameters
+    ----------
+    game : ProductGame
+        The arena.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (P,)
+        True for doomed vertices.
     """
     live = np.diff(game.choice_ptr).astype(np.int64)
     bad = live == 0
@@ -363,6 +375,18 @@ def solve_generalized_buchi(game: ProductGame, *, fair: bool = True) -> GameSolu
 
     with the fairness blocks of the progress groups inside each attractor. Edges into the
     automaton's rejecting sink carry no marks.
+
+    Parameters
+    ----------
+    game : ProductGame
+        A generalized Büchi arena.
+    fair : bool
+        Honour the system's progress groups.
+
+    Returns
+    -------
+    GameSolution
+        ``kind = "generalized_buchi"``, with one attractor and progress-edge mask per mark.
     """
     if game.parity:
         raise SolverError("solve_generalized_buchi needs a generalized Büchi game, got parity")
@@ -388,7 +412,20 @@ def solve_generalized_buchi(game: ProductGame, *, fair: bool = True) -> GameSolu
 
 
 def solve_buchi(game: ProductGame, *, fair: bool = True) -> GameSolution:
-    """Solve a Büchi game (one mark): the generalized Büchi fixpoint with one set."""
+    """Solve a Büchi game (one mark): the generalized Büchi fixpoint with one set.
+
+    Parameters
+    ----------
+    game : ProductGame
+        A generalized Büchi arena with at most one mark.
+    fair : bool
+        Honour the system's progress groups.
+
+    Returns
+    -------
+    GameSolution
+        As :func:`solve_generalized_buchi`.
+    """
     if game.parity or game.n_marks > 1:
         raise SolverError(f"solve_buchi needs at most one Büchi mark, got {game.n_marks}")
     return solve_generalized_buchi(game, fair=fair)
@@ -400,6 +437,20 @@ def solve_safety(game: ProductGame, safe: np.ndarray | None = None, *, fair: boo
     ``safe`` defaults to the vertices off the automaton's rejecting sink.
     :math:`\nu Z.\, \mu Y.\, \mathrm{CPre}(Z \text{ via any edge}) \cup \ldots` reduces to
     the Büchi fixpoint where every edge into ``safe`` is accepting.
+
+    Parameters
+    ----------
+    game : ProductGame
+        The arena.
+    safe : numpy.ndarray of bool, shape (P,), optional
+        Vertices to stay in.
+    fair : bool
+        Honour the system's progress groups.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (P,)
+        The winning vertices.
     """
     if safe is None:
         safe = game.vertex_aut != game.sink
@@ -414,7 +465,22 @@ def solve_safety(game: ProductGame, safe: np.ndarray | None = None, *, fair: boo
 
 
 def solve_reachability(game: ProductGame, target: np.ndarray, *, fair: bool = True) -> AttractorResult:
-    """Vertices from which the system forces a visit to ``target`` vertices (fair attractor)."""
+    """Vertices from which the system forces a visit to ``target`` vertices (fair attractor).
+
+    Parameters
+    ----------
+    game : ProductGame
+        The arena.
+    target : numpy.ndarray of bool, shape (P,)
+        Vertices to reach.
+    fair : bool
+        Honour the system's progress groups.
+
+    Returns
+    -------
+    AttractorResult
+        The attractor, its ranks and its choices.
+    """
     no_edges = np.zeros(game.n_edges, dtype=bool)
     return attractor(game, np.ones(game.n_vertices, dtype=bool), no_edges, target=target, fair=fair)
 
@@ -492,7 +558,22 @@ class FairParity:
     winning: np.ndarray
 
     def update(self, r: tuple, in_group: tuple, x: int) -> tuple[tuple, int]:
-        """New ``r`` and the emitted priority after a step of priority ``x``."""
+        """New ``r`` and the emitted priority after a step of priority ``x``.
+
+        Parameters
+        ----------
+        r : tuple of int
+            The least priority r_g seen per group since its last step outside it (``top``: none).
+        in_group : tuple of bool
+            Per group, whether the step stays inside it.
+        x : int
+            The step's priority.
+
+        Returns
+        -------
+        tuple of (tuple of int, int)
+            The new ``r`` and the priority the extended arena emits.
+        """
         out = []
         for rg, b in zip(r, in_group, strict=True):
             if b:
@@ -634,11 +715,22 @@ def _zielonka(G: _Graph, sub: np.ndarray):
 def solve_parity(game: ProductGame, *, fair: bool = True) -> GameSolution:
     """Solve a min-even parity game by Zielonka's algorithm (priorities on landing vertices).
 
+    Parameters
+    ----------
+    game : ProductGame
+        A min-even parity arena.
+    fair : bool
+        Honour the system's progress groups (then solved on :class:`FairParity`'s arena).
+
+    Returns
+    -------
+    GameSolution
+        ``kind = "parity"`` with ``parity_choice``, or ``"fair_parity"`` with ``fair_parity``.
+
     Raises
     ------
     SolverError
-        If the system has progress groups (parity with fairness is not implemented; the
-        missions whose automaton is deterministic generalized Büchi support them).
+        If ``game`` is not a parity game.
     """
     if not game.parity:
         raise SolverError("solve_parity needs a parity game")
@@ -663,7 +755,20 @@ def solve_parity(game: ProductGame, *, fair: bool = True) -> GameSolution:
 
 
 def solve(game: ProductGame, *, fair: bool = True) -> GameSolution:
-    """Solve by the game's acceptance: generalized Büchi fixpoint or Zielonka's parity."""
+    """Solve by the game's acceptance: generalized Büchi fixpoint or Zielonka's parity.
+
+    Parameters
+    ----------
+    game : ProductGame
+        The arena.
+    fair : bool
+        Honour the system's progress groups (the environment must be fair).
+
+    Returns
+    -------
+    GameSolution
+        The winning region and what a policy needs.
+    """
     if game.parity:
         return solve_parity(game, fair=fair)
     return solve_generalized_buchi(game, fair=fair)

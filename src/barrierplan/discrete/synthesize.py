@@ -31,6 +31,8 @@ class UnusedPropositionWarning(UserWarning):
 
 
 class Status(Enum):
+    """The outcome of a synthesis: a policy exists (``REALIZABLE``) or the environment wins."""
+
     REALIZABLE = "realizable"
     UNREALIZABLE = "unrealizable"
 
@@ -63,6 +65,7 @@ class SynthesisResult:
 
     @property
     def realizable(self) -> bool:
+        """True when a winning policy exists (``status`` is ``Status.REALIZABLE``)."""
         return self.status is Status.REALIZABLE
 
 

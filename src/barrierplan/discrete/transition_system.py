@@ -215,10 +215,12 @@ class TransitionSystem:
 
     @property
     def n_states(self) -> int:
+        """The number of states S."""
         return len(self.states)
 
     @property
     def n_inputs(self) -> int:
+        """The number of inputs."""
         return len(self.inputs)
 
     @cached_property
@@ -268,7 +270,20 @@ class TransitionSystem:
         return int(sum(m.nnz for m in self.post))
 
     def successors(self, state: int, inp: int) -> np.ndarray:
-        """Indices of the successors of ``state`` under input ``inp``."""
+        """Indices of the successors of ``state`` under input ``inp``.
+
+        Parameters
+        ----------
+        state : int
+            State index.
+        inp : int
+            Input index.
+
+        Returns
+        -------
+        numpy.ndarray of int
+            Successor state indices, ascending (empty: input not enabled).
+        """
         mat = self.post[inp]
         return mat.indices[mat.indptr[state] : mat.indptr[state + 1]]
 
@@ -285,7 +300,30 @@ class TransitionSystem:
         progress_groups: Iterable[tuple[Iterable[str], Iterable[str]]] = (),
         durations: Mapping[str, Mapping[str, float]] | None = None,
     ) -> TransitionSystem:
-        """Build from names; ``progress_groups`` are ``(inputs, states)`` pairs."""
+        """Build from names; ``progress_groups`` are ``(inputs, states)`` pairs.
+
+        Parameters
+        ----------
+        states : sequence of str
+            State names, in index order.
+        initial : iterable of str
+            Initial states.
+        inputs : sequence of str
+            Input names, in index order.
+        transitions : iterable of (str, str, str)
+            ``(state, input, successor)`` triples.
+        labels : Mapping of str to iterable of iterable of str, optional
+            h(ξ): each state's possible label sets; default the empty set only.
+        progress_groups : iterable of (iterable of str, iterable of str)
+            ``(inputs U, states G)``: a fair run does not stay in G using only U forever.
+        durations : Mapping of str to Mapping of str to float, optional
+            Time of each (state, input) step, s.
+
+        Returns
+        -------
+        TransitionSystem
+            As :meth:`from_dict` builds it.
+        """
         d = {
             "states": list(states),
             "initial": list(initial),
@@ -303,6 +341,16 @@ class TransitionSystem:
     @classmethod
     def from_dict(cls, data: Mapping) -> TransitionSystem:
         """Build from docs/formats.md's JSON object (already parsed).
+
+        Parameters
+        ----------
+        data : Mapping
+            The parsed JSON object.
+
+        Returns
+        -------
+        TransitionSystem
+            Validated; arrays read-only.
 
         Raises
         ------
@@ -425,7 +473,18 @@ class TransitionSystem:
 
     @classmethod
     def from_json(cls, text: str) -> TransitionSystem:
-        """Parse docs/formats.md's JSON text; malformed JSON raises TransitionSystemError."""
+        """Parse docs/formats.md's JSON text; malformed JSON raises TransitionSystemError.
+
+        Parameters
+        ----------
+        text : str
+            JSON text.
+
+        Returns
+        -------
+        TransitionSystem
+            As :meth:`from_dict` builds it.
+        """
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
@@ -440,7 +499,13 @@ class TransitionSystem:
         return cls.from_dict(data)
 
     def to_dict(self) -> dict:
-        """docs/formats.md's JSON object; ``from_dict(ts.to_dict())`` rebuilds ``ts``."""
+        """docs/formats.md's JSON object; ``from_dict(ts.to_dict())`` rebuilds ``ts``.
+
+        Returns
+        -------
+        dict
+            JSON-ready; states labelled only by the empty set are omitted from ``labels``.
+        """
         trans = []
         for s in range(self.n_states):
             for u in range(self.n_inputs):
@@ -479,4 +544,16 @@ class TransitionSystem:
         return out
 
     def to_json(self, indent: int | None = None) -> str:
+        """Return docs/formats.md's JSON text of the system.
+
+        Parameters
+        ----------
+        indent : int, optional
+            Indentation of the JSON; None: one line.
+
+        Returns
+        -------
+        str
+            ``json.dumps`` of :meth:`to_dict`.
+        """
         return json.dumps(self.to_dict(), indent=indent)

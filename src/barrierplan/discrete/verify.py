@@ -38,7 +38,19 @@ __all__ = ["Step", "VerificationResult", "verify"]
 
 @dataclass(frozen=True, slots=True)
 class Step:
-    """One step of a closed-loop run: in ``state`` with ``memory``, apply ``input`` and observe ``labels``."""
+    """One step of a closed-loop run: in ``state`` with ``memory``, apply ``input`` and observe ``labels``.
+
+    Attributes
+    ----------
+    state : str
+        The transition-system state the step starts in.
+    memory : str
+        The policy's memory state at the decision.
+    input : str
+        The input the policy applies.
+    labels : tuple of tuple of str
+        The label sets read during the step, each sorted.
+    """
 
     state: str
     memory: str
