@@ -31,6 +31,13 @@ def plot_campaign(path, min_h0, clearance, family, *, title: str = "") -> Path:
         Per run: the smallest logged h0 and the smallest distance to an obstacle region, m.
     family : array (N,) of str
         The wind family of each run ("random", "worst_case").
+    title : str
+        The figure's title (none when empty).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -80,6 +87,16 @@ def read_runs(folder) -> dict[str, np.ndarray]:
 
     Reads ``runs.parquet/`` (needs pyarrow) or ``runs.npz/``; returns column -> array, rows
     sorted by ``run``; vector columns are (N, k) arrays.
+
+    Parameters
+    ----------
+    folder : path-like
+        A ``barrierplan campaign`` folder.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Column name to values, one row per run.
     """
     folder = Path(folder)
     kind, files = _chunks(folder)
@@ -138,7 +155,21 @@ def _plain(v):
 
 
 def run_record(cols: dict, i: int) -> dict:
-    """Run ``i``'s row as plain values: scalars, the initial state, the wind's parameters, QP statuses."""
+    """Run ``i``'s row as plain values: scalars, the initial state, the wind's parameters, QP statuses.
+
+    Parameters
+    ----------
+    cols : dict of str to numpy.ndarray
+        The runs table (:func:`read_runs`).
+    i : int
+        Row index.
+
+    Returns
+    -------
+    dict
+        JSON-ready: the run's scalars (h0 dimensionless, distances in m, times in s), ``x0``,
+        ``wind``, ``qp_status`` and ``entries`` when present.
+    """
     from barrierplan.report.data import FILTER_STATUS_NAMES
 
     rec = {}
@@ -300,6 +331,18 @@ def write_campaign_report(folder, *, interactive: bool | None = None) -> Path:
     clickable histograms (a bar lists its runs) and a per-run scatter; the worst runs are one
     click away (a table of links, each opening that run's parameters), and the falsification's
     replay links to ``worst_case/report.html``.
+
+    Parameters
+    ----------
+    folder : path-like
+        A ``barrierplan campaign`` folder.
+    interactive : bool, optional
+        Force the Plotly page on or off; default: on when Plotly is installed.
+
+    Returns
+    -------
+    pathlib.Path
+        ``folder/report.html``.
     """
     import base64
     import html
@@ -460,7 +503,18 @@ code{background:#f4f4f4;padding:0 .3em} nav a{margin-right:1em}
 
 
 def main(argv=None) -> int:
-    """``python -m barrierplan.report.campaign DIR``: (re)write DIR/report.html."""
+    """``python -m barrierplan.report.campaign DIR``: (re)write DIR/report.html.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (one campaign folder); default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit code: 0 written, 2 usage error or no ``campaign.json``.
+    """
     import sys
 
     args = list(sys.argv[1:] if argv is None else argv)

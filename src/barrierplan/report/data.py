@@ -16,6 +16,18 @@ FILTER_STATUS_NAMES = {0: "inactive", 1: "active", 2: "infeasible", 3: "degenera
 
 
 def status_name(code) -> str:
+    """Return the safety filter's name for a QP status code (``"unknown (c)"`` if not one).
+
+    Parameters
+    ----------
+    code : int or str
+        A status code as logged.
+
+    Returns
+    -------
+    str
+        E.g. ``"active"``.
+    """
     try:
         return FILTER_STATUS_NAMES.get(int(code), f"unknown ({code})")
     except (TypeError, ValueError):
@@ -23,7 +35,18 @@ def status_name(code) -> str:
 
 
 def named_status_counts(counts: dict | None) -> dict[str, int]:
-    """``{"0": 5, "1": 3}`` -> ``{"inactive": 5, "active": 3}`` (codes in order)."""
+    """``{"0": 5, "1": 3}`` -> ``{"inactive": 5, "active": 3}`` (codes in order).
+
+    Parameters
+    ----------
+    counts : dict or None
+        QP status code (int or str) to number of control updates.
+
+    Returns
+    -------
+    dict of str to int
+        Status name to count, by code.
+    """
     out: dict[str, int] = {}
     if not counts:
         return out
@@ -43,6 +66,16 @@ def is_no_barrier(summary: dict | None) -> bool:
     """True when the flight is the nominal tracker alone (``--no-barrier``).
 
     ``summary["use_barrier"] is False`` (``fly``) or ``summary["no_barrier_run"] is True``.
+
+    Parameters
+    ----------
+    summary : dict or None
+        A ``summary.json`` object.
+
+    Returns
+    -------
+    bool
+        False when ``summary`` is None or says nothing.
     """
     s = summary or {}
     return s.get("use_barrier") is False or s.get("no_barrier_run") is True
@@ -57,6 +90,16 @@ def cycle_period(cycle) -> tuple[list, int]:
 
     ``[a, b, c, a, b, c]`` -> ``([a, b, c], 2)``; a cycle that is no exact repetition is
     returned whole, once.
+
+    Parameters
+    ----------
+    cycle : sequence or None
+        The policy's cycle, e.g. a list of state names.
+
+    Returns
+    -------
+    tuple of (list, int)
+        The block and the repetition count.
     """
     seq = list(cycle or [])
     n = len(seq)
@@ -73,6 +116,22 @@ def decimate(n: int, max_points: int = 3000, *, keep_min=None, keep=()) -> np.nd
     ``keep_min`` (e.g. h0), the sample where that array is lowest in the bucket, so every dip
     survives and the global minimum of each is kept exactly. ``keep`` adds indices that must
     be kept (the last sample is always kept).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    max_points : int
+        Largest number of indices returned (plus the ``keep`` indices).
+    keep_min : sequence of array_like, shape (n,), optional
+        Arrays whose dips every bucket keeps.
+    keep : iterable of int
+        Indices always kept.
+
+    Returns
+    -------
+    numpy.ndarray of int
+        Sorted, distinct sample indices.
     """
     if n <= 0:
         return np.zeros(0, int)
@@ -107,7 +166,20 @@ def decimate(n: int, max_points: int = 3000, *, keep_min=None, keep=()) -> np.nd
 
 
 def interval_max(values, idx: np.ndarray) -> np.ndarray:
-    """For kept indices ``idx`` (sorted), the max of ``values`` over [idx[k], idx[k+1])."""
+    """For kept indices ``idx`` (sorted), the max of ``values`` over [idx[k], idx[k+1]).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One value per sample.
+    idx : numpy.ndarray of int
+        Kept sample indices, sorted (:func:`decimate`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(idx),)
+        The last interval runs to the end.
+    """
     v = np.asarray(values)
     if not len(idx):
         return v[:0]
@@ -115,6 +187,20 @@ def interval_max(values, idx: np.ndarray) -> np.ndarray:
 
 
 def interval_mean(values, idx: np.ndarray) -> np.ndarray:
+    """Return, for kept indices ``idx`` (sorted), the mean of ``values`` over [idx[k], idx[k+1]).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One value per sample.
+    idx : numpy.ndarray of int
+        Kept sample indices, sorted (:func:`decimate`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(idx),)
+        The last interval runs to the end.
+    """
     v = np.asarray(values, float)
     if not len(idx):
         return v[:0]

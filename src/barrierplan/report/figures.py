@@ -79,7 +79,27 @@ def _category_handles(categories):
 
 def plot_trajectory(path, trace, scenario, *, waypoints=None, targets=(), nominal_trace=None,
                     title=None, summary=None) -> None:
-    """Fig. 5: the workspace, the regions (colours: ``TRAJECTORY_CAPTION``), the flown path, the waypoints."""
+    """Fig. 5: the workspace, the regions (colours: ``TRAJECTORY_CAPTION``), the flown path, the waypoints.
+
+    Parameters
+    ----------
+    path : path-like
+        The PNG to write.
+    trace : Trace
+        The flight: position and reference r0(t), m.
+    scenario : Scenario
+        Its workspace, regions (m), mission and ε.
+    waypoints : array_like, shape (n, 3), optional
+        The roadmap's waypoints r_i, m.
+    targets : iterable of str
+        Propositions drawn as targets.
+    nominal_trace : Trace, optional
+        The nominal tracker's flight under the same wind.
+    title : str, optional
+        Figure title; default the scenario's name and mission.
+    summary : dict, optional
+        The run's ``summary.json``; marks a ``--no-barrier`` flight.
+    """
     no_barrier = is_no_barrier(summary)
     categories = geo.categorize(scenario.regions, scenario.specification, targets)
     fig = plt.figure(figsize=(14, 6))
@@ -151,7 +171,21 @@ def _mark_min(ax, t, values, unit, color):
 
 
 def plot_barriers(path, trace, scenario, *, nominal_trace=None, summary=None) -> None:
-    """Fig. 6: h0 and h1 over time (symlog), the nominal flight's h0 apart, and ||r - r0||_W against epsilon."""
+    """Fig. 6: h0 and h1 over time (symlog), the nominal flight's h0 apart, and ||r - r0||_W against epsilon.
+
+    Parameters
+    ----------
+    path : path-like
+        The PNG to write.
+    trace : Trace
+        The flight: t (s), h0 (m²), h1 (m²/s), position and reference r0 (m).
+    scenario : Scenario
+        Its ε (m) and norm weights W are drawn.
+    nominal_trace : Trace, optional
+        The nominal tracker's flight under the same wind (a panel of its own).
+    summary : dict, optional
+        The run's ``summary.json``; marks a ``--no-barrier`` flight in titles and legends.
+    """
     no_barrier = is_no_barrier(summary)
     tag = f" ({NO_BARRIER_TAG})" if no_barrier else " (barrier)"
     t = np.asarray(trace.t)
@@ -200,7 +234,19 @@ def plot_barriers(path, trace, scenario, *, nominal_trace=None, summary=None) ->
 
 
 def plot_inputs(path, trace, scenario, *, summary=None) -> None:
-    """Fig. 7: nominal inputs (dashed) and applied inputs after the safety filter (solid)."""
+    """Fig. 7: nominal inputs (dashed) and applied inputs after the safety filter (solid).
+
+    Parameters
+    ----------
+    path : path-like
+        The PNG to write.
+    trace : Trace
+        The flight: t (s), nominal and applied inputs (f_z in N, τ in N m).
+    scenario : Scenario
+        Its gust windows (s) are shaded.
+    summary : dict, optional
+        The run's ``summary.json``; marks a ``--no-barrier`` flight.
+    """
     no_barrier = is_no_barrier(summary)
     t = np.asarray(trace.t)
     un, u = np.asarray(trace.u_nominal), np.asarray(trace.u)
@@ -234,6 +280,28 @@ def write_figures(folder, trace, scenario, *, waypoints=None, targets=(), nomina
 
     ``summary`` (the run's summary dict, optional) marks a ``--no-barrier`` flight
     (``use_barrier`` false or ``no_barrier_run`` true): every title and legend then says so.
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder; ``figures/`` is created in it.
+    trace : Trace
+        The flight.
+    scenario : Scenario
+        The scenario flown.
+    waypoints : array_like, shape (n, 3), optional
+        The roadmap's waypoints r_i, m.
+    targets : iterable of str
+        Propositions drawn as targets.
+    nominal_trace : Trace, optional
+        The nominal tracker's flight under the same wind.
+    summary : dict, optional
+        The run's ``summary.json``.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``trajectory``, ``barriers`` and ``inputs``.
     """
     figdir = Path(folder) / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
@@ -256,6 +324,19 @@ def plot_plan_map(path, scenario, plan_map, *, targets=(), highlight=()) -> None
     (n,) of the roadmap, and the voxel map's top view ``reachable_xy`` / ``free_xy`` /
     ``blocked_xy`` (bool grids, axis 0 = x) with ``voxel_lower`` and ``voxel_m``. ``highlight`` names regions the
     diagnosis is about (outlined).
+
+    Parameters
+    ----------
+    path : path-like
+        The PNG to write.
+    scenario : Scenario
+        Its regions and mission colour the map.
+    plan_map : dict
+        The arrays above (positions and ``voxel_m`` in m).
+    targets : iterable of str
+        Propositions drawn as targets.
+    highlight : iterable of str
+        Region names to outline.
     """
     fig, ax = plt.subplots(figsize=(8, 8))
     lo = np.asarray(plan_map["voxel_lower"])[:2]

@@ -37,6 +37,16 @@ def mission_propositions(specification: str) -> set[str]:
 
     Spot's rule that ``GFa`` reads as ``G F a`` is followed: leading ``F``/``G``/``X`` letters
     that are not followed by a digit are operators. Used only to colour regions.
+
+    Parameters
+    ----------
+    specification : str or None
+        The mission text.
+
+    Returns
+    -------
+    set of str
+        The names.
     """
     out: set[str] = set()
     for quoted, word in re.findall(r'"((?:[^"\\]|\\.)*)"|(' + _NAME + ")", specification or ""):
@@ -85,7 +95,18 @@ def _strip_parens(c: str) -> str:
 
 
 def forbidden_propositions(specification: str) -> set[str]:
-    """Propositions p with a top-level conjunct ``G !p`` (``[] !p``, ``G(!p)``, ``G ~p``)."""
+    """Propositions p with a top-level conjunct ``G !p`` (``[] !p``, ``G(!p)``, ``G ~p``).
+
+    Parameters
+    ----------
+    specification : str or None
+        The mission text (read lexically, no parse).
+
+    Returns
+    -------
+    set of str
+        Empty when nothing is forbidden.
+    """
     out = set()
     for c in _top_conjuncts(_strip_parens(specification or "")):
         m = re.fullmatch(r"(?:G|\[\])\s*\(?\s*[!~]\s*(" + _NAME + r'|"[^"]*")\s*\)?', _strip_parens(c))
@@ -95,7 +116,18 @@ def forbidden_propositions(specification: str) -> set[str]:
 
 
 def recurrence_targets(specification: str) -> tuple[str, ...]:
-    """Propositions p with a top-level conjunct ``G F p`` (``GFp``, ``[]<>p``, ``G(F p)``)."""
+    """Propositions p with a top-level conjunct ``G F p`` (``GFp``, ``[]<>p``, ``G(F p)``).
+
+    Parameters
+    ----------
+    specification : str or None
+        The mission text.
+
+    Returns
+    -------
+    tuple of str
+        In mission order, without repeats.
+    """
     out: list[str] = []
     for c in _top_conjuncts(_strip_parens(specification or "")):
         m = re.fullmatch(r"(?:G|\[\])\s*\(?\s*(?:F|<>)\s*\(?\s*(" + _NAME + r'|"[^"]*")\s*\)?\s*\)?',
@@ -108,7 +140,18 @@ def recurrence_targets(specification: str) -> tuple[str, ...]:
 
 
 def mission_targets(specification: str) -> tuple[str, ...]:
-    """The GF targets, else every proposition named and not forbidden (as summary.json counts them)."""
+    """The GF targets, else every proposition named and not forbidden (as summary.json counts them).
+
+    Parameters
+    ----------
+    specification : str or None
+        The mission text.
+
+    Returns
+    -------
+    tuple of str
+        In mission order (GF targets) or sorted.
+    """
     gf = recurrence_targets(specification)
     if gf:
         return gf
@@ -116,6 +159,27 @@ def mission_targets(specification: str) -> tuple[str, ...]:
 
 
 def region_category(region, targets=(), named=(), forbidden=()) -> str:
+    """Return how a region is drawn: ``"obstacle"``, ``"target"``, ``"mission"`` or ``"other"``.
+
+    Obstacles (labelled ``obstacle`` or forbidden) first, then targets, then regions the mission
+    names.
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    targets : iterable of str
+        Target propositions.
+    named : iterable of str
+        Propositions the mission names.
+    forbidden : iterable of str
+        Propositions the mission forbids (``G !p``).
+
+    Returns
+    -------
+    str
+        A key of ``CATEGORIES``.
+    """
     labels = set(region.labels)
     if "obstacle" in labels or labels & set(forbidden):
         return "obstacle"
@@ -127,7 +191,22 @@ def region_category(region, targets=(), named=(), forbidden=()) -> str:
 
 
 def categorize(regions, specification: str, targets=()) -> dict[str, str]:
-    """Region name -> category ("obstacle", "target", "mission", "other")."""
+    """Region name -> category ("obstacle", "target", "mission", "other").
+
+    Parameters
+    ----------
+    regions : iterable of RegionConfig
+        The scenario's regions.
+    specification : str
+        The mission text.
+    targets : iterable of str
+        Propositions to draw as targets.
+
+    Returns
+    -------
+    dict of str to str
+        Per region name, its category (:func:`region_category`).
+    """
     named = mission_propositions(specification)
     forbidden = forbidden_propositions(specification)
     return {r.name: region_category(r, targets, named, forbidden) for r in regions}
@@ -137,7 +216,24 @@ def categorize(regions, specification: str, targets=()) -> dict[str, str]:
 
 
 def polytope_vertices(A, b, lower=None, upper=None, tol=1e-9) -> np.ndarray:
-    """The vertices of {r : A r <= b} (clipped to the box [lower, upper] when given), (k, 3)."""
+    """The vertices of {r : A r <= b} (clipped to the box [lower, upper] when given), (k, 3).
+
+    Parameters
+    ----------
+    A : array_like, shape (m, 3)
+        Face normals.
+    b : array_like, shape (m,)
+        Offsets, m for unit rows of ``A``.
+    lower, upper : array_like, shape (3,), optional
+        A clipping box (the workspace), m.
+    tol : float
+        Relative slack of the feasibility test.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, 3)
+        Distinct vertices, m.
+    """
     A = np.asarray(A, float).reshape(-1, 3)
     b = np.asarray(b, float).reshape(-1)
     if lower is not None and upper is not None:
@@ -163,6 +259,18 @@ def polytope_vertices(A, b, lower=None, upper=None, tol=1e-9) -> np.ndarray:
 
 
 def box_vertices(lower, upper) -> np.ndarray:
+    """Return the 8 corners of the box [lower, upper] (m), bottom face first, shape (8, 3).
+
+    Parameters
+    ----------
+    lower, upper : sequence of 3 float
+        Opposite corners, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (8, 3)
+        Ordered to match ``BOX_QUADS``.
+    """
     x0, y0, z0 = lower
     x1, y1, z1 = upper
     return np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
@@ -184,7 +292,20 @@ def _hull_triangles(V: np.ndarray) -> np.ndarray:
 
 
 def region_mesh(region, workspace=None) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (k, 3) and triangles (m, 3) of a region's boundary (polytopes clipped to the workspace)."""
+    """Vertices (k, 3) and triangles (m, 3) of a region's boundary (polytopes clipped to the workspace).
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(vertices, triangles)``: positions in m and vertex indices; empty for an unknown kind.
+    """
     if region.kind == "box":
         V = box_vertices(region.lower, region.upper)
         tris = [[q[0], q[1], q[2]] for q in BOX_QUADS] + [[q[0], q[2], q[3]] for q in BOX_QUADS]
@@ -198,7 +319,20 @@ def region_mesh(region, workspace=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def region_faces(region, workspace=None) -> list[np.ndarray]:
-    """Polygons (each (k, 3)) bounding a region, for matplotlib's Poly3DCollection."""
+    """Polygons (each (k, 3)) bounding a region, for matplotlib's Poly3DCollection.
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Quads for a box, triangles for a polytope; vertices in m.
+    """
     if region.kind == "box":
         V = box_vertices(region.lower, region.upper)
         return [V[q] for q in BOX_QUADS]
@@ -229,7 +363,20 @@ def _hull_2d(P: np.ndarray) -> np.ndarray:
 
 
 def region_outline_xy(region, workspace=None) -> np.ndarray:
-    """The region's footprint in the top view: a convex polygon (k, 2), counter-clockwise."""
+    """The region's footprint in the top view: a convex polygon (k, 2), counter-clockwise.
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, 2)
+        (x, y) corners, m.
+    """
     if region.kind == "box":
         (x0, y0, _), (x1, y1, _) = region.lower, region.upper
         return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
@@ -238,6 +385,20 @@ def region_outline_xy(region, workspace=None) -> np.ndarray:
 
 
 def region_z_range(region, workspace=None) -> tuple[float, float] | None:
+    """Return the region's height range (z_min, z_max) in m, or None for an empty mesh.
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        Heights, m.
+    """
     if region.kind == "box":
         return float(region.lower[2]), float(region.upper[2])
     V, _ = region_mesh(region, workspace)
@@ -245,6 +406,20 @@ def region_z_range(region, workspace=None) -> tuple[float, float] | None:
 
 
 def region_centre(region, workspace=None) -> np.ndarray:
+    """Return the centre of a region, m: a box's midpoint, a polytope's mean vertex (NaN if none).
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        A position, m.
+    """
     if region.kind == "box":
         return (np.asarray(region.lower, float) + np.asarray(region.upper, float)) / 2
     V, _ = region_mesh(region, workspace)
@@ -252,6 +427,20 @@ def region_centre(region, workspace=None) -> np.ndarray:
 
 
 def z_text(region, workspace=None) -> str:
+    """Return the region's height range as a label, e.g. ``"z 0–15"`` (m); empty if unknown.
+
+    Parameters
+    ----------
+    region : RegionConfig
+        The region.
+    workspace : Workspace, optional
+        Clips a polytope.
+
+    Returns
+    -------
+    str
+        The label.
+    """
     z = region_z_range(region, workspace)
     return "" if z is None else f"z {_num(z[0])}–{_num(z[1])}"
 

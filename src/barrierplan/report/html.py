@@ -190,6 +190,23 @@ def write_report(folder, scenario, outcome, *, interactive: bool | None = None) 
 
     ``interactive``: None (default) adds the interactive view when Plotly is installed; False
     writes the static report only.
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder (its ``figures/`` already written).
+    scenario : Scenario
+        The scenario flown or planned.
+    outcome : object
+        The run's outcome: ``summary`` (the ``summary.json`` dict), ``trace``,
+        ``nominal_trace``, ``waypoints`` and ``abstraction`` (each may be None).
+    interactive : bool, optional
+        None (default): the interactive view when Plotly is installed; False: static only.
+
+    Returns
+    -------
+    pathlib.Path
+        ``folder/report.html``.
     """
     folder = Path(folder)
     s = outcome.summary

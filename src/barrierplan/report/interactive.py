@@ -47,6 +47,13 @@ def plotly_js() -> str | None:
 
 
 def plotly_version() -> str | None:
+    """Return the installed Plotly's version, or None when Plotly is not installed.
+
+    Returns
+    -------
+    str or None
+        E.g. ``"5.24.1"``; ``"?"`` when Plotly has no ``__version__``.
+    """
     try:
         import plotly
     except ImportError:
@@ -55,7 +62,18 @@ def plotly_version() -> str | None:
 
 
 def script_json(value) -> str:
-    """JSON safe to place inside a <script> element (no '<', '>', '&' characters)."""
+    """JSON safe to place inside a <script> element (no '<', '>', '&' characters).
+
+    Parameters
+    ----------
+    value : object
+        JSON-able; NaN and inf are refused.
+
+    Returns
+    -------
+    str
+        Compact JSON with '<', '>', '&', U+2028 and U+2029 as ``\\u`` escapes.
+    """
     text = json.dumps(value, separators=(",", ":"), allow_nan=False)
     return (text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
             .replace("\u2028", "\\u2028").replace("\u2029", "\\u2029"))
@@ -63,13 +81,33 @@ def script_json(value) -> str:
 
 def esc(text) -> str:
     """A name as Plotly's SVG text (titles, legends, hover): Plotly decodes ``&lt; &gt; &amp;``
-    into the characters and renders a small HTML subset, so the escaped name shows as itself."""
+
+    Parameters
+    ----------
+    text : object
+        A region or scenario name (any text).
+
+    Returns
+    -------
+    str
+        HTML-escaped, quotes kept.
+    """
     return html.escape(str(text), quote=False)
 
 
 def gl_text(text) -> str:
     """A name as text inside the WebGL 3-D scene: that renderer decodes no entities but still
-    reads tags such as ``<b>``; a zero-width space after each '<' leaves no tag to read."""
+
+    Parameters
+    ----------
+    text : object
+        A region or scenario name (any text).
+
+    Returns
+    -------
+    str
+        The text with U+200B after each '<'.
+    """
     return str(text).replace("<", "<\u200b")
 
 
@@ -231,6 +269,30 @@ def scene_figure(scenario, categories, *, flight=None, waypoints=None, plan_map=
     """The 3-D scene: workspace, regions, waypoints, the reference and its tube, the flown path.
 
     Returns ``(figure, dynamic)``, ``dynamic`` naming the trace indices the slider moves.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its workspace and regions (m).
+    categories : dict of str to str
+        Region name to category.
+    flight : dict, optional
+        :func:`flight_data`'s arrays.
+    waypoints : array_like, shape (n, 3), optional
+        Waypoints r_i, m.
+    plan_map : dict, optional
+        A failed plan's roadmap (waypoints m, edges, components).
+    highlight : iterable of str
+        Region names to outline.
+    no_barrier : bool
+        Label the flight as the nominal tracker alone.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    tuple of (dict, dict)
+        The Plotly figure (``data``, ``layout``) and ``dynamic``.
     """
     data = [_workspace_edges(scenario.workspace)]
     data += _region_traces(scenario, categories, highlight)
@@ -344,7 +406,26 @@ def scene_figure(scenario, categories, *, flight=None, waypoints=None, plan_map=
 
 
 def flight_data(trace, scenario, *, nominal_trace=None, mode_names=None, max_points=MAX_POINTS):
-    """The decimated arrays the page plots and the slider reads (plain lists)."""
+    """The decimated arrays the page plots and the slider reads (plain lists).
+
+    Parameters
+    ----------
+    trace : Trace
+        The flight: t (s), position and reference (m), h0 (m²), h1 (m²/s), inputs, wind (N).
+    scenario : Scenario
+        Its norm weights W give the deviation ‖r − r0‖_W (m).
+    nominal_trace : Trace, optional
+        The nominal tracker's flight (same samples) for the nominal h0.
+    mode_names : sequence of str, optional
+        A name per abstract-state index, shown by the slider.
+    max_points : int
+        Largest number of samples kept (:func:`~barrierplan.report.data.decimate`).
+
+    Returns
+    -------
+    dict
+        JSON-ready lists keyed by quantity, in the units above.
+    """
     t = np.asarray(trace.t, float)
     n = len(t)
     pos = np.asarray(trace.position, float)
@@ -409,7 +490,22 @@ def _gusts(scenario):
 
 
 def timeseries_figure(flight, scenario, *, no_barrier=False):
-    """h0, (the nominal's h0), h1, deviation, wind and the filter's activity over time, one x axis."""
+    """h0, (the nominal's h0), h1, deviation, wind and the filter's activity over time, one x axis.
+
+    Parameters
+    ----------
+    flight : dict
+        :func:`flight_data`'s arrays.
+    scenario : Scenario
+        Its gust windows (s) are shaded.
+    no_barrier : bool
+        Label the flight as the nominal tracker alone.
+
+    Returns
+    -------
+    tuple of (dict, int)
+        The Plotly figure (``data``, ``layout``) and the index of the time cursor's shape.
+    """
     t = flight["t"]
     nominal = flight.get("nominal")
     tag = f" ({NO_BARRIER_TAG})" if no_barrier else ""
@@ -478,7 +574,32 @@ def timeseries_figure(flight, scenario, *, no_barrier=False):
 
 def page_data(scenario, categories, *, flight=None, waypoints=None, plan_map=None, highlight=(),
               no_barrier=False, title=""):
-    """Everything the page's script needs, as one JSON-able dict."""
+    """Everything the page's script needs, as one JSON-able dict.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario flown or planned.
+    categories : dict of str to str
+        Region name to category (:func:`~barrierplan.report.geometry.categorize`).
+    flight : dict, optional
+        :func:`flight_data`'s arrays; None for a plan without a flight.
+    waypoints : array_like, shape (n, 3), optional
+        Waypoints r_i, m.
+    plan_map : dict, optional
+        A failed plan's roadmap and voxel top view (as for ``plot_plan_map``).
+    highlight : iterable of str
+        Region names the diagnosis is about.
+    no_barrier : bool
+        The flight is the nominal tracker alone (labelled so).
+    title : str
+        The scene's title.
+
+    Returns
+    -------
+    dict
+        ``scene``, ``dynamic`` and, with a flight, ``plots``, ``cursor_shape`` and ``flight``.
+    """
     scene, dynamic = scene_figure(scenario, categories, flight=flight, waypoints=waypoints,
                                   plan_map=plan_map, highlight=highlight, no_barrier=no_barrier,
                                   title=title)
