@@ -41,10 +41,9 @@ PACKAGES = (
 )
 
 # Documented on another branch this session (the helper adding a field to VehicleConfig writes
-# its docstring, and owns Scenario.closed_loop); remove on merge.
+# its Attributes); remove on merge.
 ALLOWLIST = frozenset({
     "barrierplan.scenario.VehicleConfig",
-    "barrierplan.scenario.Scenario.closed_loop",
 })
 
 SECTIONS = frozenset({
@@ -202,7 +201,15 @@ def _problems(qualname: str, obj, owner) -> list[str]:
     return problems
 
 
-_OBJECTS = sorted((q, o, c) for q, o, c in _public_objects() if q not in ALLOWLIST)
+_ALL = sorted(_public_objects(), key=lambda item: item[0])
+_OBJECTS = [(q, o, c) for q, o, c in _ALL if q not in ALLOWLIST]
+
+
+def test_the_allowlist_holds_only_what_still_fails():
+    found = {q: (o, c) for q, o, c in _ALL}
+    assert ALLOWLIST <= set(found), f"not public names any more: {sorted(ALLOWLIST - set(found))}"
+    fixed = sorted(q for q in ALLOWLIST if not _problems(q, *found[q]))
+    assert not fixed, f"documented now; drop from ALLOWLIST: {fixed}"
 
 
 def test_the_walk_finds_the_public_names():
