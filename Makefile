@@ -7,7 +7,7 @@ STAMP   := $(VENV)/.installed
 export JAX_ENABLE_X64 := 1
 export MPLBACKEND := Agg
 
-.PHONY: setup demo test test-fast lint bench clean
+.PHONY: setup demo test test-fast lint bench peers clean
 
 setup: $(STAMP)
 
@@ -32,8 +32,20 @@ test-fast: setup
 lint: setup
 	$(BIN)/ruff check src tests benchmarks examples
 
+# The crazyflow peer lives in a venv of its own, so that its jax never replaces ours.
+CRAZYFLOW_VENV ?= /work/peers/crazyflow
+CRAZYFLOW_PY   := $(CRAZYFLOW_VENV)/bin/python
+export CRAZYFLOW_PYTHON := $(CRAZYFLOW_PY)
+
+# bench_loop.py compares against crazyflow run from its own venv (`make peers` creates it;
+# without it that row is skipped with the reason printed).
 bench: setup
+	test -x $(CRAZYFLOW_PY) || echo "crazyflow peer absent: run 'make peers' to compare against it"
 	for f in benchmarks/bench_*.py; do $(BIN)/python $$f || exit 1; done
+
+peers:
+	test -x $(CRAZYFLOW_PY) || $(PY) -m venv $(CRAZYFLOW_VENV)
+	$(CRAZYFLOW_PY) -m pip install -q crazyflow==0.4.0
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache
