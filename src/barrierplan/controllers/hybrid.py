@@ -99,8 +99,7 @@ class HybridSupervisor:
         # same when a duration is an exact multiple of dt (e.g. the dwell).
         done = (t - leg.t_start >= leg.duration - _MARGIN) & (nxt >= 0) & ~fault
         changed = (bits != carry["bits"]) & ~fault
-        carry = jax.lax.cond(done | changed, lambda c: self._event(c, t, bits, done, changed), lambda c: c,
-                             carry)
+        carry = _on_event(self, carry, t, bits, done, changed)
         return carry, carry["leg"], carry["mode"]
 
     # -- pieces --------------------------------------------------------------------------
@@ -159,6 +158,36 @@ class HybridSupervisor:
         """The index of the label set with this bit mask, or -1 if it is not one of the abstraction's."""
         match = self.label_bits == bits
         return jnp.where(jnp.any(match), jnp.argmax(match), -1)
+
+
+@jax.custom_batching.custom_vmap
+def _on_event(sup, carry, t, bits, done, changed):
+    """``sup._event`` if a transition completed or the label set changed, else the carry unchanged."""
+    return jax.lax.cond(done | changed, lambda c: sup._event(c, t, bits, done, changed), lambda c: c, carry)
+
+
+@_on_event.def_vmap
+def _on_event_batched(axis_size, in_batched, sup, carry, t, bits, done, changed):
+    """Batched: the event's look-ups run only when some run of the batch has an event.
+
+    ``vmap`` of a ``lax.cond`` on a batched predicate evaluates both branches for every run at
+    every update; events are rare (a few hundred in a 300 s flight), so this rule asks
+    whether any run has one and, only then, computes the event for all and keeps it where a
+    run had one (the same values, run by run, as the select vmap would give).
+    """
+    axes = jax.tree_util.tree_map(lambda b: 0 if b else None, tuple(in_batched))
+    carry = jax.tree_util.tree_map(
+        lambda a, b: a if b else jnp.broadcast_to(a, (axis_size,) + jnp.shape(a)), carry, in_batched[1])
+    pred = jnp.broadcast_to(done | changed, (axis_size,))
+    event = jax.vmap(lambda s, c, *a: s._event(c, *a), in_axes=(axes[0], 0) + axes[2:])
+
+    def fire(c):
+        new = event(sup, c, t, bits, done, changed)
+        return jax.tree_util.tree_map(
+            lambda n, o: jnp.where(pred.reshape((axis_size,) + (1,) * (n.ndim - 1)), n, o), new, c)
+
+    out = jax.lax.cond(jnp.any(pred), fire, lambda c: c, carry)
+    return out, jax.tree_util.tree_map(lambda _: True, out)
 
 
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
