@@ -16,6 +16,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 
 #: Default location of the crazyflow venv's interpreter (``make peers`` creates it).
 DEFAULT_PYTHON = "/work/peers/crazyflow/bin/python"
@@ -57,7 +58,10 @@ def crazyflow_step_times(worlds=(1, 1000), steps: int = STEPS, timeout: float = 
     env = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_", "XLA_", "PYTHONPATH"))}
     cmd = [py, os.path.abspath(__file__), "--child", str(steps)] + [str(w) for w in worlds]
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout, check=False)
+        # in a scratch directory: MuJoCo writes MUJOCO_LOG.TXT into the working directory
+        with tempfile.TemporaryDirectory(prefix="crazyflow_peer_") as cwd:
+            proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout,
+                                  check=False, cwd=cwd)
     except subprocess.TimeoutExpired:
         return None, f"crazyflow child timed out after {timeout:.0f} s"
     if proc.returncode != 0:
