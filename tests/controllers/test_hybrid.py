@@ -186,6 +186,36 @@ def test_batched_steps_match_single_steps():
             assert int(m) == int(modes[b])
 
 
+def test_batched_event_rule_gives_each_runs_own_carry():
+    """The batched event rule (look-ups only when some run has an event) equals run-by-run
+    stepping on every carry leaf and leg, with the tables shared or batched per run."""
+    rng = np.random.default_rng(17)  # two runs fault mid-way (at updates 11 and 33), two never
+    system, legs, policy = random_tables(rng, gaps=0.05)
+    sup, _ = build_supervisor(system, legs, policy, BOXES)
+    B, n = 4, 80
+    pts = POINTS[rng.integers(len(POINTS), size=(B, n))]
+    times = np.cumsum(rng.choice([0.001, 0.02], n))
+    sups = jax.tree_util.tree_map(lambda a: jnp.stack([a] * B), sup)
+    shared = jax.jit(jax.vmap(sup.step, in_axes=(0, None, 0)))
+    batched = jax.jit(jax.vmap(lambda s, c, t, x: s.step(c, t, x), in_axes=(0, 0, None, 0)))
+    step = jax.jit(sup.step)
+    init = sup.init()
+    c_shared = c_batched = jax.tree_util.tree_map(lambda a: jnp.stack([a] * B), init)
+    singles = [init] * B
+    for k, t in enumerate(times):
+        x = jnp.concatenate([jnp.asarray(pts[:, k]), jnp.zeros((B, 9))], axis=1)
+        c_shared, _, _ = shared(c_shared, jnp.asarray(t), x)
+        c_batched, _, _ = batched(sups, c_batched, jnp.asarray(t), x)
+        singles = [step(singles[b], jnp.asarray(t), x[b])[0] for b in range(B)]
+        for b in range(B):
+            for got in (c_shared, c_batched):
+                for a, e in zip(jax.tree_util.tree_leaves(got), jax.tree_util.tree_leaves(singles[b])):
+                    np.testing.assert_array_equal(np.asarray(a)[b], np.asarray(e))
+    # a faulted run's carry must stay put while other runs' events fire
+    faulted = [bool(c["fault"]) for c in singles]
+    assert any(faulted) and not all(faulted), faulted
+
+
 def test_label_bits_are_an_or_over_overlapping_boxes():
     rng = np.random.default_rng(0)
     system, legs, policy = random_tables(rng)
