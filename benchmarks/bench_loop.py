@@ -27,6 +27,7 @@ import argparse
 import os
 import sys
 import tempfile
+from dataclasses import replace
 
 if __name__ == "__main__" and "BARRIERPLAN_JAX_CACHE" not in os.environ:
     os.environ["BARRIERPLAN_JAX_CACHE"] = tempfile.mkdtemp(prefix="bench_loop_cache_")
@@ -72,6 +73,34 @@ def bench_batch(sc, planned, n_runs: int, duration: float, repeats: int) -> dict
     return dict(per_cpu=steps / float(np.median(cpus)), per_wall=steps / float(np.median(walls)))
 
 
+def bench_rk4_floor(n_runs: int, steps: int, repeats: int) -> float:
+    """Drone-steps per CPU-second of the float64 RK4 of the 12-state model alone, vmapped.
+
+    No controller, no wind, no logging: the integrator the closed loop cannot do without,
+    over the same number of runs as the batched row (the floor of that row).
+    """
+    from barrierplan._jax import jax, jnp
+    from barrierplan.simulation.simulate import rk4_step
+    from barrierplan.systems.quadrotor import QuadrotorParams, make_state
+
+    quad = QuadrotorParams.paper()
+    u = jnp.array([quad.mass * quad.gravity, 0.0, 0.0, 0.0])
+    x0 = jnp.stack([make_state((0.01 * i, 0.0, 5.0)) for i in range(n_runs)])
+
+    def fly(x):
+        return jax.lax.scan(lambda x, _: (rk4_step(x, u, jnp.zeros(3), 0.0, 1e-3, quad), None),
+                            x, None, length=steps)[0]
+
+    fn = jax.jit(jax.vmap(fly))
+    fn(x0).block_until_ready()
+    cpus = []
+    for _ in range(repeats):
+        with Clock() as c:
+            fn(x0).block_until_ready()
+        cpus.append(c.cpu)
+    return n_runs * steps / float(np.median(cpus))
+
+
 def _verdict(ratio: float, target: float) -> str:
     if not np.isfinite(ratio):
         return "SKIPPED"
@@ -89,12 +118,16 @@ def main() -> int:
     if cf is None:
         print(f"crazyflow: skipped ({why})")
     sc = scenario.builtin()
+    # The planner's budget is wall time (60 s); on a loaded machine it can run out before the
+    # plan is found. A larger budget that is not hit gives the same plan.
+    sc = replace(sc, planner=replace(sc.planner, time_budget=max(sc.planner.time_budget, 900.0)))
     planned = pipeline.plan(sc)
     if not planned.result.realizable:
-        raise SystemExit("the built-in mission is unrealizable: nothing to fly")
+        raise SystemExit("the built-in mission came out unrealizable: nothing to fly")
     sup, _ = pipeline.hybrid_supervisor(sc, planned)
     one = bench_single(sc, sup, 2 if args.quick else 5)
     batch = bench_batch(sc, planned, 1000, 1.0 if args.quick else 2.0, 1 if args.quick else 3)
+    floor = bench_rk4_floor(1000, 500 if args.quick else 2000, 1 if args.quick else 3)
     rp = rotorpy_step_times(2_000 if args.quick else 20_000)
     verdicts = []
 
@@ -131,6 +164,9 @@ def main() -> int:
     verdicts.append(_verdict(ratio, BATCH_TARGET))
     print(f"   ratio barrierplan / crazyflow {ratio:.2f}x by CPU (target >= {BATCH_TARGET:.1f}x): "
           f"{verdicts[-1]}")
+    floor_ratio = nan if c1000 is None else floor / c1000["drone_steps_per_cpu_s"]
+    print(f"   floor: float64 RK4 of the 12-state model alone, 1000 runs vmapped: {floor / 1e3:.0f}k "
+          f"drone-steps per CPU-second = {floor_ratio:.2f}x crazyflow")
     print_load("after")
     return 1 if args.strict and "FAIL" in verdicts else 0
 
