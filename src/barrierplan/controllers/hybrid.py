@@ -90,7 +90,8 @@ class HybridSupervisor:
 
         Between events the carry holds everything the loop needs, so a step costs the region
         tests; the table look-ups of a decision or an observation run only when a transition
-        completes or the label set changes (a ``lax.cond``; a batch evaluates both sides).
+        completes or the label set changes (a ``lax.cond``; in a batch, when some run has an event:
+        see :func:`_on_event_batched`).
         """
         bits = self._bits(x[:3])
         leg, nxt, fault = carry["leg"], carry["nxt"], carry["fault"]
