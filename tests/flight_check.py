@@ -10,7 +10,8 @@ from the raw arrays and the regions as written in the folder. Always:
 
 * h0 by eq. (13) of the paper from ``position``, ``euler`` and ``reference``, with the weighted
   norm of ``[barrier] norm_weights`` and the thrust axis :math:`R e_3`, R = Rz(ψ) Ry(θ) Rx(φ)
-  built as a matrix product; it must match the trace's ``h0`` and its minimum must match
+  built as a matrix product (a plant without attitude, such as ``[vehicle] model =
+  "double_integrator"``, logs ``euler`` = 0, so the axis is e3, exactly its barrier's); it must match the trace's ``h0`` and its minimum must match
   ``summary.json``'s ``min_h0`` and stay >= 0 (up to a small sampled-data tolerance);
 * the deviation :math:`\|r - r_0\|_W \le \epsilon`, and ``max_deviation_m``;
 * h1 >= 0 up to a tolerance, and ``min_h1``;
@@ -51,12 +52,16 @@ from pathlib import Path
 
 import numpy as np
 
-#: Arrays the checker reads, with their trailing shapes (time is axis 0).
+#: Arrays the checker reads, with their trailing shapes (time is axis 0). ``u`` and
+#: ``u_nominal`` have the plant's m input columns (None here): the same m for both, 4 for
+#: ``[vehicle] model = "quadrotor"``, 3 for ``"double_integrator"``.
 TRACE_ARRAYS = {
     "t": (), "position": (3,), "velocity": (3,), "euler": (3,), "omega": (3,),
-    "reference": (3,), "h0": (), "h1": (), "u_nominal": (4,), "u": (4,),
+    "reference": (3,), "h0": (), "h1": (), "u_nominal": (None,), "u": (None,),
     "disturbance": (3,), "abstract_state": (),
 }
+#: Input columns per ``[vehicle] model`` (a System of user code is not named in scenario.toml).
+INPUT_COLUMNS = {"quadrotor": 4, "double_integrator": 3}
 #: Files a ``run`` folder holds besides the three every flight has.
 MISSION_FILES = ("abstraction.json", "policy.json", "report.html", "figures/trajectory.png",
                  "figures/barriers.png", "figures/inputs.png")
@@ -284,7 +289,10 @@ def _load(folder: Path, mission: bool, problems: list):
         problems.append(f"cannot read the outputs in {folder}: {exc}")
         return None
     n = trace["t"].shape
+    model = scenario.get("vehicle", {}).get("model", "quadrotor")
+    width = trace["u"].shape[-1:] if trace["u"].ndim == 2 else (INPUT_COLUMNS.get(model, 4),)
     for key, tail in TRACE_ARRAYS.items():
+        tail = width if tail == (None,) else tail
         if trace[key].shape != n + tail or len(n) != 1:
             problems.append(f"trace {key} has shape {trace[key].shape}, expected {n + tail} (time first)")
     if any(p.startswith("trace ") for p in problems):

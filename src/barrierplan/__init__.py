@@ -54,6 +54,12 @@ _EXPORTS = {
     "Polytope": ("barrierplan.abstraction.regions", "Polytope"),
     "Region": ("barrierplan.abstraction.regions", "Region"),
     # the model, the barrier and the closed loop
+    "System": ("barrierplan.systems.protocol", "System"),
+    "SystemBase": ("barrierplan.systems.protocol", "SystemBase"),
+    "pytree_dataclass": ("barrierplan._pytree", "pytree_dataclass"),
+    "QuadrotorSystem": ("barrierplan.systems.quadrotor", "QuadrotorSystem"),
+    "DoubleIntegratorSystem": ("barrierplan.systems.double_integrator", "DoubleIntegratorSystem"),
+    "reference_derivatives": ("barrierplan.barriers.reference", "reference_derivatives"),
     "QuadrotorParams": ("barrierplan.systems.quadrotor", "QuadrotorParams"),
     "DisturbanceSet": ("barrierplan.systems.disturbances", "DisturbanceSet"),
     "WindModel": ("barrierplan.systems.disturbances", "WindModel"),

@@ -45,6 +45,27 @@ STATUS_NAMES = ("inactive", "active", "infeasible", "degenerate")
 # ----------------------------------------------------------------------------- flight set-up
 
 
+def require_quadrotor(sc: Scenario, what: str) -> None:
+    """Refuse a scenario whose plant is not the quadrotor for ``what`` (campaigns, RotorPy).
+
+    Parameters
+    ----------
+    sc : Scenario
+    what : str
+        The command or option, for the message (e.g. ``"campaign"``).
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the model: campaigns draw 12-D initial states (tilts) and RotorPy
+        flies a multirotor, so both need ``[vehicle] model = "quadrotor"``.
+    """
+    model = "a System of user code" if sc.plant is not None else f'"{sc.vehicle.model}"'
+    if sc.plant is not None or sc.vehicle.model != "quadrotor":
+        raise ScenarioError(f'{what} flies the quadrotor only, and this scenario\'s plant is '
+                            f'{model} ([vehicle] model); use barrierplan run')
+
+
 def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: float | None = None,
                log_every: int | None = None, max_events: int = 4096):
     """The campaign :class:`~barrierplan.simulation.campaign.CampaignSetup` of a planned scenario.
@@ -54,6 +75,7 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
     from barrierplan.controllers.closed_loop import Timing
     from barrierplan.simulation.campaign import CampaignSetup, RegionTable
 
+    require_quadrotor(sc, "a campaign")
     supervisor, index = pipeline.hybrid_supervisor(sc, planned)
     s = sc.simulation
     dt = s.dt if dt is None else dt
@@ -571,6 +593,7 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
     """
     from barrierplan.simulation.rotorpy_plant import MODEL_DIFFERENCES, fly_rotorpy
 
+    require_quadrotor(sc, "--plant rotorpy")
     if not planned.result.realizable:
         raise ScenarioError("the mission is unrealizable on the abstraction; nothing to fly")
     duration = float(sc.duration if duration is None else duration)

@@ -81,7 +81,10 @@ def mission_targets(formula) -> tuple[str, ...]:
 # ----------------------------------------------------------------------------- conversions
 
 
-def hover_state(position) -> np.ndarray:
+def hover_state(position, plant=None) -> np.ndarray:
+    """Return the state at rest at ``position`` (m): the plant's ``initial_state`` (default: the quadrotor's (12,))."""
+    if plant is not None:
+        return np.asarray(plant.initial_state(np.asarray(position, float)), float)
     x0 = np.zeros(12)
     x0[:3] = position
     return x0
@@ -100,8 +103,9 @@ def leg_duration(sc: Scenario, r_from, r_to) -> float:
 def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, winds=None):
     from barrierplan.simulation.simulate import simulate
 
-    return simulate(sc.closed_loop(), supervisor, sc.wind_model(winds),
-                    hover_state(sc.start.position), duration, use_barrier=use_barrier)
+    loop = sc.closed_loop()
+    return simulate(loop, supervisor, sc.wind_model(winds),
+                    hover_state(sc.start.position, loop.plant), duration, use_barrier=use_barrier)
 
 
 def parse_waypoints(text: str) -> np.ndarray:
@@ -560,11 +564,34 @@ def _quiet(stage: str) -> None:
 
 
 def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
-        use_barrier: bool = True, compare: bool = True, progress=_quiet) -> CommandResult:
+        use_barrier: bool = True, compare: bool = True, progress=_quiet,
+        system=None) -> CommandResult:
     """Plan, synthesize, verify and fly the mission (``barrierplan run``).
 
-    ``progress(stage)`` is called as each stage starts (the CLI prints it on stderr).
+    Parameters
+    ----------
+    sc : Scenario
+    duration : float, optional
+        Flight time, s (default: the scenario's).
+    seed : int, optional
+        Replaces the scenario's seed.
+    use_barrier : bool
+        False: the nominal tracker alone.
+    compare : bool
+        Also fly the nominal tracker alone under the same wind (``summary["no_barrier"]``).
+    progress : callable
+        ``progress(stage)`` is called as each stage starts (the CLI prints it on stderr).
+    system : System, optional
+        A :class:`~barrierplan.systems.protocol.System` (e.g. of user code) that is
+        certified and flown instead of ``[vehicle] model`` (:meth:`Scenario.with_plant`).
+
+    Returns
+    -------
+    CommandResult
+        Write it with :func:`write_outputs`.
     """
+    if system is not None:
+        sc = sc.with_plant(system)
     if seed is not None:
         sc = replace(sc, seed=int(seed))
     if duration is not None:

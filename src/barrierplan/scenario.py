@@ -122,16 +122,35 @@ class BarrierConfig:
 
 @dataclass(frozen=True)
 class VehicleConfig:
-    """The airframe (Table I) and its size.
+    """The plant: its model, its parameters (Table I for the quadrotor) and its size.
 
-    ``arm_radius`` (m) is how far the body reaches beyond its position: obstacles are grown
-    by it in planning, in the tubes' labels and in every check of the flight (0: a point).
+    Attributes
+    ----------
+    mass : float
+        kg (> 0); both models.
+    inertia : tuple of 3 floats
+        Diagonal of J, kg m^2 (> 0); the quadrotor only.
+    gravity : float
+        m/s^2 (>= 0); the quadrotor only (the double integrator's u is the force on top of
+        a compensated weight).
+    arm_radius : float
+        How far the body reaches beyond its position, m (>= 0): obstacles are grown by it in
+        planning, in the tubes' labels and in every check of the flight (0: a point).
+    model : str
+        ``"quadrotor"`` (eq. 12, :class:`~barrierplan.systems.quadrotor.QuadrotorSystem`,
+        the default) or ``"double_integrator"``
+        (:class:`~barrierplan.systems.double_integrator.DoubleIntegratorSystem`; its tracker
+        gains are ``[tracker] kx, kv``).
+    force_max : float
+        The double integrator's input bound, N per axis (> 0; inf: unbounded, the default).
     """
 
     mass: float
     inertia: tuple[float, float, float]
     gravity: float
     arm_radius: float = 0.0
+    model: str = "quadrotor"
+    force_max: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -235,6 +254,9 @@ class Scenario:
     reference: ReferenceConfig
     planner: PlannerSection
     simulation: SimulationConfig
+    #: A System of user code that flies instead of ``[vehicle] model`` (:meth:`with_plant`);
+    #: not part of the TOML.
+    plant: Any = None
 
     def region(self, name: str) -> RegionConfig:
         for r in self.regions:
@@ -262,7 +284,10 @@ class Scenario:
     # The one place that turns the scenario's sections into the stages' own types.
 
     def closed_loop(self):
-        """The closed loop (plant, barrier, tracker, filter, D, timing) this scenario flies.
+        """The closed loop (plant, barrier, filter, D, timing) this scenario flies.
+
+        The plant is :attr:`plant` when user code set one (:meth:`with_plant`), else the
+        ``[vehicle] model``'s System built from ``[vehicle]`` and ``[tracker]``.
 
         Returns
         -------
@@ -270,25 +295,64 @@ class Scenario:
         """
         from barrierplan.barriers.quadrotor import BarrierParams
         from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings, Timing
-        from barrierplan.controllers.geometric import TrackerGains
-        from barrierplan.controllers.safety_filter import InputBounds
         from barrierplan.systems.disturbances import DisturbanceSet
-        from barrierplan.systems.quadrotor import QuadrotorParams
 
-        v, b, t, f, s = self.vehicle, self.barrier, self.tracker, self.filter, self.simulation
-        bounded = f.thrust_min > 0 or not (math.isinf(f.thrust_max) and math.isinf(f.torque_max))
+        b, f, s = self.barrier, self.filter, self.simulation
+        plant, bounds = self._plant()
         return ClosedLoop(
-            plant=QuadrotorParams(mass=v.mass, inertia=v.inertia, gravity=v.gravity),
+            plant=plant,
             barrier=BarrierParams(epsilon=b.epsilon, beta=b.beta, a1=b.a1, a2=b.a2, a3=b.a3,
                                   gamma1=b.gamma1, gamma2=b.gamma2, norm_weights=b.norm_weights),
-            tracker=TrackerGains(kx=t.kx, kv=t.kv, kR=t.kR, kOmega=t.kOmega),
-            filter=FilterSettings(
-                lambda_f=f.lambda_f, margin=f.sampled_data_margin,
-                input_bounds=InputBounds.thrust_torque(f.thrust_min, f.thrust_max, f.torque_max)
-                if bounded else None),
+            tracker=None,
+            filter=FilterSettings(lambda_f=f.lambda_f, margin=f.sampled_data_margin,
+                                  input_bounds=bounds),
             disturbance=DisturbanceSet(self.disturbance.bound),
             timing=Timing(dt=s.dt, control_every=s.control_every, log_every=s.log_every),
         )
+
+    def _plant(self):
+        """The System and its input box (None: unbounded) of ``[vehicle]`` (or :attr:`plant`)."""
+        from barrierplan.controllers.geometric import TrackerGains
+        from barrierplan.controllers.safety_filter import InputBounds
+        from barrierplan.systems.double_integrator import DoubleIntegratorSystem
+        from barrierplan.systems.quadrotor import QuadrotorParams, QuadrotorSystem
+
+        v, t, f = self.vehicle, self.tracker, self.filter
+        if self.plant is not None:
+            return self.plant, None
+        if v.model == "double_integrator":
+            bounds = None if math.isinf(v.force_max) else InputBounds(
+                lower=(-v.force_max,) * 3, upper=(v.force_max,) * 3)
+            return DoubleIntegratorSystem(mass=v.mass, kx=t.kx, kv=t.kv), bounds
+        bounded = f.thrust_min > 0 or not (math.isinf(f.thrust_max) and math.isinf(f.torque_max))
+        plant = QuadrotorSystem(QuadrotorParams(mass=v.mass, inertia=v.inertia, gravity=v.gravity),
+                                TrackerGains(kx=t.kx, kv=t.kv, kR=t.kR, kOmega=t.kOmega))
+        return plant, (InputBounds.thrust_torque(f.thrust_min, f.thrust_max, f.torque_max)
+                       if bounded else None)
+
+    def with_plant(self, system) -> Scenario:
+        """This scenario flown by ``system``, a :class:`~barrierplan.systems.protocol.System` of user code.
+
+        Parameters
+        ----------
+        system : System
+            Replaces ``[vehicle] model`` (with its ``[tracker]`` gains and input bounds: the
+            System carries its tracker; it flies with unbounded input). ``[vehicle]
+            arm_radius`` still sizes the body.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ScenarioError
+            ``system`` does not implement the protocol.
+        """
+        from barrierplan.systems.protocol import check_system
+
+        check_system(system, "system")
+        return dataclasses.replace(self, plant=system)
 
     def wind_model(self, winds=None):
         """The applied wind: the profiles of ``[[disturbance.wind]]`` (or ``winds``), clipped to D.
@@ -369,7 +433,8 @@ _DEFAULTS: dict[str, dict[str, Any]] = {
         epsilon=2.0, beta=0.05, a1=0.25, a2=2.0, a3=-2.0, gamma1=1.5, gamma2=4.5,
         norm_weights=(1.0, 1.0, 1.0),
     ),
-    "vehicle": dict(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81, arm_radius=0.0),
+    "vehicle": dict(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81, arm_radius=0.0,
+                    force_max=math.inf),
     # Gains chosen so that the nominal tracker alone is adequate in calm air but a 30 N gust
     # pushes it ~3 m off, out of the 2 m ε-tube (the paper's Fig. 6 situation).
     "tracker": dict(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
@@ -406,6 +471,7 @@ _RANGES: dict[str, dict[str, float]] = {
     "barrier.norm_weights": {"exclusiveMinimum": 0},
     "vehicle.mass": {"exclusiveMinimum": 0}, "vehicle.inertia": {"exclusiveMinimum": 0},
     "vehicle.gravity": {"minimum": 0}, "vehicle.arm_radius": {"minimum": 0},
+    "vehicle.force_max": {"exclusiveMinimum": 0},
     "tracker.kx": {"exclusiveMinimum": 0}, "tracker.kv": {"exclusiveMinimum": 0},
     "tracker.kR": {"exclusiveMinimum": 0}, "tracker.kOmega": {"exclusiveMinimum": 0},
     "filter.lambda_f": {"exclusiveMinimum": 0}, "filter.thrust_min": {"minimum": 0},
@@ -431,7 +497,16 @@ _WHY = {
     "simulation.dt": "coarser steps are too coarse for the 12-D model; default 0.001",
 }
 #: Numbers that may be ``inf`` (TOML's ``inf``).
-_INF_OK = {"filter.thrust_max", "filter.torque_max", "wind.end"}
+_INF_OK = {"filter.thrust_max", "filter.torque_max", "wind.end", "vehicle.force_max"}
+
+#: ``[vehicle] model``: the plants a scenario names, and the keys only one of them reads
+#: (section -> keys); a scenario of the other model may not give them.
+MODELS = ("quadrotor", "double_integrator")
+_MODEL_ONLY = {
+    "quadrotor": {"vehicle": {"inertia", "gravity"}, "tracker": {"kR", "kOmega"},
+                  "filter": {"lambda_f", "thrust_min", "thrust_max", "torque_max"}},
+    "double_integrator": {"vehicle": {"force_max"}},
+}
 
 #: Default δ of the filter per second of control period (FilterConfig.sampled_data_margin).
 SAMPLED_DATA_MARGIN_RATE = 100.0
@@ -782,7 +857,7 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     start = Start(_vector(st["position"], "start.position"))
 
     barrier = BarrierConfig(**_section(raw, "barrier"))
-    vehicle = VehicleConfig(**_section(raw, "vehicle"))
+    vehicle = _parse_vehicle(raw)
 
     d = _table(raw, "disturbance", {"bound": 0.0})
     bound = _ranged(d.get("bound", 0.0), "disturbance.bound", "disturbance.bound", "number")
@@ -797,7 +872,7 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     f = _section(raw, "filter")
     margin = f.pop("sampled_data_margin")
     filt = FilterConfig(**f)
-    if filt.thrust_max <= vehicle.mass * vehicle.gravity:
+    if vehicle.model == "quadrotor" and filt.thrust_max <= vehicle.mass * vehicle.gravity:
         raise ScenarioError(
             f"filter.thrust_max {filt.thrust_max} N cannot even hover the {vehicle.mass} kg vehicle "
             f"({vehicle.mass * vehicle.gravity:.2f} N); raise it"
@@ -821,6 +896,27 @@ def from_dict(raw: dict, *, source: str = "scenario") -> Scenario:
     )
     _check_geometry(scenario)
     return scenario
+
+
+def _parse_vehicle(raw: dict) -> VehicleConfig:
+    """``[vehicle]`` with its model; keys only another model reads are rejected, in every section."""
+    table = raw.get("vehicle", {})
+    if not isinstance(table, dict):
+        raise ScenarioError(f"[vehicle] must be a table, got {type(table).__name__}")
+    model = _choice(table.get("model", "quadrotor"), MODELS, "vehicle.model")
+    for other, sections in _MODEL_ONLY.items():
+        if other == model:
+            continue
+        for name, keys in sections.items():
+            given = raw.get(name, {})
+            wrong = sorted(keys & set(given)) if isinstance(given, dict) else []
+            if wrong:
+                raise ScenarioError(
+                    f"[{name}] {', '.join(wrong)}: {'apply' if len(wrong) > 1 else 'applies'} "
+                    f"to vehicle.model = \"{other}\" only, not \"{model}\"; remove "
+                    f"{'them' if len(wrong) > 1 else 'it'}")
+    values = _section({"vehicle": {k: v for k, v in table.items() if k != "model"}}, "vehicle")
+    return VehicleConfig(**values, model=model)
 
 
 def _check_geometry(sc: Scenario) -> None:
@@ -1125,6 +1221,12 @@ def json_schema() -> dict:
     }
     for name in _DEFAULTS:
         props[name] = section(name)
+    props["vehicle"]["properties"] = {
+        "model": {"enum": list(MODELS), "default": "quadrotor",
+                  "description": "the plant; inertia and gravity, [tracker] kR/kOmega and [filter] "
+                                 "lambda_f/thrust/torque keys are the quadrotor's, force_max (N per "
+                                 "axis) the double integrator's"},
+        **props["vehicle"]["properties"]}
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "barrierplan scenario",
@@ -1172,6 +1274,11 @@ def to_dict(sc: Scenario) -> dict:
     out["regions"] = regions
     for sec in ("barrier", "vehicle", "tracker", "filter", "reference", "simulation"):
         out[sec] = clean(asdict(getattr(sc, sec)))
+    # the keys only the other model reads are not written (the loader would refuse them)
+    for other, sections in _MODEL_ONLY.items():
+        if other != sc.vehicle.model:
+            for name, keys in sections.items():
+                out[name] = {k: v for k, v in out[name].items() if k not in keys}
     out["planner"] = {k: "auto" if v is None else v for k, v in asdict(sc.planner).items()}
     winds = []
     for w in sc.disturbance.wind:

@@ -109,6 +109,36 @@ class BarrierParams:
                    norm_weights=(1.0, 1.0, 1.0))
 
 
+def h0_axis(r, axis, r0, b: BarrierParams):
+    r"""Return h0 of eq. (13) from position r, the thrust axis (R e3, or e3) and centre r0 (each (3,)).
+
+    Parameters
+    ----------
+    r : array, shape (3,)
+        Position, m.
+    axis : array, shape (3,)
+        The unit axis the deviation is projected on: :math:`R(\xi) e_3`, or :math:`e_3` for
+        a system without attitude (:meth:`System.thrust_axis <barrierplan.systems.protocol.System.thrust_axis>`).
+    r0 : array, shape (3,)
+        Barrier centre, m.
+    b : BarrierParams
+
+    Returns
+    -------
+    scalar
+        h0, m^2.
+    """
+    e, w = r - r0, jnp.asarray(b.norm_weights)
+    # Sums of three terms written out: no reduce kernels, so XLA fuses h0 and its autodiff
+    # passes into a few kernels (the closed loop's cost is dominated by the kernel count).
+    n2 = w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]
+    proj = e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2]
+    eps2 = b.epsilon * b.epsilon
+    return eps2 * (1.0 - b.beta) - n2 - eps2 * b.beta / (math.pi / 2.0) * b.a1 * jnp.arctan(
+        b.a2 * proj + b.a3
+    )
+
+
 def h0_value(r, euler, r0, b: BarrierParams):
     r"""Return h0 of eq. (13) from position r, Euler angles ξ and centre r0 (each (3,)).
 
@@ -119,15 +149,7 @@ def h0_value(r, euler, r0, b: BarrierParams):
     >>> round(float(h0_value(z, z, z, b)), 12) == round(4 * 0.95 + 4 * 0.05 / (math.pi / 2) * 0.25 * math.atan(2.0), 12)
     True
     """
-    e, axis, w = r - r0, thrust_axis(euler), jnp.asarray(b.norm_weights)
-    # Sums of three terms written out: no reduce kernels, so XLA fuses h0 and its autodiff
-    # passes into a few kernels (the closed loop's cost is dominated by the kernel count).
-    n2 = w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2]
-    proj = e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2]
-    eps2 = b.epsilon * b.epsilon
-    return eps2 * (1.0 - b.beta) - n2 - eps2 * b.beta / (math.pi / 2.0) * b.a1 * jnp.arctan(
-        b.a2 * proj + b.a3
-    )
+    return h0_axis(r, thrust_axis(euler), r0, b)
 
 
 def h0(t, x, theta):
@@ -140,19 +162,96 @@ def h0(t, x, theta):
 h1 = second_order_barrier(h0, Quadrotor, lambda theta: theta[0].gamma1)
 
 
-def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams) -> LieDerivatives:
-    """Return h1 and its Lie derivatives at (t, x) along the quadrotor (for the QP)."""
-    return lie_derivatives(h1, Quadrotor, t, x, ((b, leg), quad), quad)
+def system_h0(t, x, theta):
+    r"""Return :math:`h_0(t, x)` of eq. (13) for any System's state, theta = (BarrierParams, Leg, System).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        The system's state.
+    theta : tuple
+        ``(BarrierParams, Leg or LocalReference, System)``: the System gives the position
+        and the thrust axis of x.
+
+    Returns
+    -------
+    scalar
+        h0, m^2.
+    """
+    b, leg, system = theta
+    return h0_axis(system.position(x), system.thrust_axis(x), reference(leg, t), b)
 
 
-def barrier_constraint(t, x, b: BarrierParams, leg: Leg, quad: QuadrotorParams,
-                       D: DisturbanceSet):
+class _AsSystem:
+    """A System instance in the ``drift(x, p)`` form of :mod:`barrierplan.barriers.barrier` (p is the System)."""
+
+    @staticmethod
+    def drift(x, p):
+        return p.drift(x)
+
+    @staticmethod
+    def input_matrix(x, p):
+        return p.input_matrix(x)
+
+    @staticmethod
+    def disturbance_matrix(x, p):
+        return p.disturbance_matrix(x)
+
+
+#: h1 of eq. (14) along any System: ``system_h1(t, x, ((BarrierParams, Leg, System), System))``.
+system_h1 = second_order_barrier(system_h0, _AsSystem, lambda theta: theta[0].gamma1)
+
+
+def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, plant) -> LieDerivatives:
+    """Return h1 and its Lie derivatives at (t, x) along the plant (for the QP).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        State.
+    b : BarrierParams
+    leg : Leg or LocalReference
+    plant : System or QuadrotorParams
+        A :class:`~barrierplan.systems.protocol.System`, or the quadrotor's parameters alone
+        (the 12-D model of eq. 12).
+
+    Returns
+    -------
+    LieDerivatives
+    """
+    if isinstance(plant, QuadrotorParams):
+        return lie_derivatives(h1, Quadrotor, t, x, ((b, leg), plant), plant)
+    return lie_derivatives(system_h1, _AsSystem, t, x, ((b, leg, plant), plant), plant)
+
+
+def barrier_constraint(t, x, b: BarrierParams, leg: Leg, plant, D: DisturbanceSet):
     r"""Return ``(a, c, lie)``: the QP constraint :math:`a^T u \ge c` of Section IV and h1's derivatives.
 
-    :math:`a = L_{g_u}h_1` (4,), :math:`c = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 + \min_{d \in D} L_{g_d}h_1 d)`
+    :math:`a = L_{g_u}h_1` (m,), :math:`c = -(\gamma_2 h_1 + \partial_t h_1 + L_f h_1 + \min_{d \in D} L_{g_d}h_1 d)`
     with the minimum in closed form (:meth:`DisturbanceSet.robust_term`).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        State.
+    b : BarrierParams
+    leg : Leg or LocalReference
+    plant : System or QuadrotorParams
+        See :func:`h1_lie_derivatives`.
+    D : DisturbanceSet
+
+    Returns
+    -------
+    tuple
+        ``(a, c, lie)``: a (m,), c scalar, lie :class:`LieDerivatives`.
     """
-    lie = h1_lie_derivatives(t, x, b, leg, quad)
+    lie = h1_lie_derivatives(t, x, b, leg, plant)
     c = -(b.gamma2 * lie.h + lie.drift_term() + D.robust_term(lie.lgd))
     return lie.lgu, c, lie
 

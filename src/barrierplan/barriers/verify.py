@@ -39,14 +39,14 @@ from barrierplan.barriers.quadrotor import (
     BarrierParams,
     barrier_constraint,
     deviation,
-    h0,
+    h0_axis,
     h0_value,
-    h1,
+    system_h0,
+    system_h1,
 )
 from barrierplan.barriers.reference import Leg, LocalReference, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
-from barrierplan.systems.quadrotor import thrust_axis
 from barrierplan.systems.trig import library_calls
 
 #: Below this (in the QP's unit metric) L_gu h1 counts as zero.
@@ -68,7 +68,7 @@ class Certificate:
     worst_margin : float
         Smallest margin μ (+inf when every sample has L_gu h1 ≠ 0 and the input is unbounded).
     worst_state : tuple
-        The state (12,) of the worst sample, relative to r_from.
+        The state (n,) of the worst sample, relative to r_from.
     worst_time : float
         Its time since the leg's start, s.
     implications_ok : bool
@@ -103,11 +103,12 @@ class Certificate:
     displacement: tuple
 
 
-def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
+def _margins(t, x, problem, bounded):
     # The leg's second-order expansion about t has the value, r0' and r0'' of the leg at t,
     # all that h1 and its Lie derivatives use there (as in the simulator); differentiating the
     # clipped phase itself three times over made this kernel's compile several seconds longer.
-    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), quad, DisturbanceSet(d_max))
+    b, leg, system, d_max, lower, upper = problem
+    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), system, DisturbanceSet(d_max))
     base = -c  # gamma2 h1 + drift - d_max ||L_gd h1||_1
     gain = jnp.sqrt(jnp.sum(a * a))
     best = jnp.sum(jnp.maximum(a * lower, a * upper))
@@ -116,26 +117,28 @@ def _margins(t, x, b, leg, quad, d_max, lower, upper, bounded):
     return margin, base, gain, lie.h
 
 
-def _solve_h1_zero(t, x, b, leg, quad):
-    # h1 = gamma1 h0 + dh0/dt + grad_r h0 . v + grad_xi h0 . T w: affine in v, so one shift
-    # along grad_r h0 puts the state on h1 = 0 exactly.
+def _solve_h1_zero(t, x, b, leg, system):
+    # h1 = gamma1 h0 + dh0/dt + grad_r h0 . v + (terms free of v, as dr/dt = v): affine in v,
+    # so one shift along grad_r h0 puts the state on h1 = 0 exactly.
     local = LocalReference.of(leg, t)
-    gr = jax.grad(lambda y: h0(t, y, (b, local)))(x)[0:3]
-    val = h1(t, x, ((b, local), quad))
+    r, v, rest = system.position(x), system.velocity(x), system.rest(x)
+    gr = jax.grad(lambda p: system_h0(t, system.compose(p, v, rest), (b, local, system)))(r)
+    val = system_h1(t, x, ((b, local, system), system))
     n2 = jnp.sum(gr * gr)
     shift = jnp.where(n2 > 1e-14, -val / jnp.where(n2 > 1e-14, n2, 1.0), 0.0)
-    return x.at[3:6].add(shift * gr)
+    return system.compose(r, v + shift * gr, rest)
 
 
-def _solve_h0_zero(t, x, b, leg):
+def _solve_h0_zero(t, x, b, leg, system):
     # Move r along r - r0 to h0 = 0 by bisection on the scale s in [0, 1.5 eps / |e|].
     r0, _, _ = reference_derivatives(leg, t)
-    e = x[0:3] - r0
+    v, rest = system.velocity(x), system.rest(x)
+    e = system.position(x) - r0
     ne = jnp.maximum(jnp.linalg.norm(e), 1e-9)
     u = e / ne
 
     def h_at(s):
-        return h0_value(r0 + s * u, x[6:9], r0, b)
+        return h0_axis(r0 + s * u, system.thrust_axis(system.compose(r0 + s * u, v, rest)), r0, b)
 
     def body(_, lohi):
         lo, hi = lohi
@@ -144,18 +147,26 @@ def _solve_h0_zero(t, x, b, leg):
         return jnp.where(pos, mid, lo), jnp.where(pos, hi, mid)
 
     lo, _ = jax.lax.fori_loop(0, 60, body, (0.0, 1.5 * b.epsilon))
-    return x.at[0:3].set(r0 + lo * u)
+    return system.compose(r0 + lo * u, v, rest)
 
 
 @functools.partial(jax.jit, static_argnames=("n", "n_deg", "bounded"))
-def _check(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n, n_deg, bounded):
+def _check(key, problem, box, n, n_deg, bounded):
     # compiled once per planning, run once: XLA's own sin/cos compile faster (trig.library_calls)
     with library_calls():
-        return _check_samples(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n,
-                              n_deg, bounded)
+        return _check_samples(key, problem, box, n, n_deg, bounded)
 
 
-def _check_samples(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_star, n, n_deg, bounded):
+def _check_samples(key, problem, box, n, n_deg, bounded):
+    """Sample the leg's safe set and evaluate the margins.
+
+    ``problem`` is (BarrierParams, Leg, System, d_max N, input lower, input upper); ``box`` is
+    (s*, the sampling bounds: ``velocity_bound`` m/s and whatever the System's
+    ``sample_rest`` reads, e.g. ``tilt_bound`` rad, ``rate_bound`` rad/s).
+    """
+    b, leg, system = problem[:3]
+    s_star, bounds = box
+    vel = bounds["velocity_bound"]
     k = jax.random.split(key, 12)
     T = leg.duration
     m = n + n_deg
@@ -165,27 +176,26 @@ def _check_samples(key, b, leg, quad, d_max, lower, upper, vel, tilt, rate, s_st
     d = d / jnp.linalg.norm(d, axis=1, keepdims=True)
     rad = b.epsilon * jax.random.uniform(k[2], (m, 1)) ** (1.0 / 3.0)
     w = jnp.asarray(b.norm_weights)
-    ang = jnp.concatenate([jax.random.uniform(k[3], (m, 2), minval=-tilt, maxval=tilt),
-                           jax.random.uniform(k[4], (m, 1), minval=-math.pi, maxval=math.pi)], 1)
-    # the last n_deg samples sit on the degenerate set of footnote 3: r - r0 = s* R e3, omega = 0
+    # the last n_deg samples sit on the degenerate set of footnote 3: r - r0 = s* R e3 (at rest
+    # in the System's other states where it says so, e.g. the quadrotor's omega = 0)
     deg = jnp.arange(m) >= n
-    offset = jnp.where(deg[:, None], s_star * jax.vmap(thrust_axis)(ang), rad * d / jnp.sqrt(w))
-    pos = r0 + offset
+    rest = system.sample_rest((k[3], k[4], k[7]), deg, bounds)
     vrel = jax.random.normal(k[5], (m, 3))
     vrel = vel * vrel / jnp.linalg.norm(vrel, axis=1, keepdims=True) * jax.random.uniform(k[6], (m, 1))
-    om = jax.random.uniform(k[7], (m, 3), minval=-rate, maxval=rate)
-    om = jnp.where(deg[:, None], 0.0, om)
-    xs = jnp.concatenate([pos, v0 + vrel, ang, om], axis=1)
+    axes = jax.vmap(lambda r, v, z: system.thrust_axis(system.compose(r, v, z)))(r0, v0 + vrel, rest)
+    offset = jnp.where(deg[:, None], s_star * axes, rad * d / jnp.sqrt(w))
+    xs = jax.vmap(system.compose)(r0 + offset, v0 + vrel, rest)
     third = n // 3
-    xs = xs.at[:third].set(jax.vmap(lambda t, x: _solve_h1_zero(t, x, b, leg, quad))(ts[:third], xs[:third]))
+    xs = xs.at[:third].set(
+        jax.vmap(lambda t, x: _solve_h1_zero(t, x, b, leg, system))(ts[:third], xs[:third]))
     xs = xs.at[third:2 * third].set(
-        jax.vmap(lambda t, x: _solve_h0_zero(t, x, b, leg))(ts[third:2 * third], xs[third:2 * third]))
+        jax.vmap(lambda t, x: _solve_h0_zero(t, x, b, leg, system))(ts[third:2 * third],
+                                                                     xs[third:2 * third]))
     # samples pushed outside the sampling region by the h1 = 0 shift are dropped
-    in_region = jnp.linalg.norm(xs[:, 3:6] - v0, axis=1) <= vel * (1.0 + 1e-9)
-    margin, base, gain, h1v = jax.vmap(
-        lambda t, x: _margins(t, x, b, leg, quad, d_max, lower, upper, bounded))(ts, xs)
-    h0v = jax.vmap(lambda t, x: h0(t, x, (b, leg)))(ts, xs)
-    devs = jax.vmap(lambda r, c: deviation(r, c, b))(xs[:, 0:3], r0)
+    in_region = jnp.linalg.norm(jax.vmap(system.velocity)(xs) - v0, axis=1) <= vel * (1.0 + 1e-9)
+    margin, base, gain, h1v = jax.vmap(lambda t, x: _margins(t, x, problem, bounded))(ts, xs)
+    h0v = jax.vmap(lambda t, x: system_h0(t, x, (b, leg, system)))(ts, xs)
+    devs = jax.vmap(lambda x, c: deviation(system.position(x), c, b))(xs, r0)
     return ts, xs, margin, gain, h0v, h1v, devs, in_region, deg
 
 
@@ -306,7 +316,8 @@ def certify_leg(loop, r_from, r_to, duration: float,
         hi = tuple(float(v) for v in np.asarray(bounds.upper))
     st = settings
     key = (tuple((bvec - a).round(12).tolist()), round(T, 12), _params_key(loop.barrier),
-           _params_key(loop.plant), d_max, lo, hi, int(st.n_samples), int(st.seed),
+           (type(loop.plant).__qualname__, _params_key(loop.plant)), d_max, lo, hi,
+           int(st.n_samples), int(st.seed),
            float(st.velocity_bound), float(st.tilt_bound), float(st.rate_bound),
            float(loop.filter.margin))
     return _certify_cached(key, loop.barrier, loop.plant)
@@ -319,20 +330,21 @@ def _params_key(p):
 _CACHE: dict = {}
 
 
-def _certify_cached(key, b, quad) -> Certificate:
+def _certify_cached(key, b, system) -> Certificate:
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
     disp, T, _, _, d_max, lo, hi, n, seed, vel, tilt, rate, delta = key
     leg = Leg(r_from=(0.0, 0.0, 0.0), r_to=disp, t_start=0.0, duration=T)
     bounded = lo is not None
-    lower = jnp.asarray(lo if bounded else (0.0,) * 4)
-    upper = jnp.asarray(hi if bounded else (0.0,) * 4)
+    lower = jnp.asarray(lo if bounded else (0.0,) * system.input_dim)
+    upper = jnp.asarray(hi if bounded else (0.0,) * system.input_dim)
     rkey = jax.random.PRNGKey(seed)
     s_star = degenerate_offset(b)
     n_deg = 256 if (math.isfinite(s_star) and np.allclose(np.asarray(b.norm_weights), 1.0)) else 0
-    out = _check(rkey, b, leg, quad, d_max, lower, upper, vel, tilt, rate,
-                 s_star if n_deg else 0.0, n=n, n_deg=n_deg, bounded=bounded)
+    bounds = {"velocity_bound": vel, "tilt_bound": tilt, "rate_bound": rate}
+    out = _check(rkey, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
+                 n=n, n_deg=n_deg, bounded=bounded)
     ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = map(np.asarray, out)
     in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
     inside = in_c & ~deg
@@ -352,9 +364,13 @@ def _certify_cached(key, b, quad) -> Certificate:
     ratio = float(devs[pos].max() / eps) if pos.any() else 0.0
     # (9a)/(9b): at t = 0 and t = T the reach barrier is the invariance barrier at r_from / r_to.
     hold_a, hold_b = Leg.hold((0.0, 0.0, 0.0)), Leg.hold(disp)
-    x = jnp.asarray(xs[0]) if count else jnp.zeros(12)
-    ends = abs(float(h0(0.0, x, (b, leg)) - h0(0.0, x, (b, hold_a)))) < 1e-12 and abs(
-        float(h0(T, x, (b, leg)) - h0(T, x, (b, hold_b)))) < 1e-12
+    x = jnp.asarray(xs[0]) if count else jnp.zeros(system.state_dim)
+
+    def h0_at(t, centre):
+        return float(system_h0(t, x, (b, centre, system)))
+
+    ends = (abs(h0_at(0.0, leg) - h0_at(0.0, hold_a)) < 1e-12
+            and abs(h0_at(T, leg) - h0_at(T, hold_b)) < 1e-12)
     implications_ok = bool(ratio <= 1.0 and ends)
     cert = Certificate(
         ok=bool(frac == 1.0 and implications_ok), fraction=frac, n_samples=count,

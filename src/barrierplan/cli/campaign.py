@@ -86,6 +86,9 @@ def _handle(args) -> int:
     if args.executor == "dask":
         require(("dask", "distributed"), "campaign", "--executor dask")
     sc = load_scenario(args.scenario)
+    from barrierplan.evidence import require_quadrotor
+
+    require_quadrotor(sc, "campaign")
     out = Path(args.out) if args.out else outputs.default_out(sc.name, "-campaign")
     outputs.check(out, "campaign", force=args.force, resume=args.resume)
     outputs.check_trace_size(sc, args.duration, traces=min(args.chunk, args.runs),

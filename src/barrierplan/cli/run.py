@@ -70,6 +70,10 @@ def _handle(args) -> int:
             raise ScenarioError("--no-barrier is not available with --plant rotorpy")
         require(("rotorpy",), "rotorpy", "--plant rotorpy")
     sc = load_scenario(args.scenario)
+    if args.plant == "rotorpy":
+        from barrierplan.evidence import require_quadrotor
+
+        require_quadrotor(sc, "--plant rotorpy")
     out = Path(args.out) if args.out else outputs.default_out(sc.name, "-no-barrier" if args.no_barrier else "")
     outputs.check(out, "run", force=args.force)
     # the flight, and the nominal tracker's comparison flight beside it

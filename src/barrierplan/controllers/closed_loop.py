@@ -18,7 +18,8 @@ from barrierplan._jax import jax
 from barrierplan.barriers.quadrotor import BarrierParams
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
-from barrierplan.systems.quadrotor import QuadrotorParams
+from barrierplan.systems.protocol import System, check_system
+from barrierplan.systems.quadrotor import QuadrotorParams, QuadrotorSystem
 
 from .geometric import TrackerGains
 from .safety_filter import DEFAULT_LAMBDA_F, InputBounds
@@ -33,9 +34,11 @@ class FilterSettings:
     Attributes
     ----------
     lambda_f : float
-        Weight of thrust against torque changes in the QP's objective (> 0).
+        Weight of thrust against torque changes in the QP's objective (> 0); read by the
+        plant's ``qp_weights`` (the double integrator weighs its forces alike).
     input_bounds : InputBounds or None
-        Box on (f_z N, τ N m); None: the paper's unbounded input.
+        Box on the plant's input (the quadrotor's (f_z N, τ N m), the double integrator's
+        force N); None: the paper's unbounded input.
     margin : float
         δ >= 0 of :math:`\gamma_2 h_1 + \min_{d \in D}\mathcal{L}h_1 \ge \delta`, the
         sampled-data margin (0: the paper's QP).
@@ -108,45 +111,71 @@ class ClosedLoop:
 
     Attributes
     ----------
-    plant : QuadrotorParams
-        The 12-D model of eq. (12), Table I.
+    plant : System
+        The control-affine plant with its nominal tracker
+        (:class:`~barrierplan.systems.protocol.System`): a
+        :class:`~barrierplan.systems.quadrotor.QuadrotorSystem`, a
+        :class:`~barrierplan.systems.double_integrator.DoubleIntegratorSystem` or one of
+        user code. Given as :class:`QuadrotorParams` (eq. 12, Table I) together with
+        ``tracker``, it becomes ``QuadrotorSystem(plant, tracker)``.
     barrier : BarrierParams
         Eqs. (13)–(14), Table I.
-    tracker : TrackerGains
-        The nominal SE(3) tracker.
+    tracker : TrackerGains or None
+        Only with ``plant`` given as QuadrotorParams: the SE(3) tracker's gains. None
+        afterwards (a System carries its tracker).
     filter : FilterSettings
+        λ_f, the input box (of the plant's ``input_dim``) and the sampled-data margin δ.
     disturbance : DisturbanceSet
         D, what the robust barrier condition guards against (the design, not the wind).
     timing : Timing
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A part is of the wrong type, the plant is not a System, or the input box does not
+        have the plant's ``input_dim`` entries.
 
     Examples
     --------
     >>> loop = ClosedLoop(QuadrotorParams.paper(), BarrierParams.paper(),
     ...                   TrackerGains(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36),
     ...                   FilterSettings(margin=0.1), DisturbanceSet(30.0))
-    >>> loop.timing.control_period
-    0.001
+    >>> loop.timing.control_period, type(loop.plant).__name__
+    (0.001, 'QuadrotorSystem')
     """
 
-    plant: QuadrotorParams
+    plant: System
     barrier: BarrierParams
-    tracker: TrackerGains
+    tracker: TrackerGains | None
     filter: FilterSettings
     disturbance: DisturbanceSet
     timing: Timing = field(default_factory=Timing)
 
     def __post_init__(self):
-        for name, cls in (("plant", QuadrotorParams), ("barrier", BarrierParams),
-                          ("tracker", TrackerGains), ("filter", FilterSettings),
+        if isinstance(self.plant, QuadrotorParams):
+            if not isinstance(self.tracker, TrackerGains):
+                raise ScenarioError("closed loop: a plant given as QuadrotorParams needs tracker "
+                                    f"TrackerGains, got {type(self.tracker).__name__}")
+            object.__setattr__(self, "plant", QuadrotorSystem(self.plant, self.tracker))
+            object.__setattr__(self, "tracker", None)
+        elif self.tracker is not None:
+            raise ScenarioError("closed loop: tracker must be None when plant is a System "
+                                "(the System carries its tracker)")
+        check_system(self.plant, "closed loop: plant")
+        for name, cls in (("barrier", BarrierParams), ("filter", FilterSettings),
                           ("disturbance", DisturbanceSet), ("timing", Timing)):
             val = getattr(self, name)
             if not isinstance(val, cls):
                 raise ScenarioError(
                     f"closed loop: {name} must be a {cls.__name__}, got {type(val).__name__}")
+        bounds = self.filter.input_bounds
+        if bounds is not None and np.shape(bounds.lower) != (self.plant.input_dim,):
+            raise ScenarioError(f"closed loop: input_bounds has {np.size(bounds.lower)} entries, "
+                                f"the plant has {self.plant.input_dim} inputs")
 
     def key(self) -> tuple:
         """A hashable value of every number in the loop (the compilation cache's key)."""
         leaves, treedef = jax.tree_util.tree_flatten(
-            (self.plant, self.barrier, self.tracker, self.filter.input_bounds, self.disturbance))
+            (self.plant, self.barrier, self.filter.input_bounds, self.disturbance))
         values = tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)
         return (treedef, values, self.filter.lambda_f, self.filter.margin, self.timing)

@@ -79,7 +79,7 @@ class FilterResult:
 
 @pytree_dataclass
 class InputBounds:
-    """Box bounds on the input: ``lower <= u <= upper`` (N, N m), shape (4,) each.
+    """Box bounds on the input: ``lower <= u <= upper``, shape (m,) each (the quadrotor's (4,), N and N m).
 
     Examples
     --------
@@ -94,8 +94,12 @@ class InputBounds:
     def __post_init__(self):
         if not is_concrete(self.lower, self.upper):
             return
-        lo = finite_array("input_bounds.lower", self.lower, (4,))
-        hi = finite_array("input_bounds.upper", self.upper, (4,))
+        lo = finite_array("input_bounds.lower", self.lower)
+        hi = finite_array("input_bounds.upper", self.upper, lo.shape)
+        if lo.ndim != 1 or lo.size == 0:
+            from barrierplan.errors import ScenarioError
+
+            raise ScenarioError(f"input_bounds: lower and upper must be vectors, got shape {lo.shape}")
         if not (lo <= hi).all():
             from barrierplan.errors import ScenarioError
 
@@ -123,7 +127,7 @@ def qp_weights(lambda_f):
 
 
 def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds | None = None,
-                 degenerate_tol: float = DEGENERATE_TOL) -> FilterResult:
+                 degenerate_tol: float = DEGENERATE_TOL, weights=None) -> FilterResult:
     r"""Solve the one-constraint QP :math:`\min (u-u^*)^T W (u-u^*)` s.t. :math:`a^T u \ge c` (and the box), exactly.
 
     Parameters
@@ -140,6 +144,9 @@ def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds 
         Box on u; ``None`` for the paper's unbounded input set.
     degenerate_tol : float
         Threshold on :math:`\sqrt{a^T W^{-1} a}` below which the point is degenerate.
+    weights : array, shape (m,), optional
+        The diagonal of W for a plant of m inputs (its ``qp_weights``); default
+        :math:`(\lambda_f, 1, 1, 1)`, the quadrotor's.
 
     Returns
     -------
@@ -151,7 +158,7 @@ def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds 
     >>> r.u.tolist(), int(r.status), float(r.slack)
     ([0.0, 2.0, 0.0, 0.0], 1, 0.0)
     """
-    w = qp_weights(lambda_f)
+    w = qp_weights(lambda_f) if weights is None else jnp.asarray(weights)
     if bounds is None:
         return _project_halfspace(u_nom, a, c, w, degenerate_tol)
     return _project_halfspace_box(u_nom, a, c, w, jnp.asarray(bounds.lower),

@@ -199,13 +199,31 @@ def plot_barriers(path, trace, scenario, *, nominal_trace=None, summary=None) ->
     plt.close(fig)
 
 
+def input_labels(scenario, m: int) -> list[str]:
+    """The names with units of the m inputs of the scenario's plant (its System's ``input_labels``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    m : int
+        Columns of the trace's ``u``.
+
+    Returns
+    -------
+    list of str
+        The plant's labels, or ``$u_i$`` when they do not name m inputs.
+    """
+    labels = list(scenario.closed_loop().plant.input_labels)
+    return labels if len(labels) == m else [f"$u_{i + 1}$" for i in range(m)]
+
+
 def plot_inputs(path, trace, scenario, *, summary=None) -> None:
     """Fig. 7: nominal inputs (dashed) and applied inputs after the safety filter (solid)."""
     no_barrier = is_no_barrier(summary)
     t = np.asarray(trace.t)
     un, u = np.asarray(trace.u_nominal), np.asarray(trace.u)
-    names = ["$f_z$ [N]", r"$\tau_1$ [N m]", r"$\tau_2$ [N m]", r"$\tau_3$ [N m]"]
-    fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+    names = input_labels(scenario, u.shape[1])
+    fig, axes = plt.subplots(len(names), 1, figsize=(10, 2 * len(names)), sharex=True)
     active = np.abs(u - un).max(axis=1) > 1e-9
     applied = f"applied ({NO_BARRIER_TAG})" if no_barrier else "applied"
     for i, ax in enumerate(axes):

@@ -153,7 +153,12 @@ def fly_rotorpy(loop, supervisor, wind, x0, duration: float, *,
     Multirotor = _require_rotorpy()
     import rotorpy
 
-    quad = loop.plant
+    from barrierplan.systems.quadrotor import QuadrotorSystem
+
+    if not isinstance(loop.plant, QuadrotorSystem):
+        raise Error(f"RotorPy flies a multirotor: the loop's plant must be a QuadrotorSystem, "
+                    f"got {type(loop.plant).__name__}")
+    quad = loop.plant.params
     dt, control_every, log_every = loop.timing.dt, loop.timing.control_every, loop.timing.log_every
     params = rotorpy_params(quad, motor_time_constant=motor_time_constant, aero=aero)
     x0 = np.asarray(x0, float)

@@ -1,9 +1,10 @@
-r"""The closed loop on the 12-state model, in one jitted ``lax.scan`` (Section IV).
+r"""The closed loop on any :class:`~barrierplan.systems.protocol.System`, in one jitted ``lax.scan`` (Section IV).
 
 Per control update (every ``control_every`` integration steps): the supervisor picks the leg
-(and logs its mode), the SE(3) tracker gives :math:`u^*`, autodiff gives h1 and its Lie
-derivatives, the safety filter gives u (held until the next update), and the wind model
-gives d. Per integration step: classical RK4 of eq. (12) with u held and the wind's time
+(and logs its mode) from the plant's position, the plant's nominal tracker gives :math:`u^*`
+(the quadrotor's SE(3) tracker), autodiff gives h1 and its Lie derivatives along the plant,
+the safety filter gives u (held until the next update) in the plant's QP metric, and the wind
+model gives d. Per integration step: classical RK4 of the plant's dynamics (eq. 12) with u held and the wind's time
 profile evaluated at the stage times (turbulence by rotating its phasors; a :class:`~barrierplan.systems.disturbances.WorstCase`
 adversary reacts to :math:`L_{g_d}h_1` of the last control update). Every ``log_every`` steps
 the state, reference, h0, h1, inputs, wind, mode, filter status and slack are logged.
@@ -22,10 +23,9 @@ import numpy as np
 from barrierplan._jax import jax, jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan.barriers.barrier import isolated, materialize
-from barrierplan.barriers.quadrotor import barrier_constraint, h0_value
+from barrierplan.barriers.quadrotor import barrier_constraint, h0_axis
 from barrierplan.barriers.reference import Leg, LocalReference, leg_duration
 from barrierplan.controllers.closed_loop import ClosedLoop
-from barrierplan.controllers.geometric import track
 from barrierplan.controllers.safety_filter import FilterResult, FilterStatus, filter_input
 from barrierplan.errors import ScenarioError
 from barrierplan.simulation.trace import Trace
@@ -44,9 +44,12 @@ class AbstractSupervisor:
         raise NotImplementedError
 
     def step(self, carry, t, x):
-        """Return ``(carry, leg, mode)`` at time t (s) in state x (12,); pure JAX, once per control update.
+        """Return ``(carry, leg, mode)`` at time t (s) at the plant's position x (3,); pure JAX, once per control update.
 
-        ``mode`` is an int32 scalar, logged as ``abstract_state``.
+        ``mode`` is an int32 scalar, logged as ``abstract_state``. (The loop passes the
+        position, :meth:`System.position <barrierplan.systems.protocol.System.position>`:
+        the labels h_X of Section II-C are a function of it; a full state also works for
+        the built-in supervisors, which read its first three entries.)
         """
         raise NotImplementedError
 
@@ -117,33 +120,59 @@ class ScheduleSupervisor(AbstractSupervisor):
         return float(np.asarray(self.hold.t_start))
 
 
-def _rk4(x, u, d0, d_half, d1, dt, quad):
+def _flow(plant):
+    """The plant's ``(x, u, d) -> dx/dt``: a System's ``dynamics``, or eq. (12) for QuadrotorParams."""
+    if isinstance(plant, QuadrotorParams):
+        return lambda x, u, d: dynamics(x, u, d, plant)
+    return plant.dynamics
+
+
+def _rk4(x, u, d0, d_half, d1, dt, plant):
     """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt."""
-    k1 = dynamics(x, u, d0, quad)
-    k2 = dynamics(x + 0.5 * dt * k1, u, d_half, quad)
-    k3 = dynamics(x + 0.5 * dt * k2, u, d_half, quad)
-    k4 = dynamics(x + dt * k3, u, d1, quad)
+    f = _flow(plant)
+    k1 = f(x, u, d0)
+    k2 = f(x + 0.5 * dt * k1, u, d_half)
+    k3 = f(x + 0.5 * dt * k2, u, d_half)
+    k4 = f(x + dt * k3, u, d1)
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def rk4_step(x, u, d, t, dt, quad: QuadrotorParams):
-    """Return the state after one classical RK4 step of eq. (12) with u and the force d(t) held (d a callable or (3,))."""
+def rk4_step(x, u, d, t, dt, plant):
+    """Return the state after one classical RK4 step with u and the force d(t) held.
+
+    Parameters
+    ----------
+    x : array, shape (n,)
+        State.
+    u : array, shape (m,)
+        Input, held over the step.
+    d : callable or array, shape (3,)
+        The force, N, or ``t -> force``.
+    t, dt : float
+        Start time and step, s.
+    plant : System or QuadrotorParams
+        The plant (QuadrotorParams: eq. 12).
+
+    Returns
+    -------
+    array, shape (n,)
+    """
     d_of_t = d if callable(d) else (lambda s: d)
-    return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, quad)
+    return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, plant)
 
 
 def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
-    quad, barrier, bounds = loop.plant, loop.barrier, loop.filter.input_bounds
+    plant, barrier, bounds = loop.plant, loop.barrier, loop.filter.input_bounds
     local = materialize(t, LocalReference.of(leg, t))
-    u_nom = materialize(t, track(t, x, local, loop.tracker, quad))
-    a, c, lie = barrier_constraint(t, x, barrier, local, quad, loop.disturbance)
+    u_nom = materialize(t, plant.track(t, x, local))
+    a, c, lie = barrier_constraint(t, x, barrier, local, plant, loop.disturbance)
     a, c, lie = materialize(t, (a, c, lie))
     if use_barrier:
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
         res = filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
-                           bounds=bounds)
+                           bounds=bounds, weights=plant.qp_weights(loop.filter.lambda_f))
     else:
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
         res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
@@ -151,10 +180,11 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
     res, lgd = materialize(t, (res, lie.lgd))
-    r0 = local.r0
-    h0 = h0_value(x[0:3], x[6:9], r0, barrier)
+    r0, position = local.r0, plant.position(x)
+    h0 = h0_axis(position, plant.thrust_axis(x), r0, barrier)
+    euler, omega = plant.trace_fields(x)
     record = dict(
-        t=t, position=x[0:3], velocity=x[3:6], euler=x[6:9], omega=x[9:12], reference=r0,
+        t=t, position=position, velocity=plant.velocity(x), euler=euler, omega=omega, reference=r0,
         h0=h0, h1=lie.h, u_nominal=u_nom, u=res.u,
         abstract_state=mode, filter_status=res.status, slack=res.slack,
     )
@@ -163,14 +193,14 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
 
 def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
     control_every, updates_per_log, n_log, use_barrier = cfg
-    quad = loop.plant
+    plant = loop.plant
 
     def integrate(x, u, lgd, i, wstate):
         """control_every RK4 steps with u held; returns the state, the wind state and d at the first step."""
         def one(x, wstate, j):
             t = t0 + (i + j) * dt
             (d0, dh, d1), wstate = wind.stage_forces(t, dt, lgd, wstate)
-            return _rk4(x, u, d0, dh, d1, dt, quad), wstate, d0
+            return _rk4(x, u, d0, dh, d1, dt, plant), wstate, d0
 
         x, wstate, d_first = one(x, wstate, 0)
         if control_every > 1:
@@ -191,14 +221,14 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
     def plain(state):
         x, carry, i, wstate = state
         t = t0 + i * dt
-        carry, leg, mode = supervisor.step(carry, t, x)
+        carry, leg, mode = supervisor.step(carry, t, plant.position(x))
         x, wstate, record = fly(t, x, leg, mode, i, wstate)
         return (x, carry, i + control_every, wstate), record
 
     def split(state):
         x, carry, i, wstate = state
         t = t0 + i * dt
-        carry, leg, mode = supervisor.step(carry, t, x)
+        carry, leg, mode = supervisor.step(carry, t, plant.position(x))
         x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
         return (x, carry, i + control_every, wstate), record
 
@@ -314,6 +344,9 @@ def _check_inputs(loop, x0, wind):
         raise ScenarioError(f"simulate: loop must be a ClosedLoop, got {type(loop).__name__}")
     if not isinstance(wind, WindModel):
         raise ScenarioError(f"simulate: wind must be a WindModel, got {type(wind).__name__}")
+    n = loop.plant.state_dim
+    if np.shape(x0) != (n,):
+        raise ScenarioError(f"simulate: x0 must have the plant's shape ({n},), got {np.shape(x0)}")
     if not np.isfinite(np.asarray(x0)).all():
         raise ScenarioError("simulate: x0 must be finite")
 
@@ -332,8 +365,8 @@ def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
         Gives the leg per control update (:class:`ScheduleSupervisor`, the hybrid controller).
     wind : WindModel
         The applied wind (clipped to its own bound).
-    x0 : array, shape (12,)
-        Initial state (r, v, ξ, ω).
+    x0 : array, shape (n,)
+        Initial state of the plant (the quadrotor's (r, v, ξ, ω)).
     duration : float
         s; the trace holds samples t0, t0 + Δ, ..., up to t0 + duration (Δ = dt log_every).
     use_barrier : bool
@@ -363,13 +396,14 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
                    t0: float = 0.0) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
-    ``x0`` is (B, 12); ``wind`` is a WindModel whose leaves all have a leading batch axis B
+    ``x0`` is (B, n); ``wind`` is a WindModel whose leaves all have a leading batch axis B
     (build it with :func:`stack`); ``supervisor`` is shared, or batched the same way when
     ``batch_supervisor``.
     """
     x0 = jnp.asarray(x0, jnp.float64)
-    if x0.ndim != 2 or x0.shape[1] != 12:
-        raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
+    n = loop.plant.state_dim if isinstance(loop, ClosedLoop) else 12
+    if x0.ndim != 2 or x0.shape[1] != n:
+        raise ScenarioError(f"simulate_batch: x0 must have shape (B, {n}), got {x0.shape}")
     _check_inputs(loop, x0[0], wind)
     cfg = _config(loop, duration, use_barrier, t0)
     fn = _compiled(cfg, True, batch_supervisor, loop)

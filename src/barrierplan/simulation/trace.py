@@ -9,7 +9,8 @@ import numpy as np
 
 from barrierplan.errors import ScenarioError
 
-#: Arrays of trace.npz in docs/formats.md order, then the filter's extras, with their trailing shapes.
+#: Arrays of trace.npz in docs/formats.md order, then the filter's extras, with their trailing
+#: shapes for the quadrotor; the :data:`INPUT_FIELDS` have the plant's ``input_dim`` columns.
 FIELDS = {
     "t": (),
     "position": (3,),
@@ -27,6 +28,10 @@ FIELDS = {
     "slack": (),
 }
 
+#: The inputs: (..., N, m) with m the plant's ``input_dim`` (4 for the quadrotor, 3 for the
+#: double integrator), the same m for both.
+INPUT_FIELDS = ("u_nominal", "u")
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Trace:
@@ -40,7 +45,8 @@ class Trace:
     omega : (N, 3) rad/s, body rates
     reference : (N, 3) m, the barrier centre r0(t)
     h0, h1 : (N,) eqs. (13), (14)
-    u_nominal, u : (N, 4) the tracker's and the applied (f_z N, tau N m)
+    u_nominal, u : (N, m) the tracker's and the applied input, m = the plant's ``input_dim``
+        (the quadrotor's (f_z N, tau N m), the double integrator's force N)
     disturbance : (N, 3) N, the applied wind force
     abstract_state : (N,) int32, the supervisor's mode
     filter_status : (N,) int32, :class:`barrierplan.controllers.safety_filter.FilterStatus`
@@ -64,12 +70,17 @@ class Trace:
 
     def __post_init__(self):
         n = None
+        width = np.shape(self.u)[-1:] if np.ndim(self.u) >= 2 else (4,)
+        if width == (0,):
+            raise ScenarioError("trace.u: the input has no columns")
         for name, tail in FIELDS.items():
             arr = np.asarray(getattr(self, name))
             if name in ("abstract_state", "filter_status"):
                 arr = arr.astype(np.int32)
             else:
                 arr = arr.astype(np.float64)
+            if name in INPUT_FIELDS:
+                tail = width
             if arr.ndim < 1 + len(tail) or arr.shape[arr.ndim - len(tail):] != tail:
                 raise ScenarioError(f"trace.{name}: expected shape (..., N{', ' if tail else ''}"
                                     f"{', '.join(map(str, tail))}), got {arr.shape}")
