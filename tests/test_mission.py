@@ -67,7 +67,7 @@ def test_report_shows_figures_and_checks(paper_run):
         assert needle in html
 
 
-@pytest.mark.parametrize("name", ["sequencing", "response", "crazyflie"])
+@pytest.mark.parametrize("name", ["sequencing", "response", "crazyflie", "point_mass"])
 def test_example_missions_run_without_code_changes(name, tmp_path):
     r = run_cli("run", EXAMPLES / f"{name}.toml", "--out", tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr

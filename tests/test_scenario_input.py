@@ -331,7 +331,7 @@ def test_example_prints_the_bundled_file(capsys):
         assert capsys.readouterr().out == p.read_text()
     assert main(["example"]) == 0
     assert sorted(line.split()[0] for line in capsys.readouterr().out.splitlines()) == [
-        "crazyflie", "response", "sequencing", "unrealizable"]
+        "crazyflie", "point_mass", "response", "sequencing", "unrealizable"]
 
 
 def test_an_unknown_example_suggests_one(capsys):
@@ -344,7 +344,7 @@ def test_the_examples_are_package_data():
 
     bundled = files("barrierplan").joinpath("examples")
     assert sorted(p.name for p in bundled.iterdir() if p.name.endswith(".toml")) == [
-        "crazyflie.toml", "response.toml", "sequencing.toml", "unrealizable.toml"]
+        "crazyflie.toml", "point_mass.toml", "response.toml", "sequencing.toml", "unrealizable.toml"]
     # examples/ at the checkout's root is the same folder (README and tests use it)
     assert EXAMPLES.resolve() == Path(str(bundled)).resolve()
 
