@@ -209,7 +209,9 @@ def test_the_schema_is_draft_2020_12_from_the_loaders_tables():
     props = schema["properties"]
     assert set(props) == sc_mod._TOP_KEYS
     for section, defaults in sc_mod._DEFAULTS.items():
-        assert set(props[section]["properties"]) == set(defaults)
+        # [vehicle] model is a choice of strings, not one of the numeric defaults
+        extra = {"model"} if section == "vehicle" else set()
+        assert set(props[section]["properties"]) == set(defaults) | extra
         assert props[section]["additionalProperties"] is False
     assert props["barrier"]["properties"]["epsilon"] == {"type": "number", "exclusiveMinimum": 0, "default": 2.0}
     assert schema["$defs"]["wind"]["properties"]["kind"]["enum"] == sorted(sc_mod._WIND_KEYS)

@@ -8,9 +8,8 @@ import pytest
 
 from barrierplan import scenario as sc_mod
 from barrierplan.cli import main
+from barrierplan.controllers.plants import DoubleIntegratorSystem, QuadrotorSystem
 from barrierplan.errors import ScenarioError
-from barrierplan.systems.double_integrator import DoubleIntegratorSystem
-from barrierplan.systems.quadrotor import QuadrotorSystem
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -64,7 +63,8 @@ def test_force_max_is_refused_for_a_quadrotor():
 def test_an_unknown_model_suggests_one():
     raw = _point_mass()
     raw["vehicle"]["model"] = "double-integrator"
-    with pytest.raises(ScenarioError, match="vehicle.model must be one of .* did you mean 'double_integrator'"):
+    with pytest.raises(ScenarioError, match=r"vehicle.model must be one of double_integrator, quadrotor, "
+                       r"got 'double-integrator' \(did you mean 'double_integrator'\?\)"):
         sc_mod.from_dict(raw)
 
 

@@ -82,7 +82,19 @@ def mission_targets(formula) -> tuple[str, ...]:
 
 
 def hover_state(position, plant=None) -> np.ndarray:
-    """Return the state at rest at ``position`` (m): the plant's ``initial_state`` (default: the quadrotor's (12,))."""
+    """Return the state at rest at ``position``: the plant's ``initial_state`` (default: the quadrotor's).
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        m.
+    plant : System, optional
+        The plant (None: the 12-D quadrotor state, hovering at rest).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
     if plant is not None:
         return np.asarray(plant.initial_state(np.asarray(position, float)), float)
     x0 = np.zeros(12)

@@ -137,9 +137,9 @@ class VehicleConfig:
         How far the body reaches beyond its position, m (>= 0): obstacles are grown by it in
         planning, in the tubes' labels and in every check of the flight (0: a point).
     model : str
-        ``"quadrotor"`` (eq. 12, :class:`~barrierplan.systems.quadrotor.QuadrotorSystem`,
+        ``"quadrotor"`` (eq. 12, :class:`~barrierplan.controllers.plants.QuadrotorSystem`,
         the default) or ``"double_integrator"``
-        (:class:`~barrierplan.systems.double_integrator.DoubleIntegratorSystem`; its tracker
+        (:class:`~barrierplan.controllers.plants.DoubleIntegratorSystem`; its tracker
         gains are ``[tracker] kx, kv``).
     force_max : float
         The double integrator's input bound, N per axis (> 0; inf: unbounded, the default).
@@ -313,9 +313,9 @@ class Scenario:
     def _plant(self):
         """The System and its input box (None: unbounded) of ``[vehicle]`` (or :attr:`plant`)."""
         from barrierplan.controllers.geometric import TrackerGains
+        from barrierplan.controllers.plants import DoubleIntegratorSystem, QuadrotorSystem
         from barrierplan.controllers.safety_filter import InputBounds
-        from barrierplan.systems.double_integrator import DoubleIntegratorSystem
-        from barrierplan.systems.quadrotor import QuadrotorParams, QuadrotorSystem
+        from barrierplan.systems.quadrotor import QuadrotorParams
 
         v, t, f = self.vehicle, self.tracker, self.filter
         if self.plant is not None:

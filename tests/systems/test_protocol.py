@@ -10,13 +10,13 @@ from barrierplan.barriers.reference import Leg, LocalReference
 from barrierplan.barriers.verify import CertifierSettings, certify_leg
 from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings
 from barrierplan.controllers.geometric import TrackerGains, track
+from barrierplan.controllers.plants import DoubleIntegratorSystem, QuadrotorSystem
 from barrierplan.controllers.safety_filter import InputBounds
 from barrierplan.errors import ScenarioError
 from barrierplan.simulation.simulate import ScheduleSupervisor, simulate
 from barrierplan.systems.disturbances import ConstantWind, DisturbanceSet, WindModel
-from barrierplan.systems.double_integrator import DoubleIntegratorSystem
 from barrierplan.systems.protocol import System, SystemBase, check_system
-from barrierplan.systems.quadrotor import QuadrotorParams, QuadrotorSystem, make_state
+from barrierplan.systems.quadrotor import QuadrotorParams, make_state
 
 Q, B, G = QuadrotorParams.paper(), BarrierParams.paper(), TrackerGains.default()
 DI = DoubleIntegratorSystem(mass=2.0, kx=4.0, kv=5.6)

@@ -142,6 +142,21 @@ def h0_axis(r, axis, r0, b: BarrierParams):
 def h0_value(r, euler, r0, b: BarrierParams):
     r"""Return h0 of eq. (13) from position r, Euler angles ξ and centre r0 (each (3,)).
 
+    Parameters
+    ----------
+    r : array, shape (3,)
+        Position, m.
+    euler : array, shape (3,)
+        (φ, θ, ψ), rad; the axis is :math:`R(\xi) e_3`.
+    r0 : array, shape (3,)
+        Barrier centre, m.
+    b : BarrierParams
+
+    Returns
+    -------
+    scalar
+        h0, m^2.
+
     Examples
     --------
     >>> b = BarrierParams.paper()

@@ -19,9 +19,10 @@ from barrierplan.barriers.quadrotor import BarrierParams
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.protocol import System, check_system
-from barrierplan.systems.quadrotor import QuadrotorParams, QuadrotorSystem
+from barrierplan.systems.quadrotor import QuadrotorParams
 
 from .geometric import TrackerGains
+from .plants import QuadrotorSystem
 from .safety_filter import DEFAULT_LAMBDA_F, InputBounds
 
 __all__ = ["ClosedLoop", "FilterSettings", "Timing"]
@@ -114,8 +115,8 @@ class ClosedLoop:
     plant : System
         The control-affine plant with its nominal tracker
         (:class:`~barrierplan.systems.protocol.System`): a
-        :class:`~barrierplan.systems.quadrotor.QuadrotorSystem`, a
-        :class:`~barrierplan.systems.double_integrator.DoubleIntegratorSystem` or one of
+        :class:`~barrierplan.controllers.plants.QuadrotorSystem`, a
+        :class:`~barrierplan.controllers.plants.DoubleIntegratorSystem` or one of
         user code. Given as :class:`QuadrotorParams` (eq. 12, Table I) together with
         ``tracker``, it becomes ``QuadrotorSystem(plant, tracker)``.
     barrier : BarrierParams
@@ -174,7 +175,14 @@ class ClosedLoop:
                                 f"the plant has {self.plant.input_dim} inputs")
 
     def key(self) -> tuple:
-        """A hashable value of every number in the loop (the compilation cache's key)."""
+        """A hashable value of every number in the loop (the compilation cache's key).
+
+        Returns
+        -------
+        tuple
+            The pytree structure (the plant's class included) and every leaf's values, λ_f,
+            δ and the timing.
+        """
         leaves, treedef = jax.tree_util.tree_flatten(
             (self.plant, self.barrier, self.filter.input_bounds, self.disturbance))
         values = tuple(tuple(np.ravel(np.asarray(v, dtype=np.float64)).tolist()) for v in leaves)

@@ -81,6 +81,17 @@ class FilterResult:
 class InputBounds:
     """Box bounds on the input: ``lower <= u <= upper``, shape (m,) each (the quadrotor's (4,), N and N m).
 
+    Parameters
+    ----------
+    lower, upper : array_like, shape (m,)
+        The box, in the plant's input units (the quadrotor's N and N m; the double
+        integrator's N); ``lower <= upper`` entrywise.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        Not finite, not vectors of the same length, or ``lower > upper`` somewhere.
+
     Examples
     --------
     >>> b = InputBounds.thrust_torque(0.0, 120.0, 1.0)

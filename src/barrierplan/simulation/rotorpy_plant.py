@@ -153,7 +153,7 @@ def fly_rotorpy(loop, supervisor, wind, x0, duration: float, *,
     Multirotor = _require_rotorpy()
     import rotorpy
 
-    from barrierplan.systems.quadrotor import QuadrotorSystem
+    from barrierplan.controllers.plants import QuadrotorSystem
 
     if not isinstance(loop.plant, QuadrotorSystem):
         raise Error(f"RotorPy flies a multirotor: the loop's plant must be a QuadrotorSystem, "

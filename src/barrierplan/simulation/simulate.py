@@ -396,9 +396,29 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
                    t0: float = 0.0) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
-    ``x0`` is (B, n); ``wind`` is a WindModel whose leaves all have a leading batch axis B
-    (build it with :func:`stack`); ``supervisor`` is shared, or batched the same way when
-    ``batch_supervisor``.
+    Parameters
+    ----------
+    loop : ClosedLoop
+        As for :func:`simulate`.
+    supervisor : AbstractSupervisor
+        Shared, or batched (leading axis B on every leaf) when ``batch_supervisor``.
+    wind : WindModel
+        Every leaf with a leading batch axis B (build it with :func:`stack`).
+    x0 : array, shape (B, n)
+        Initial states of the plant.
+    duration : float
+        s, as for :func:`simulate`.
+    batch_supervisor : bool
+        Whether ``supervisor`` is batched.
+    use_barrier : bool
+        False: the nominal tracker alone.
+    t0 : float
+        Start time, s.
+
+    Returns
+    -------
+    Trace
+        Batched: arrays (B, N, ...).
     """
     x0 = jnp.asarray(x0, jnp.float64)
     n = loop.plant.state_dim if isinstance(loop, ClosedLoop) else 12

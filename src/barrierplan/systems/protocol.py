@@ -27,7 +27,8 @@ compiled loop serves every value of them; use :func:`barrierplan.pytree_dataclas
 
 :class:`SystemBase` gives every member but the dynamics and the tracker for the layout
 :math:`x = (r, v, \text{rest})`, with no attitude (:math:`e_3`), W = I and a zero hover input;
-:class:`~barrierplan.systems.double_integrator.DoubleIntegratorSystem` uses it as it is.
+:class:`~barrierplan.controllers.plants.DoubleIntegratorSystem` uses it as it is (the
+shipped plants live in :mod:`barrierplan.controllers.plants`, beside their trackers).
 """
 
 from __future__ import annotations
@@ -58,49 +59,226 @@ class System(Protocol):
     input_labels: tuple[str, ...]
 
     def drift(self, x) -> Any:
-        """Return f(x), shape (n,)."""
+        r"""Return f(x), shape (n,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (n,)
+            f(x).
+        """
 
     def input_matrix(self, x) -> Any:
-        """Return g_u(x), shape (n, m)."""
+        r"""Return g_u(x), shape (n, m).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (n, m)
+            g_u(x).
+        """
 
     def disturbance_matrix(self, x) -> Any:
-        """Return g_d(x), shape (n, 3), for a world-frame force d in N."""
+        r"""Return g_d(x), shape (n, 3), for a world-frame force d in N.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (n, 3)
+            g_d(x), per N of d.
+        """
 
     def dynamics(self, x, u, d) -> Any:
-        """Return dx/dt = f(x) + g_u(x) u + g_d(x) d, shape (n,)."""
+        r"""Return dx/dt = f(x) + g_u(x) u + g_d(x) d, shape (n,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+        u : array, shape (m,)
+            The input.
+        d : array, shape (3,)
+            The disturbance, a world-frame force, N.
+
+        Returns
+        -------
+        array, shape (n,)
+            dx/dt.
+        """
 
     def position(self, x) -> Any:
-        """Return the position r, m, shape (3,)."""
+        r"""Return the position r, m, shape (3,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            r, m.
+        """
 
     def velocity(self, x) -> Any:
-        """Return the velocity v = dr/dt, m/s, shape (3,)."""
+        r"""Return the velocity v = dr/dt, m/s, shape (3,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            v, m/s.
+        """
 
     def thrust_axis(self, x) -> Any:
-        """Return the unit axis of eq. (13) (R e3, or e3 without attitude), shape (3,)."""
+        r"""Return the unit axis of eq. (13) (R e3, or e3 without attitude), shape (3,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            A unit vector.
+        """
 
     def track(self, t, x, local) -> Any:
-        """Return the nominal input u*, shape (m,), following the centre of ``local`` at t (s)."""
+        r"""Return the nominal input u*, shape (m,), following the centre of ``local`` at t (s).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        x : array, shape (n,)
+            The state.
+        local : barrierplan.barriers.reference.LocalReference
+            The barrier centre's expansion about t (r0, ṙ0, r̈0; m, m/s, m/s^2).
+
+        Returns
+        -------
+        array, shape (m,)
+            The nominal input u*.
+        """
 
     def qp_weights(self, lambda_f) -> Any:
-        """Return the diagonal of the QP's metric W, shape (m,), given ``[filter] lambda_f``."""
+        r"""Return the diagonal of the QP's metric W, shape (m,), given ``[filter] lambda_f``.
+
+        Parameters
+        ----------
+        lambda_f : float
+            ``[filter] lambda_f`` (> 0), thrust against torque.
+
+        Returns
+        -------
+        array, shape (m,)
+            The diagonal of W (> 0).
+        """
 
     def compose(self, position, velocity, rest) -> Any:
-        """Return the state with this position (3,), velocity (3,) and other states (n − 6,)."""
+        r"""Return the state with this position (3,), velocity (3,) and other states (n − 6,).
+
+        Parameters
+        ----------
+        position : array, shape (3,)
+            m.
+        velocity : array, shape (3,)
+            m/s.
+        rest : array, shape (n - 6,)
+            The other states.
+
+        Returns
+        -------
+        array, shape (n,)
+            The state.
+        """
 
     def rest(self, x) -> Any:
-        """Return the n − 6 states that are neither position nor velocity."""
+        r"""Return the n − 6 states that are neither position nor velocity.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (n - 6,)
+            The other states.
+        """
 
     def initial_state(self, position) -> Any:
-        """Return the state at rest at ``position`` (m), shape (n,)."""
+        r"""Return the state at rest at ``position`` (m), shape (n,).
+
+        Parameters
+        ----------
+        position : array, shape (3,)
+            m.
+
+        Returns
+        -------
+        array, shape (n,)
+            The state at rest.
+        """
 
     def hover_input(self) -> Any:
-        """Return the input that holds the state of :meth:`initial_state`, shape (m,)."""
+        r"""Return the input that holds the state of :meth:`initial_state`, shape (m,).
+
+        Returns
+        -------
+        array, shape (m,)
+            The equilibrium input.
+        """
 
     def sample_rest(self, keys, degenerate, settings) -> Any:
-        """Return (k, n − 6) other states for the certifier's k samples (see the module docstring)."""
+        r"""Return (k, n − 6) other states for the certifier's k samples (see the module docstring).
+
+        Parameters
+        ----------
+        keys : tuple of 3 PRNG keys
+            Random keys for the draws.
+        degenerate : bool array, shape (k,)
+            Samples on the degenerate set of footnote 3 (held at rest where that applies).
+        settings : dict
+            ``velocity_bound`` (m/s), ``tilt_bound`` (rad), ``rate_bound`` (rad/s) of
+            :class:`~barrierplan.barriers.verify.CertifierSettings`.
+
+        Returns
+        -------
+        array, shape (k, n - 6)
+            The other states of the k samples.
+        """
 
     def trace_fields(self, x) -> Any:
-        """Return the logged ``(euler, omega)``, rad and rad/s, each (3,)."""
+        r"""Return the logged ``(euler, omega)``, rad and rad/s, each (3,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        tuple of two arrays, shape (3,) each
+            ``(euler, omega)``, rad and rad/s.
+        """
 
 
 class SystemBase:
@@ -115,48 +293,177 @@ class SystemBase:
     input_labels: tuple[str, ...] = ()
 
     def dynamics(self, x, u, d):
-        """Return :math:`f(x) + g_u(x) u + g_d(x) d`, shape (n,)."""
+        r"""Return :math:`f(x) + g_u(x) u + g_d(x) d`, shape (n,).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+        u : array, shape (m,)
+            The input.
+        d : array, shape (3,)
+            The disturbance, a world-frame force, N.
+
+        Returns
+        -------
+        array, shape (n,)
+            dx/dt.
+        """
         return self.drift(x) + self.input_matrix(x) @ u + self.disturbance_matrix(x) @ d
 
     def position(self, x):
-        """Return ``x[0:3]``, m."""
+        r"""Return ``x[0:3]``, m.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            r, m.
+        """
         return x[0:3]
 
     def velocity(self, x):
-        """Return ``x[3:6]``, m/s."""
+        r"""Return ``x[3:6]``, m/s.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            v, m/s.
+        """
         return x[3:6]
 
     def thrust_axis(self, x):
-        """Return the constant :math:`e_3`: no attitude, so eq. (13) depends on position alone."""
+        r"""Return the constant :math:`e_3`: no attitude, so eq. (13) depends on position alone.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (3,)
+            A unit vector.
+        """
         return jnp.array([0.0, 0.0, 1.0], dtype=x.dtype)
 
     def qp_weights(self, lambda_f):
-        """Return ones (m,): every input weighs the same (``lambda_f`` is the quadrotor's)."""
+        r"""Return ones (m,): every input weighs the same (``lambda_f`` is the quadrotor's).
+
+        Parameters
+        ----------
+        lambda_f : float
+            ``[filter] lambda_f`` (> 0), thrust against torque.
+
+        Returns
+        -------
+        array, shape (m,)
+            The diagonal of W (> 0).
+        """
         return jnp.ones(self.input_dim)
 
     def compose(self, position, velocity, rest):
-        """Return ``(position, velocity, rest)`` concatenated, shape (n,)."""
+        r"""Return ``(position, velocity, rest)`` concatenated, shape (n,).
+
+        Parameters
+        ----------
+        position : array, shape (3,)
+            m.
+        velocity : array, shape (3,)
+            m/s.
+        rest : array, shape (n - 6,)
+            The other states.
+
+        Returns
+        -------
+        array, shape (n,)
+            The state.
+        """
         return jnp.concatenate([jnp.asarray(position), jnp.asarray(velocity), jnp.asarray(rest)])
 
     def rest(self, x):
-        """Return ``x[6:]``."""
+        r"""Return ``x[6:]``.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        array, shape (n - 6,)
+            The other states.
+        """
         return x[6:]
 
     def initial_state(self, position):
-        """Return the state at rest at ``position`` (m): velocity and every other state 0."""
+        r"""Return the state at rest at ``position`` (m): velocity and every other state 0.
+
+        Parameters
+        ----------
+        position : array, shape (3,)
+            m.
+
+        Returns
+        -------
+        array, shape (n,)
+            The state at rest.
+        """
         r = jnp.asarray(position, jnp.float64)
         return self.compose(r, jnp.zeros(3), jnp.zeros(self.state_dim - 6))
 
     def hover_input(self):
-        """Return zeros (m,): no input is needed at rest."""
+        r"""Return zeros (m,): no input is needed at rest.
+
+        Returns
+        -------
+        array, shape (m,)
+            The equilibrium input.
+        """
         return jnp.zeros(self.input_dim)
 
     def sample_rest(self, keys, degenerate, settings):
-        """Return zeros (k, n − 6): nothing beyond position and velocity is sampled."""
+        r"""Return zeros (k, n − 6): nothing beyond position and velocity is sampled.
+
+        Parameters
+        ----------
+        keys : tuple of 3 PRNG keys
+            Random keys for the draws.
+        degenerate : bool array, shape (k,)
+            Samples on the degenerate set of footnote 3 (held at rest where that applies).
+        settings : dict
+            ``velocity_bound`` (m/s), ``tilt_bound`` (rad), ``rate_bound`` (rad/s) of
+            :class:`~barrierplan.barriers.verify.CertifierSettings`.
+
+        Returns
+        -------
+        array, shape (k, n - 6)
+            The other states of the k samples.
+        """
         return jnp.zeros((degenerate.shape[0], self.state_dim - 6))
 
     def trace_fields(self, x):
-        """Return zeros for ``euler`` and ``omega`` (no attitude)."""
+        r"""Return zeros for ``euler`` and ``omega`` (no attitude).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        tuple of two arrays, shape (3,) each
+            ``(euler, omega)``, rad and rad/s.
+        """
         z = jnp.zeros(3, dtype=x.dtype)
         return z, z
 

@@ -17,12 +17,9 @@ them with ``jax.vmap``.
 
 from __future__ import annotations
 
-import math
-
 from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import finite_array, is_concrete, positive
-from barrierplan.systems.protocol import SystemBase
 from barrierplan.systems.trig import sin_cos
 
 STATE_DIM = 12
@@ -213,104 +210,3 @@ class Quadrotor:
     input_matrix = staticmethod(input_matrix)
     disturbance_matrix = staticmethod(disturbance_matrix)
 
-
-#: The inputs' names with units, for the report (u = (f_z, τ)).
-INPUT_LABELS = ("$f_z$ [N]", r"$\tau_1$ [N m]", r"$\tau_2$ [N m]", r"$\tau_3$ [N m]")
-
-
-@pytree_dataclass
-class QuadrotorSystem(SystemBase):
-    r"""The quadrotor of eq. (12) with its SE(3) tracker, as a :class:`~barrierplan.systems.protocol.System`.
-
-    State (r, v, ξ, ω) (12,), input (f_z N, τ N m) (4,), thrust axis :math:`R(\xi) e_3`,
-    QP metric :math:`W = \mathrm{diag}(\lambda_f, 1, 1, 1)`, hover input (m g, 0, 0, 0); the
-    certifier samples attitudes :math:`|\phi|, |\theta| \le` ``tilt_bound`` (any yaw) and
-    rates :math:`|\omega_i| \le` ``rate_bound``; the trace logs ξ as ``euler`` and ω as
-    ``omega``.
-
-    Parameters
-    ----------
-    params : QuadrotorParams
-        Mass (kg), inertia (kg m^2) and gravity (m/s^2); Table I for the paper.
-    gains : barrierplan.controllers.geometric.TrackerGains
-        The nominal SE(3) tracker's gains (N/m, N s/m, N m/rad, N m s/rad).
-
-    Raises
-    ------
-    barrierplan.errors.ScenarioError
-        ``params`` or ``gains`` is of the wrong type.
-
-    Examples
-    --------
-    >>> from barrierplan.controllers.geometric import TrackerGains
-    >>> q = QuadrotorSystem(QuadrotorParams.paper(), TrackerGains.default())
-    >>> q.state_dim, q.input_dim, q.hover_input().tolist()
-    (12, 4, [49.050000000000004, 0.0, 0.0, 0.0])
-    """
-
-    params: QuadrotorParams
-    gains: object
-
-    state_dim = STATE_DIM
-    input_dim = INPUT_DIM
-    input_labels = INPUT_LABELS
-
-    def __post_init__(self):
-        from barrierplan.controllers.geometric import TrackerGains
-        from barrierplan.errors import ScenarioError
-
-        for name, cls in (("params", QuadrotorParams), ("gains", TrackerGains)):
-            if not isinstance(getattr(self, name), cls):
-                raise ScenarioError(f"QuadrotorSystem: {name} must be a {cls.__name__}, "
-                                    f"got {type(getattr(self, name)).__name__}")
-
-    def drift(self, x):
-        """Return f(x) of eq. (12), shape (12,)."""
-        return drift(x, self.params)
-
-    def input_matrix(self, x):
-        """Return g_u(x), shape (12, 4)."""
-        return input_matrix(x, self.params)
-
-    def disturbance_matrix(self, x):
-        """Return g_d(x), shape (12, 3)."""
-        return disturbance_matrix(x, self.params)
-
-    def dynamics(self, x, u, d):
-        """Return dx/dt of eq. (12), shape (12,) (the written-out hot path, :func:`dynamics`)."""
-        return dynamics(x, u, d, self.params)
-
-    def thrust_axis(self, x):
-        r"""Return :math:`R(\xi) e_3` of the state's attitude, shape (3,)."""
-        return thrust_axis(x[6:9])
-
-    def track(self, t, x, local):
-        """Return the SE(3) tracker's (f_z*, τ*), shape (4,), following ``local``'s centre."""
-        from barrierplan.controllers.geometric import track
-
-        return track(t, x, local, self.gains, self.params)
-
-    def qp_weights(self, lambda_f):
-        r"""Return :math:`(\lambda_f, 1, 1, 1)`: λ_f weighs thrust (N) against torque (N m)."""
-        from barrierplan.controllers.safety_filter import qp_weights
-
-        return qp_weights(lambda_f)
-
-    def hover_input(self):
-        """Return (m g, 0, 0, 0), N and N m."""
-        return hover_input(self.params)
-
-    def sample_rest(self, keys, degenerate, settings):
-        """Return (ξ, ω) for the certifier, (k, 6): tilts and rates in the settings' box, ω = 0 where ``degenerate``."""
-        from barrierplan._jax import jax
-
-        k = degenerate.shape[0]
-        tilt, rate = settings["tilt_bound"], settings["rate_bound"]
-        ang = jnp.concatenate([jax.random.uniform(keys[0], (k, 2), minval=-tilt, maxval=tilt),
-                               jax.random.uniform(keys[1], (k, 1), minval=-math.pi, maxval=math.pi)], 1)
-        om = jax.random.uniform(keys[2], (k, 3), minval=-rate, maxval=rate)
-        return jnp.concatenate([ang, jnp.where(degenerate[:, None], 0.0, om)], axis=1)
-
-    def trace_fields(self, x):
-        """Return (ξ, ω), rad and rad/s."""
-        return x[6:9], x[9:12]
