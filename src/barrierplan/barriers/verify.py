@@ -1,12 +1,16 @@
-r"""Numerical checks of the barrier conditions (7a)/(7b) and (9a)–(9c) for the quadrotor barrier.
+r"""Numerical checks of the barrier conditions (7a)/(7b) and (9a)–(9c) for the barrier of eq. (13).
+
+The plant is the loop's :class:`~barrierplan.systems.protocol.System` (the quadrotor, the
+double integrator, one of user code); every state is built and read through it.
 
 The barrier of eq. (13) is translation invariant (the dynamics do not depend on r), so one
 check covers every leg with the same displacement r_to − r_from and duration; results are
 cached by (displacement, duration, parameters).
 
 For a leg, states are sampled in the safe set :math:`C = \{h_0 \ge 0, h_1 \ge 0\}` at times in
-[t_start, t_start + T]: positions in the tube, attitudes up to ``tilt_bound``, velocities
-relative to ṙ0 up to ``velocity_bound`` and body rates up to ``rate_bound``; a third of the
+[t_start, t_start + T]: positions in the tube, velocities relative to ṙ0 up to
+``velocity_bound``, and the rest of the state as the System's ``sample_rest`` draws it (the
+quadrotor's attitudes up to ``tilt_bound`` and body rates up to ``rate_bound``); a third of the
 samples is moved onto :math:`h_1 = 0` (h1 is affine in v: shift v along ∇_r h0) and a third
 onto :math:`h_0 = 0` (bisection along r − r0), where the condition matters. At each sample
 the margin
