@@ -68,7 +68,30 @@ def _require_rotorpy():
 def rotorpy_params(quad, *, arm_length: float = 0.3, thrust_coefficient: float = 2.5e-5,
                    moment_ratio: float = 0.016, thrust_to_weight: float = 3.0,
                    motor_time_constant: float = 0.005, aero: bool = False) -> dict:
-    """RotorPy ``quad_params`` for the quadrotor ``quad`` (mass, inertia of Table I)."""
+    """RotorPy ``quad_params`` for the quadrotor ``quad`` (mass, inertia of Table I).
+
+    Parameters
+    ----------
+    quad : QuadrotorParams or QuadrotorSystem
+        The airframe (a loop's ``plant`` works as it is).
+    arm_length : float
+        m.
+    thrust_coefficient : float
+        N s^2 (per rotor, thrust = k ω²).
+    moment_ratio : float
+        m, drag torque per N of thrust.
+    thrust_to_weight : float
+        All rotors at full speed against the weight.
+    motor_time_constant : float
+        s.
+    aero : bool
+        Whether RotorPy's drag is on.
+
+    Returns
+    -------
+    dict
+    """
+    quad = getattr(quad, "params", quad)
     m = float(quad.mass)
     J = np.broadcast_to(np.asarray(quad.inertia, float), (3,))
     weight = m * float(quad.gravity)
