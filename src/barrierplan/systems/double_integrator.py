@@ -62,4 +62,3 @@ class DoubleIntegrator:
     drift = staticmethod(drift)
     input_matrix = staticmethod(input_matrix)
     disturbance_matrix = staticmethod(disturbance_matrix)
-

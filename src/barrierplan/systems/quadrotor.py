@@ -209,4 +209,3 @@ class Quadrotor:
     drift = staticmethod(drift)
     input_matrix = staticmethod(input_matrix)
     disturbance_matrix = staticmethod(disturbance_matrix)
-
