@@ -209,7 +209,9 @@ def test_the_schema_is_draft_2020_12_from_the_loaders_tables():
     props = schema["properties"]
     assert set(props) == sc_mod._TOP_KEYS
     for section, defaults in sc_mod._DEFAULTS.items():
-        assert set(props[section]["properties"]) == set(defaults)
+        # [vehicle] model is a choice of strings, not one of the numeric defaults
+        extra = {"model"} if section == "vehicle" else set()
+        assert set(props[section]["properties"]) == set(defaults) | extra
         assert props[section]["additionalProperties"] is False
     assert props["barrier"]["properties"]["epsilon"] == {"type": "number", "exclusiveMinimum": 0, "default": 2.0}
     assert schema["$defs"]["wind"]["properties"]["kind"]["enum"] == sorted(sc_mod._WIND_KEYS)
@@ -331,7 +333,7 @@ def test_example_prints_the_bundled_file(capsys):
         assert capsys.readouterr().out == p.read_text()
     assert main(["example"]) == 0
     assert sorted(line.split()[0] for line in capsys.readouterr().out.splitlines()) == [
-        "crazyflie", "response", "sequencing", "unrealizable"]
+        "crazyflie", "point_mass", "response", "sequencing", "unrealizable"]
 
 
 def test_an_unknown_example_suggests_one(capsys):
@@ -344,7 +346,7 @@ def test_the_examples_are_package_data():
 
     bundled = files("barrierplan").joinpath("examples")
     assert sorted(p.name for p in bundled.iterdir() if p.name.endswith(".toml")) == [
-        "crazyflie.toml", "response.toml", "sequencing.toml", "unrealizable.toml"]
+        "crazyflie.toml", "point_mass.toml", "response.toml", "sequencing.toml", "unrealizable.toml"]
     # examples/ at the checkout's root is the same folder (README and tests use it)
     assert EXAMPLES.resolve() == Path(str(bundled)).resolve()
 
