@@ -148,11 +148,8 @@ def test_the_checker_sees_a_backward_edge(tmp_path):
 # No function in src/ takes more than this many parameters (issue #12): settings travel as one
 # frozen value (PlannerConfig, ClosedLoop, RoadmapSettings), so a new knob changes one class.
 MAX_PARAMETERS = 8
-# Fixed on branch system / memory; remove on merge.
+# Fixed on branch memory; remove on merge.
 TOO_MANY_PARAMETERS_ALLOWED = frozenset({
-    "barriers/verify.py::_margins",
-    "barriers/verify.py::_check",
-    "barriers/verify.py::_check_samples",
     "simulation/campaign.py::_fly_chunks",
 })
 

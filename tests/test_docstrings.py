@@ -40,11 +40,8 @@ PACKAGES = (
     "scenario",
 )
 
-# Documented on another branch this session (the helper adding a field to VehicleConfig writes
-# its Attributes); remove on merge.
-ALLOWLIST = frozenset({
-    "barrierplan.scenario.VehicleConfig",
-})
+#: Public names excused from the check (none: every listed package is documented).
+ALLOWLIST: frozenset = frozenset()
 
 SECTIONS = frozenset({
     "Parameters", "Attributes", "Returns", "Yields", "Receives", "Other Parameters", "Raises",

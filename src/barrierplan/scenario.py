@@ -455,7 +455,7 @@ class Scenario:
     barrier : BarrierConfig
         ε, β, a1–a3, γ1, γ2 and W of eqs. (13)–(14).
     vehicle : VehicleConfig
-        Mass, inertia, gravity and arm radius (Table I).
+        The plant's model and its parameters (Table I for the quadrotor).
     disturbance : DisturbanceConfig
         The set D and the applied wind.
     tracker : TrackerConfig
@@ -468,6 +468,9 @@ class Scenario:
         The sampling planner's budget and geometry.
     simulation : SimulationConfig
         Integration step and control and logging periods.
+    plant : System or None
+        A :class:`~barrierplan.systems.protocol.System` of user code that flies instead of
+        ``[vehicle] model`` (set by :meth:`with_plant`; not part of the TOML); default None.
     """
 
     name: str
