@@ -384,7 +384,7 @@ class PlannerSection:
     ``samples`` (first round), ``max_samples`` and ``connection_radius`` (weighted m) default
     to values derived from the free volume, ε and the clearance (see
     ``barrierplan.abstraction.planner.PlannerConfig``); ``clearance`` (m) is kept from
-    obstacles and the workspace boundary on top of ε; ``time_budget`` (s) is wall time.
+    obstacles and the workspace boundary on top of ε; ``time_budget`` (s) is this process's CPU time.
 
     Attributes
     ----------
@@ -400,7 +400,8 @@ class PlannerSection:
     max_rounds : int
         Sampling rounds at most (>= 1); default 30.
     time_budget : float
-        Wall-clock budget, s (> 0); default 60.0.
+        CPU-time budget of the planner, s (> 0; other processes' load does not count);
+        default 60.0.
     """
 
     samples: int | None

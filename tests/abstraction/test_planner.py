@@ -136,7 +136,10 @@ class _CountingCertifier:
         self.delay = delay
 
     def __call__(self, a, b, T):
-        time.sleep(self.delay)
+        # busy, not asleep: the planner's budget is CPU time (a sleeping certifier costs none)
+        end = time.process_time() + self.delay
+        while time.process_time() < end:
+            pass
         ok = bool(self.verdict(a, b, T))
         self.calls[(tuple(a), tuple(b))] = ok
         return ok
@@ -181,6 +184,14 @@ def test_the_time_budget_is_honoured_inside_a_round():
     assert len(cert.calls) <= 0.5 / 0.05 + 1
     if not res.realizable:
         assert res.diagnosis.kind is DiagnosisKind.BUDGET and "time_budget" in res.diagnosis.message
+
+
+def test_the_time_budget_is_cpu_time_so_other_processes_load_does_not_count():
+    # A certifier that waits (for the machine, say) costs no CPU time: the budget is not spent.
+    cert = _CountingCertifier()
+    slow = lambda a, b, T: (time.sleep(0.02), cert(a, b, T))[1]  # noqa: E731
+    res = _plan(certify=slow, time_budget=0.2)
+    assert res.realizable, res.diagnosis
 
 
 def test_every_budget_key_takes_effect():

@@ -50,7 +50,7 @@ from .freespace import OUTSIDE
 from .mission import needed_propositions, satisfiable, workspace_letters
 from .planning_relation import Abstraction, LegTable, build_abstraction, certify_legs
 from .regions import Box, Region, Relation, center_box, relations
-from .roadmap import FLOOR_RHO, Roadmap, RoadmapSettings, ball_volume, build_roadmap
+from .roadmap import FLOOR_RHO, Roadmap, RoadmapSettings, ball_volume, budget_clock, build_roadmap
 
 __all__ = [
     "DiagnosisKind",
@@ -174,8 +174,8 @@ class PlannerConfig:
     max_rounds : int
         At most this many sampling rounds.
     time_budget : float
-        Wall-clock budget (s), checked inside rounds (between sample batches, certificates
-        and syntheses).
+        CPU-time budget of this process (s; other processes' load does not count), checked
+        inside rounds (between sample batches, certificates and syntheses).
     connection_radius : float or None
         Fixed edge length limit (weighted m); None: PRM*'s r(n).
     clearance : float
@@ -360,15 +360,17 @@ def default_synthesizer(formula) -> SynthesizeFn:
 
 
 class _Clock:
+    """The time budget, on :func:`~barrierplan.abstraction.roadmap.budget_clock` (CPU s)."""
+
     def __init__(self, budget: float):
-        self.start = time.perf_counter()
+        self.start = budget_clock()
         self.deadline = self.start + budget
 
     def expired(self) -> bool:
-        return time.perf_counter() >= self.deadline
+        return budget_clock() >= self.deadline
 
     def elapsed(self) -> float:
-        return time.perf_counter() - self.start
+        return budget_clock() - self.start
 
 
 # -------------------------------------------------------------------------------------------
@@ -721,7 +723,7 @@ def plan(problem: PlanningProblem, legs: LegModel, config: PlannerConfig = Plann
         Realizable: the abstraction of certified legs and the synthesizer's result for it.
         Otherwise a :class:`Diagnosis` of kind specification, geometry or budget.
     """
-    clock = _Clock(config.time_budget)
+    clock, wall = _Clock(config.time_budget), time.perf_counter()
     times = {"specification": 0.0, "geometry": 0.0, "sampling": 0.0, "legs": 0.0,
              "abstraction": 0.0, "synthesis": 0.0}
     formula = problem.formula
@@ -781,7 +783,7 @@ def plan(problem: PlanningProblem, legs: LegModel, config: PlannerConfig = Plann
         realizable = False
     if ab is None:
         ab = run.abstract(roadmap.with_edges([]), uncertified=False)
-    times["total"] = clock.elapsed()
+    times["total"] = time.perf_counter() - wall
     stats = PlanStats(
         rounds=rounds, waypoints=roadmap.n_waypoints, edges=int(roadmap.edges.shape[0]),
         states=ab.n_states, inputs=ab.n_inputs, transitions=ab.n_transitions,
@@ -801,7 +803,7 @@ def _budget(roadmap, run: _Run, needed, targets, out, config: PlannerConfig, n_m
     """The honest "not found": what was tried, what is missing, which keys raise the budget."""
     spent = (f"{roadmap.n_waypoints} waypoints (max_samples {n_max}) in {rounds} round"
              f"{'s' if rounds != 1 else ''} (max_rounds {config.max_rounds}), "
-             f"{run.clock.elapsed():.1f} s (time_budget {config.time_budget:g} s)")
+             f"{run.clock.elapsed():.1f} s of CPU (time_budget {config.time_budget:g} s)")
     raise_keys = "raise planner.max_samples, planner.max_rounds or planner.time_budget"
     comp = roadmap.components()
     _, missing = _hubs(roadmap, comp, list(needed) + [p for p in targets if p not in needed])

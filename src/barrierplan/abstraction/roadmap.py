@@ -53,12 +53,27 @@ from .freespace import FreeSpace
 from .obstacles import ObstacleIndex
 from .regions import Box, Region, Relation, Shape, center_box, relations
 
-__all__ = ["Roadmap", "RoadmapSettings", "build_roadmap", "prm_star_radius"]
+__all__ = ["Roadmap", "RoadmapSettings", "budget_clock", "build_roadmap", "prm_star_radius"]
 
 #: Volume of the unit ball in 1, 2 and 3 dimensions (ζ_d of PRM*'s bound).
 _UNIT_BALL = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}
 #: Legs are never shorter than this many tube radii ρ: r(n) is floored at FLOOR_RHO · ρ.
 FLOOR_RHO = 6.0
+
+
+def budget_clock() -> float:
+    """Return this process's CPU time, s: the clock the planner's ``time_budget`` is read on.
+
+    CPU time, not wall time, so that other processes' load does not change the planner's
+    answer: on a machine shared by ten jobs the same scenario plans as on a quiet one, only
+    slower.
+
+    Returns
+    -------
+    float
+        ``time.process_time()``, s (all threads of this process).
+    """
+    return time.process_time()
 
 
 def ball_volume(radius: float, dim: int) -> float:
@@ -273,7 +288,7 @@ class Roadmap:
         focus : array_like, shape (k, d), optional
             Points to sample around (where the planner needs a connection).
         deadline : float, optional
-            ``time.perf_counter()`` value after which no more candidates are drawn.
+            :func:`budget_clock` value (CPU s) after which no more candidates are drawn.
         max_tries : int
             Candidates drawn per requested waypoint before giving up (narrow free space).
 
@@ -290,7 +305,7 @@ class Roadmap:
         sw = np.sqrt(self.weights)
         budget = n_new * max_tries
         added = 0
-        while added < n_new and budget > 0 and (deadline is None or time.perf_counter() < deadline):
+        while added < n_new and budget > 0 and (deadline is None or budget_clock() < deadline):
             want = n_new - added
             batch = min(max(32, 2 * want), budget)
             budget -= batch
