@@ -324,10 +324,7 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
             "example_detail": next((v["detail"] for v in verdicts if not v["holds"]), None),
         }
         worst_i = int(np.argmin(cols["min_h0"]))
-        run_spec = camp.RunDraw(index=int(cols["run"][worst_i]), family=str(cols["family"][worst_i]),
-                                x0=tuple(float(cols[f"x0_{j}"][worst_i]) for j in range(12)),
-                                wind=camp.WindDraw.from_row({k: cols[k][worst_i] for k in cols
-                                                             if k.startswith("wind_")}))
+        run_spec = camp.RunDraw.from_columns(cols, worst_i)
         ie = integration_error(flight, run_spec, float(cols["t_min_h0"][worst_i]),
                                min_h0_dt=float(cols["min_h0"][worst_i]))
         summary["integration_error"] = ie

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -32,13 +33,21 @@ def _inside(pos, r):
 
 
 def test_reductions_agree_with_the_full_traces(fl):
-    """Every per-run number is recomputed from the raw batched trace in NumPy."""
+    """Every per-run number, folded in as the loop flies, is recomputed from the full trace in NumPy."""
     runs = C.draw_runs(spec(), fl, range(CHUNK))
     cols = C.fly_chunk(fl, runs, pad_to=CHUNK)
     tr = simulate_batch(fl.loop, fl.supervisor, stack([r.wind.model(fl.bound) for r in runs]),
                         np.array([r.x0 for r in runs]), fl.duration)
+    # The worst runs are re-flown from their stored draws: the very same flights.
+    again = C.fly_traces(fl, [C.RunDraw.from_columns(cols, i) for i in range(CHUNK)])
+    assert np.array_equal(again.h0, tr.h0) and np.array_equal(again.position, tr.position)
     for i in range(CHUNK):
         pos = tr.position[i]
+        assert cols["samples"][i] == len(pos)
+        assert cols["final_h0"][i] == tr.h0[i][-1]
+        assert cols["faults"][i] == np.sum(tr.abstract_state[i] < 0)
+        active = np.max(np.abs(tr.u[i] - tr.u_nominal[i]), axis=1) > 1e-9
+        assert abs(cols["barrier_active_fraction"][i] - active.mean()) <= 1e-12
         h0 = h0_numpy(pos, tr.euler[i], tr.reference[i], fl.loop.barrier)
         np.testing.assert_allclose(h0, tr.h0[i], atol=1e-12)  # the logged h0 is eq. (13)
         assert cols["min_h0"][i] == tr.h0[i].min()
@@ -76,6 +85,13 @@ def test_reductions_agree_with_the_full_traces(fl):
         assert np.array_equal(t, tr.t[i])
     # The draws really exercise the regions: some run visits t1 or the polytope t2.
     assert cols["region_samples"][:, 1:].sum() > 0
+    # A word longer than its capacity keeps its first events and counts them all (an overflow).
+    assert cols["n_events"].max() > 2
+    small = C.fly_chunk(dataclasses.replace(fl, max_events=2), runs, pad_to=CHUNK)
+    assert small["n_events"].tolist() == cols["n_events"].tolist()
+    for k in ("ev_sample", "ev_bits", "ev_mode"):
+        assert np.array_equal(small[k], cols[k][:, :2]), k
+    assert np.array_equal(small["min_h0"], cols["min_h0"])
 
 
 def test_chunks_are_streamed_and_reproducible_bit_for_bit(fl, local_run, tmp_path):

@@ -401,6 +401,25 @@ class RunDraw:
     x0: tuple
     wind: WindDraw
 
+    @classmethod
+    def from_columns(cls, columns: dict, i: int) -> RunDraw:
+        """The draw of row ``i`` of a campaign's columns (to re-fly that run exactly).
+
+        Parameters
+        ----------
+        columns : dict
+            Columns as :func:`fly_chunk` or :meth:`RunStore.read` give them.
+        i : int
+            Row index (not the run index).
+
+        Returns
+        -------
+        RunDraw
+        """
+        return cls(index=int(columns["run"][i]), family=str(columns["family"][i]),
+                   x0=tuple(float(columns[f"x0_{j}"][i]) for j in range(12)),
+                   wind=WindDraw.from_row({k: columns[k][i] for k in columns if k.startswith("wind_")}))
+
 
 @dataclass(frozen=True)
 class DrawPlan:
@@ -514,109 +533,230 @@ def draw_runs(spec: DrawPlan, flight: CampaignSetup, indices: Sequence[int]) -> 
 # ----------------------------------------------------------------------------- reductions
 
 
-def _reduce_run(rec, tables):
-    """Per-run reductions of one run's records (time-first arrays), in JAX."""
-    A, b, lo, hi, is_box, props, obst, weights, max_events = tables
-    pos = rec["position"]
-    n = pos.shape[0]
-    h0, h1 = rec["h0"], rec["h1"]
-    k_min = jnp.argmin(h0)
-    e = pos - rec["reference"]
-    dev = jnp.sqrt(jnp.sum(weights * e * e, axis=1))
-    # Region membership per sample: A r <= b row-wise (boxes closed, as pipeline's checks).
-    inside = jnp.all(jnp.einsum("rfk,nk->nrf", A, pos) <= b[None], axis=2)  # (N, R)
-    R = inside.shape[1]
-    bits = jnp.sum(jnp.where(inside, jnp.left_shift(jnp.int64(1), jnp.arange(R, dtype=jnp.int64)), 0),
-                   axis=1) if R else jnp.zeros(n, jnp.int64)
-    in_prop = jnp.any(inside[:, :, None] & props[None], axis=1)  # (N, P)
-    entries = in_prop[0].astype(jnp.int32) + jnp.sum(in_prop[1:] & ~in_prop[:-1], axis=0)
-    # Clearance: Euclidean distance to each obstacle box (0 inside); for a polytope the
-    # largest half-space distance, a lower bound on the true distance.
-    gap = jnp.maximum(jnp.maximum(lo[None] - pos[:, None], pos[:, None] - hi[None]), 0.0)
-    d_box = jnp.sqrt(jnp.sum(gap * gap, axis=2))
+def _membership(A, b, pos):
+    """(R,) bool: ``pos`` (3,) is inside each region, A r <= b row-wise (boxes closed, as pipeline's checks)."""
+    return jnp.all(A @ pos <= b, axis=1)
+
+
+def _clearance(A, b, lo, hi, is_box, pos):
+    """(R,) distance from ``pos`` to each region, m (0 inside).
+
+    Euclidean to a box; for a polytope the largest half-space distance, a lower bound on the
+    true distance.
+    """
+    gap = jnp.maximum(jnp.maximum(lo - pos, pos - hi), 0.0)
+    d_box = jnp.sqrt(jnp.sum(gap * gap, axis=1))
     an = jnp.maximum(jnp.linalg.norm(A, axis=2), 1e-300)
-    d_poly = jnp.maximum(jnp.max((jnp.einsum("rfk,nk->nrf", A, pos) - b[None]) / an[None], axis=2), 0.0)
-    d = jnp.where(is_box[None], d_box, d_poly)
-    clearance = jnp.min(jnp.where(obst[None], d, jnp.inf)) if R else jnp.asarray(jnp.inf)
-    status = rec["filter_status"]
-    counts = jnp.stack([jnp.sum(status == s) for s in range(N_STATUS)])
-    mode = rec["abstract_state"]
-    finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(rec[k])) for k in
-                                ("position", "velocity", "euler", "omega", "h0", "h1", "u",
-                                 "u_nominal", "disturbance", "slack")]))
-    # Observed-label word: the samples where (region set, abstract state) changes.
-    changed = jnp.concatenate([jnp.array([True]), (bits[1:] != bits[:-1]) | (mode[1:] != mode[:-1])])
-    slot = jnp.cumsum(changed) - 1
-    where = jnp.where(changed & (slot < max_events), slot, max_events)
-    k_idx = jnp.arange(n, dtype=jnp.int64)
-    ev_sample = jnp.full(max_events, -1, jnp.int64).at[where].set(k_idx, mode="drop")
-    ev_bits = jnp.full(max_events, -1, jnp.int64).at[where].set(bits, mode="drop")
-    ev_mode = jnp.full(max_events, -1, jnp.int32).at[where].set(mode, mode="drop")
-    u_changed = jnp.max(jnp.abs(rec["u"] - rec["u_nominal"]), axis=1) > 1e-9
-    return dict(
-        samples=jnp.asarray(n, jnp.int64),
-        min_h0=h0[k_min], t_min_h0=rec["t"][k_min], min_h1=jnp.min(h1),
-        final_h0=h0[-1],
-        max_deviation=jnp.max(dev),
-        region_samples=jnp.sum(inside, axis=0).astype(jnp.int64),
-        obstacle_samples=jnp.sum(jnp.where(obst[None], inside, False)).astype(jnp.int64),
-        entries=entries.astype(jnp.int64),
-        clearance=clearance,
-        status_counts=counts.astype(jnp.int64),
-        status_other=jnp.asarray(n, jnp.int64) - jnp.sum(counts),
-        max_slack=jnp.max(rec["slack"]),
-        faults=jnp.sum(mode < 0).astype(jnp.int64),
-        all_finite=finite,
-        max_disturbance=jnp.max(jnp.abs(rec["disturbance"])),
-        barrier_active_fraction=jnp.mean(u_changed),
-        n_events=jnp.sum(changed).astype(jnp.int64),
-        ev_sample=ev_sample, ev_bits=ev_bits, ev_mode=ev_mode,
-    )
+    d_poly = jnp.maximum(jnp.max((A @ pos - b) / an, axis=1), 0.0)
+    return jnp.where(is_box, d_box, d_poly)
 
 
-_TRACE_FIELDS = ("t", "position", "velocity", "euler", "omega", "reference", "h0", "h1",
-                 "u_nominal", "u", "disturbance", "abstract_state", "filter_status", "slack")
-_REDUCE_JIT: dict = {}
+#: The logged fields whose finiteness ``all_finite`` reports.
+_FINITE_FIELDS = ("position", "velocity", "euler", "omega", "h0", "h1", "u", "u_nominal",
+                  "disturbance", "slack")
 
 
-def _reduce_fn(max_events):
-    fn = _REDUCE_JIT.get(max_events)
-    if fn is None:
-        fn = jax.jit(jax.vmap(lambda r, tables: _reduce_run(r, tables + (max_events,)),
-                              in_axes=(0, None)))
-        _REDUCE_JIT[max_events] = fn
-    return fn
+@dataclass(frozen=True, eq=False)
+class RunReducer:
+    r"""A run's reductions, folded in one logged sample at a time as the loop flies.
 
+    The loop of :func:`~barrierplan.simulation.simulate.simulate_batch_reduced` carries the
+    state :meth:`init` makes, folds every logged record into it with :meth:`update` and
+    returns :meth:`finish` of it, so a flight's memory does not grow with its length. The
+    arrays are baked into the compiled loop as constants (:meth:`key` names them).
 
-def _tables(flight: CampaignSetup):
-    reg = flight.regions
-    P = len(reg.propositions)
-    return (jnp.asarray(reg.A), jnp.asarray(reg.b), jnp.asarray(np.nan_to_num(reg.lower, nan=0.0)),
-            jnp.asarray(np.nan_to_num(reg.upper, nan=0.0)), jnp.asarray(reg.is_box),
-            jnp.asarray(reg.prop_matrix()).reshape(len(reg.names), P),
-            jnp.asarray(np.asarray(flight.obstacles, bool)).reshape(len(reg.names)),
-            jnp.asarray(flight.loop.barrier.norm_weights, float))
+    Parameters
+    ----------
+    A : array (R, F, 3); b : array (R, F)
+        The regions' half-spaces (:class:`RegionTable`).
+    lower, upper : arrays (R, 3)
+        Box bounds, m (0 for a polytope: unused there).
+    is_box : array (R,) bool
+    props : array (R, P) bool
+        Region r carries proposition p.
+    obstacles : array (R,) bool
+    weights : array (3,)
+        The barrier's norm weights W of :math:`\|r - r_0\|_W`.
+    max_events : int
+        Capacity of the observed-label word.
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    is_box: np.ndarray
+    props: np.ndarray
+    obstacles: np.ndarray
+    weights: np.ndarray
+    max_events: int
+
+    @classmethod
+    def of(cls, flight: CampaignSetup) -> RunReducer:
+        """The reducer of a campaign flight (its regions, obstacles, W and ``max_events``).
+
+        Parameters
+        ----------
+        flight : CampaignSetup
+
+        Returns
+        -------
+        RunReducer
+        """
+        reg = flight.regions
+        R, P = len(reg.names), len(reg.propositions)
+        return cls(A=np.asarray(reg.A, float), b=np.asarray(reg.b, float),
+                   lower=np.nan_to_num(reg.lower, nan=0.0), upper=np.nan_to_num(reg.upper, nan=0.0),
+                   is_box=np.asarray(reg.is_box, bool), props=reg.prop_matrix().reshape(R, P),
+                   obstacles=np.asarray(flight.obstacles, bool).reshape(R),
+                   weights=np.asarray(flight.loop.barrier.norm_weights, float).reshape(3),
+                   max_events=int(flight.max_events))
+
+    def key(self) -> tuple:
+        """A hashable value of every array and number (the compilation cache's key).
+
+        Returns
+        -------
+        tuple
+        """
+        arrays = (self.A, self.b, self.lower, self.upper, self.is_box, self.props,
+                  self.obstacles, self.weights)
+        return (self.max_events,) + tuple((a.shape, str(a.dtype), a.tobytes()) for a in arrays)
+
+    def init(self) -> dict:
+        """The state before the first sample (a dict of JAX arrays, one run's).
+
+        Returns
+        -------
+        dict
+        """
+        R, P = self.props.shape
+        E = self.max_events
+        i64, f64 = jnp.int64, jnp.float64
+        return dict(
+            k=jnp.asarray(0, i64), min_h0=jnp.asarray(jnp.inf, f64), t_min_h0=jnp.asarray(jnp.nan, f64),
+            min_h1=jnp.asarray(jnp.inf, f64), final_h0=jnp.asarray(jnp.nan, f64),
+            max_deviation=jnp.asarray(-jnp.inf, f64), region_samples=jnp.zeros(R, i64),
+            obstacle_samples=jnp.asarray(0, i64), entries=jnp.zeros(P, i64),
+            in_prop=jnp.zeros(P, bool), clearance=jnp.asarray(jnp.inf, f64),
+            status_counts=jnp.zeros(N_STATUS, i64), max_slack=jnp.asarray(-jnp.inf, f64),
+            faults=jnp.asarray(0, i64), all_finite=jnp.asarray(True),
+            max_disturbance=jnp.asarray(-jnp.inf, f64), active=jnp.asarray(0, i64),
+            bits=jnp.asarray(-1, i64), mode=jnp.asarray(-1, jnp.int32), n_events=jnp.asarray(0, i64),
+            ev_sample=jnp.full(E, -1, i64), ev_bits=jnp.full(E, -1, i64), ev_mode=jnp.full(E, -1, jnp.int32),
+        )
+
+    def update(self, acc: dict, rec: dict) -> dict:
+        """Fold one logged sample ``rec`` (the Trace fields of one run at one time) into ``acc``.
+
+        Parameters
+        ----------
+        acc : dict
+            The state so far (:meth:`init`).
+        rec : dict
+            One logged record: ``t`` (s), ``position`` (3,) m, ``reference`` (3,) m, ``h0``,
+            ``h1``, ``u``, ``u_nominal``, ``disturbance`` (3,) N, ``abstract_state``,
+            ``filter_status``, ``slack``, and the other state fields.
+
+        Returns
+        -------
+        dict
+            The new state.
+        """
+        A, b = jnp.asarray(self.A), jnp.asarray(self.b)
+        R = self.props.shape[0]
+        k, pos, h0 = acc["k"], rec["position"], rec["h0"]
+        first = k == 0
+        # first minimum, as argmin (a NaN is the minimum, as in NumPy)
+        lower = first | (h0 < acc["min_h0"]) | (jnp.isnan(h0) & ~jnp.isnan(acc["min_h0"]))
+        e = pos - rec["reference"]
+        dev = jnp.sqrt(jnp.sum(jnp.asarray(self.weights) * e * e))
+        inside = _membership(A, b, pos)  # (R,)
+        bits = jnp.sum(jnp.where(inside, jnp.left_shift(jnp.int64(1), jnp.arange(R, dtype=jnp.int64)), 0))
+        in_prop = jnp.any(inside[:, None] & jnp.asarray(self.props), axis=0)  # (P,)
+        obst = jnp.asarray(self.obstacles)
+        d = _clearance(A, b, jnp.asarray(self.lower), jnp.asarray(self.upper), jnp.asarray(self.is_box), pos)
+        status, mode = rec["filter_status"], rec["abstract_state"]
+        finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(rec[f])) for f in _FINITE_FIELDS]))
+        # Observed-label word: the samples where (region set, abstract state) changes.
+        changed = first | (bits != acc["bits"]) | (mode != acc["mode"])
+        slot = jnp.where(changed, acc["n_events"], self.max_events)  # out of range: dropped
+        u_changed = jnp.max(jnp.abs(rec["u"] - rec["u_nominal"])) > 1e-9
+        return dict(
+            k=k + 1, min_h0=jnp.where(lower, h0, acc["min_h0"]),
+            t_min_h0=jnp.where(lower, rec["t"], acc["t_min_h0"]),
+            min_h1=jnp.minimum(acc["min_h1"], rec["h1"]), final_h0=h0,
+            max_deviation=jnp.maximum(acc["max_deviation"], dev),
+            region_samples=acc["region_samples"] + inside,
+            obstacle_samples=acc["obstacle_samples"] + jnp.sum(inside & obst),
+            entries=acc["entries"] + (in_prop & ~acc["in_prop"]), in_prop=in_prop,
+            clearance=jnp.minimum(acc["clearance"], jnp.min(jnp.where(obst, d, jnp.inf), initial=jnp.inf)),
+            status_counts=acc["status_counts"] + (status == jnp.arange(N_STATUS)),
+            max_slack=jnp.maximum(acc["max_slack"], rec["slack"]),
+            faults=acc["faults"] + (mode < 0), all_finite=acc["all_finite"] & finite,
+            max_disturbance=jnp.maximum(acc["max_disturbance"], jnp.max(jnp.abs(rec["disturbance"]))),
+            active=acc["active"] + u_changed, bits=bits, mode=mode.astype(jnp.int32),
+            n_events=acc["n_events"] + changed,
+            ev_sample=acc["ev_sample"].at[slot].set(k, mode="drop"),
+            ev_bits=acc["ev_bits"].at[slot].set(bits, mode="drop"),
+            ev_mode=acc["ev_mode"].at[slot].set(mode, mode="drop"),
+        )
+
+    def finish(self, acc: dict) -> dict:
+        """The run's columns from its final state (see :func:`fly_chunk`).
+
+        Parameters
+        ----------
+        acc : dict
+            The state after the last sample.
+
+        Returns
+        -------
+        dict
+            ``samples``, ``min_h0`` (m²) and ``t_min_h0`` (s), ``min_h1``, ``final_h0``,
+            ``max_deviation`` (m), ``region_samples`` (R,), ``obstacle_samples``, ``entries``
+            (P,), ``clearance`` (m), ``status_counts`` (4,), ``status_other``, ``max_slack``,
+            ``faults``, ``all_finite``, ``max_disturbance`` (N), ``barrier_active_fraction``,
+            ``n_events`` and the word ``ev_sample``, ``ev_bits``, ``ev_mode`` (max_events,).
+        """
+        n = acc["k"]
+        out = {k: acc[k] for k in ("min_h0", "t_min_h0", "min_h1", "final_h0", "max_deviation",
+                                   "region_samples", "obstacle_samples", "entries", "clearance",
+                                   "status_counts", "max_slack", "faults", "all_finite",
+                                   "max_disturbance", "n_events", "ev_sample", "ev_bits", "ev_mode")}
+        out.update(samples=n, status_other=n - jnp.sum(acc["status_counts"]),
+                   barrier_active_fraction=acc["active"] / n)
+        return out
 
 
 def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None = None) -> dict:
     """Fly runs as one vmapped batch and return their reductions as columns (NumPy arrays).
 
-    ``pad_to`` pads the batch with copies of the last run (dropped from the result) so that
-    every chunk of a campaign is the same compiled computation.
+    The reductions are folded into the flight loop as it flies (:class:`RunReducer`): no
+    per-sample trace is held, so memory does not grow with the duration. ``pad_to`` pads the
+    batch with copies of the last run (dropped from the result) so that every chunk of a
+    campaign is the same compiled computation.
+
+    Parameters
+    ----------
+    flight : CampaignSetup
+    runs : sequence of RunDraw
+    pad_to : int, optional
+        Runs in the flown batch.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        One row per run: ``run``, ``family``, ``x0_0`` .. ``x0_11``, the ``wind_*`` columns,
+        ``wind_peak`` (N) and the reductions of :meth:`RunReducer.finish`.
     """
     runs = list(runs)
     if not runs:
         raise CampaignError("fly_chunk: no runs")
-    B = max(len(runs), pad_to or 0)
-    padded = runs + [runs[-1]] * (B - len(runs))
-    x0 = jnp.asarray(np.array([r.x0 for r in padded], float))
-    winds = _sim.stack([r.wind.model(flight.bound) for r in padded])
-    trace = _sim.simulate_batch(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
-                                use_barrier=bool(flight.use_barrier))
-    rec = {k: getattr(trace, k) for k in _TRACE_FIELDS}
-    del trace
-    out = _reduce_fn(int(flight.max_events))(rec, _tables(flight))
-    out = {k: np.asarray(v)[: len(runs)] for k, v in jax.device_get(out).items()}
+    x0, winds = _batch(flight, runs, pad_to)
+    out = _sim.simulate_batch_reduced(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
+                                      RunReducer.of(flight), use_barrier=bool(flight.use_barrier))
+    out = {k: v[: len(runs)] for k, v in out.items()}
     cols: dict = {
         "run": np.array([r.index for r in runs], np.int64),
         "family": np.array([r.family for r in runs]),
@@ -628,9 +768,41 @@ def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None
     for k in rows[0]:
         cols[k] = np.array([row[k] for row in rows])
     cols["wind_peak"] = np.array([r.wind.peak for r in runs], float)
-    for k, v in out.items():
-        cols[k] = v
+    cols.update(out)
     return cols
+
+
+def _batch(flight: CampaignSetup, runs: list, pad_to: int | None):
+    """Initial states (B, 12) and the stacked winds of ``runs``, padded to ``pad_to`` with the last run."""
+    B = max(len(runs), pad_to or 0)
+    padded = runs + [runs[-1]] * (B - len(runs))
+    x0 = jnp.asarray(np.array([r.x0 for r in padded], float))
+    return x0, _sim.stack([r.wind.model(flight.bound) for r in padded])
+
+
+def fly_traces(flight: CampaignSetup, runs: Sequence[RunDraw]):
+    """Re-fly runs from their draws for their full traces (the worst runs of a campaign).
+
+    A run is determined by its draw alone, so this is the same flight :func:`fly_chunk`
+    reduced: its trace gives the same min h0 and the same word.
+
+    Parameters
+    ----------
+    flight : CampaignSetup
+    runs : sequence of RunDraw
+        E.g. :meth:`RunDraw.from_columns` of the worst rows.
+
+    Returns
+    -------
+    Trace
+        Arrays (B, N, ...), one row per run.
+    """
+    runs = list(runs)
+    if not runs:
+        raise CampaignError("fly_traces: no runs")
+    x0, winds = _batch(flight, runs, None)
+    return _sim.simulate_batch(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
+                               use_barrier=bool(flight.use_barrier))
 
 
 # ----------------------------------------------------------------------------- storage

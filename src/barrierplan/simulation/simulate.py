@@ -161,7 +161,9 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     return res.u, lgd, record
 
 
-def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
+def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
+    # reducer (optional): folds each logged record into a small state instead of stacking it
+    # (see simulate_batch_reduced); None returns the stacked records.
     control_every, updates_per_log, n_log, use_barrier = cfg
     quad = loop.plant
 
@@ -218,8 +220,17 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
         return state, record
 
     state = (x0, supervisor.init(), jnp.int32(0), wind.loop_state(t0, dt))
-    _, records = jax.lax.scan(log_interval, state, None, length=n_log)
-    return records
+    if reducer is None:
+        _, records = jax.lax.scan(log_interval, state, None, length=n_log)
+        return records
+
+    def fold(carry, _):
+        state, acc = carry
+        state, record = log_interval(state, None)
+        return (state, reducer.update(acc, record)), None
+
+    (_, acc), _ = jax.lax.scan(fold, (state, reducer.init()), None, length=n_log)
+    return reducer.finish(acc)
 
 
 #: XLA CPU's ``execute_sequential_buffer_threshold``, bytes. Its runtime runs a computation's
@@ -279,7 +290,7 @@ def _chunked_vmap(run, batch_supervisor):
     return batched
 
 
-def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
@@ -287,12 +298,12 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
     closed loop (and per configuration, pytree structure and shapes); the persistent cache
     keeps them between processes.
     """
-    key = (cfg, batched, batch_supervisor, loop.key())
+    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key())
     fn = _COMPILED.get(key)
     if fn is None:
 
         def run(x0, supervisor, wind, dt, t0):
-            return _run(cfg, x0, supervisor, wind, loop, dt, t0)
+            return _run(cfg, x0, supervisor, wind, loop, dt, t0, reducer)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
@@ -376,6 +387,40 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
                  jnp.asarray(t0, jnp.float64))
     return Trace(**jax.device_get(records))
+
+
+def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                           reducer, *, use_barrier: bool = True, t0: float = 0.0) -> dict:
+    """Fly a batch like :func:`simulate_batch`, folding each run's samples into ``reducer`` as it flies.
+
+    No per-sample array is kept: the loop carries the reducer's state (one per run) and
+    returns only what ``reducer.finish`` makes of it, so memory does not grow with the
+    duration or the number of logged samples.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration, use_barrier, t0
+        As for :func:`simulate_batch` (``x0`` (B, 12); ``wind`` batched; ``duration`` s;
+        ``t0`` s); the supervisor is shared by the runs.
+    reducer : object
+        ``init()`` -> state pytree; ``update(state, record)`` -> state, with ``record`` one
+        logged sample (the :class:`Trace` fields of one run at one time); ``finish(state)``
+        -> dict of arrays; ``key()`` -> a hashable value of everything it bakes into the
+        compiled loop (its arrays are compile-time constants).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``reducer.finish`` per run, each with a leading batch axis B.
+    """
+    x0 = jnp.asarray(x0, jnp.float64)
+    if x0.ndim != 2 or x0.shape[1] != 12:
+        raise ScenarioError(f"simulate_batch_reduced: x0 must have shape (B, 12), got {x0.shape}")
+    _check_inputs(loop, x0[0], wind)
+    cfg = _config(loop, duration, use_barrier, t0)
+    fn = _compiled(cfg, True, False, loop, reducer)
+    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+    return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
 
 
 def stack(trees):
