@@ -13,6 +13,15 @@ the projected wall time of ``barrierplan campaign --runs 1000`` with 300 s fligh
 
 Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 64] [--no-dask]``
 
+Memory (chunks reduce their runs as they fly, so a worker's memory must not grow with the
+chunk or the campaign):
+
+* ``--memory 64,256,1024 --duration 300``: peak RSS (``ru_maxrss``) of one fresh process that
+  plans the built-in scenario and flies one chunk of K runs, for each K;
+* ``--cluster-memory 10000 --duration 30``: a campaign of that many runs (chunks of
+  ``--chunk``) on a Dask LocalCluster of 2 workers, then one of a single chunk, each worker's
+  RSS sampled every 0.5 s (psutil) and its own ``ru_maxrss`` read at the end.
+
 Besides the steady rate (``ChunksResult.steady_runs_per_s``: the median per-chunk rate times
 the number of processes), each executor's row has the whole ``run_campaign`` call: its wall
 time, the CPU time of this process and of the worker processes it waited for, and the
@@ -25,10 +34,117 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
+import subprocess
+import sys
 import tempfile
+import threading
+import time
 
 from rotorpy_peer import rotorpy_step_times
 from timing import Clock, print_load
+
+
+def _paper_scenario():
+    """The built-in scenario with the planner's wall-time budget lifted (a loaded machine plans the same)."""
+    from dataclasses import replace
+
+    from barrierplan import scenario
+
+    sc = scenario.builtin()
+    return replace(sc, planner=replace(sc.planner, time_budget=3600.0))
+
+
+def _maxrss_mb() -> float:
+    """This process's peak resident set size, MB (Linux reports ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def probe_chunk(chunk: int, duration: float) -> None:
+    """In this (fresh) process: plan, fly one chunk of ``chunk`` runs, print its peak RSS."""
+    from barrierplan import evidence, pipeline
+    from barrierplan.simulation import campaign as C
+
+    sc = _paper_scenario()
+    flight, _ = evidence.flight_for(sc, pipeline.plan(sc), duration=duration)
+    spec = C.DrawPlan(runs=chunk, seed=0, wind="both", chunk=chunk)
+    runs = C.draw_runs(spec, flight, range(chunk))
+    before = _maxrss_mb()
+    with Clock() as c:
+        cols = C.fly_chunk(flight, runs, pad_to=chunk)
+    print(f"| {chunk} | {duration:g} | {_maxrss_mb():.0f} | {before:.0f} | {c.wall:.0f} | {c.cpu:.0f} "
+          f"| {float(cols['min_h0'].min()):.6g} |", flush=True)
+
+
+def bench_memory(chunks: list[int], duration: float) -> None:
+    """Peak RSS of one process per chunk size (each in a fresh process: ru_maxrss is per process)."""
+    print(f"\none process, one chunk of K runs x {duration:g} s (built-in scenario):")
+    print("| K | duration s | peak RSS MB | RSS before flying MB | fly wall s | fly CPU s | min h0 |")
+    print("|---|---|---|---|---|---|---|")
+    for k in chunks:
+        proc = subprocess.run([sys.executable, __file__, "--probe", str(k), "--duration", str(duration)],
+                              capture_output=True, text=True, check=False)
+        print(proc.stdout.strip() or f"| {k} | {duration:g} | failed: {proc.stderr.strip()[-300:]} |",
+              flush=True)
+
+
+class _RssSampler:
+    """Samples the RSS of the given processes every ``period`` s in a thread (the peak of each)."""
+
+    def __init__(self, pids, period: float = 0.5):
+        import psutil
+
+        self.procs = {pid: psutil.Process(pid) for pid in pids}
+        self.peak = dict.fromkeys(pids, 0)
+        self.period = period
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+
+    def _loop(self):
+        while not self._stop.is_set():
+            for pid, p in self.procs.items():
+                try:
+                    self.peak[pid] = max(self.peak[pid], p.memory_info().rss)
+                except Exception:  # noqa: BLE001 - a worker that ended
+                    pass
+            self._stop.wait(self.period)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        return False
+
+
+def bench_cluster_memory(runs: int, duration: float, chunk: int) -> None:
+    """Per-worker memory of a large and a one-chunk campaign on a LocalCluster of 2 workers."""
+    from dask.distributed import Client
+
+    from barrierplan import evidence, pipeline
+    from barrierplan.simulation import campaign as C
+
+    sc = _paper_scenario()
+    flight, _ = evidence.flight_for(sc, pipeline.plan(sc), duration=duration)
+    print(f"\nDask LocalCluster, 2 workers, chunks of {chunk}, flights of {duration:g} s:")
+    print("| runs | wall s | flights/s | worker peak RSS sampled MB | worker ru_maxrss MB | min h0 |")
+    print("|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        # the small campaign first: its peak must not be the larger one's leftover
+        for n in (chunk, runs):
+            with C.dask_local_cluster(2) as cluster, Client(cluster) as client:
+                pids = list(client.run(os.getpid).values())
+                spec = C.DrawPlan(runs=n, seed=0, wind="both", chunk=chunk)
+                with _RssSampler(pids) as rss, Clock() as c:
+                    res = C.run_campaign(flight, spec, os.path.join(tmp, f"runs-{n}"),
+                                         C.Execution(executor="dask", client=client))
+                maxrss = client.run(_maxrss_mb)
+            sampled = " / ".join(f"{v / 2**20:.0f}" for v in rss.peak.values())
+            own = " / ".join(f"{v:.0f}" for v in maxrss.values())
+            print(f"| {n} | {c.wall:.0f} | {n / c.wall:.3g} | {sampled} | {own} "
+                  f"| {float(res.columns['min_h0'].min()):.6g} |", flush=True)
 
 
 def bench_rotorpy(n_steps: int) -> tuple[float, float] | None:
@@ -43,8 +159,24 @@ def main() -> None:
     ap.add_argument("--chunk", type=int, default=64, help="runs per batch (default 64, the CLI's)")
     ap.add_argument("--chunks", type=int, default=3, help="chunks per measurement (default 3)")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--memory", metavar="K,K,...", help="peak RSS of one process per chunk size, then exit")
+    ap.add_argument("--cluster-memory", type=int, metavar="RUNS",
+                    help="per-worker RSS of a RUNS-flight campaign on a 2-worker LocalCluster, then exit")
+    ap.add_argument("--probe", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.probe:
+        probe_chunk(args.probe, args.duration)
+        return
     print_load("before")
+    if args.memory or args.cluster_memory:
+        t = time.perf_counter()
+        if args.memory:
+            bench_memory([int(k) for k in args.memory.split(",")], args.duration)
+        if args.cluster_memory:
+            bench_cluster_memory(args.cluster_memory, args.duration, args.chunk)
+        print(f"({time.perf_counter() - t:.0f} s)")
+        print_load("after")
+        return
 
     from barrierplan import evidence, pipeline, scenario
     from barrierplan.simulation import campaign as C
@@ -67,19 +199,18 @@ def main() -> None:
         spec2 = C.DrawPlan(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
                                chunk=args.chunk)
         with Clock() as c:
-            res = C.run_campaign(flight, spec2, os.path.join(tmp, "pool"), workers=2)
+            res = C.run_campaign(flight, spec2, os.path.join(tmp, "pool"), C.Execution(workers=2))
         rows.append(("local, 2 worker processes", res.steady_runs_per_s, res.finished_at[0][0], c,
                      spec2.runs))
         if not args.no_dask:
-            from dask.distributed import Client, LocalCluster
+            from dask.distributed import Client
 
             with Clock() as c:  # the cluster's start and stop are in it: its workers are reaped then
-                with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, Client(cluster) as client:
+                with C.dask_local_cluster(2) as cluster, Client(cluster) as client:
                     spec2 = C.DrawPlan(runs=args.chunk * (args.chunks + 1), seed=0, wind="both",
-                                           chunk=args.chunk)
-                    res = C.run_campaign(flight, spec2, os.path.join(tmp, "dask"), executor="dask",
-                                         client=client)
+                                       chunk=args.chunk)
+                    res = C.run_campaign(flight, spec2, os.path.join(tmp, "dask"),
+                                         C.Execution(executor="dask", client=client))
             rows.append(("dask, 2 workers (whole call incl. cluster start/stop)", res.steady_runs_per_s,
                          res.finished_at[0][0], c, spec2.runs))
     rp = bench_rotorpy(2000)

@@ -239,7 +239,7 @@ def test_a_trace_too_large_is_refused_with_the_numbers_and_the_fix():
     (["run", "--duration", "1e6"], "2 x 100,000,001 samples"),
     (["run", "--duration", "1e6", "--no-barrier"], "100,000,001 samples"),
     (["fly", "--waypoints", "5,5,5;25,8,6", "--duration", "1e6"], "100,000,001 samples"),
-    (["campaign", "--runs", "100", "--duration", "3000"], "lower --chunk"),
+    (["campaign", "--runs", "100", "--duration", "1e6"], "pass --falsify 0"),
 ])
 def test_cli_refuses_a_trace_too_large_before_any_work(tmp_path, capsys, no_work, argv, fragment):
     assert main(argv + ["--out", str(tmp_path / "o")]) == 2

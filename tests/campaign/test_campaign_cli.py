@@ -34,6 +34,21 @@ def test_runs_is_required_and_wind_is_checked(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
+def test_a_large_chunk_of_long_flights_is_not_refused_for_trace_memory(monkeypatch, capsys, tmp_path):
+    """Chunks keep no traces: 1024 runs x 3000 s per chunk reach the campaign (stopped here)."""
+    from barrierplan import evidence
+    from barrierplan.errors import ScenarioError
+
+    def stop(*a, **k):
+        raise ScenarioError("stopped by the test")
+
+    monkeypatch.setattr(evidence, "campaign", stop)
+    argv = ["campaign", "--runs", "4096", "--chunk", "1024", "--duration", "3000", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "stopped by the test" in err and "GiB" not in err
+
+
 def test_an_unreachable_scheduler_is_a_clear_error(capsys, tmp_path):
     pytest.importorskip("dask.distributed")
     from campaign_helpers import flight, spec

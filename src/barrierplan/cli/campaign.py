@@ -88,9 +88,11 @@ def _handle(args) -> int:
     sc = load_scenario(args.scenario)
     out = Path(args.out) if args.out else outputs.default_out(sc.name, "-campaign")
     outputs.check(out, "campaign", force=args.force, resume=args.resume)
-    outputs.check_trace_size(sc, args.duration, traces=min(args.chunk, args.runs),
-                             what=f"traces per chunk (--chunk {args.chunk} runs are flown at once)",
-                             fix="lower --chunk, ")
+    # A chunk keeps no trace (its runs are reduced as they fly, whatever --chunk is); only the
+    # falsification's worst case is replayed as a full `run`, with its trace.
+    if args.wind in ("worst-case", "both") and args.falsify != 0:
+        outputs.check_trace_size(sc, args.duration, what="the worst case's replayed trace",
+                                 fix="pass --falsify 0, ")
     _check_campaign_extras(args, out)
     check_mission(sc, flies_controller=True)
     out = outputs.prepare(out, "campaign", force=args.force, resume=args.resume)

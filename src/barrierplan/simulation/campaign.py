@@ -7,12 +7,16 @@ the executor, or on which chunks were already done when a campaign is resumed.
 
 Runs are grouped into chunks of fixed size K; a chunk is one ``jax.vmap``-ed batch of the
 simulation loop (:mod:`barrierplan.simulation.simulate`) *fused with the per-run reductions*
-(one jitted XLA computation), so only a few numbers per run ever leave it: min h0 (and when),
+(one jitted XLA computation): the loop folds every logged sample into each run's reduction
+state as it flies (:class:`RunReducer`) and holds no trace, so a chunk's memory does not grow
+with the flights' length, and only a few numbers per run ever leave it: min h0 (and when),
 min h1, the max deviation :math:`\|r - r_0\|_W`, samples inside each region, entries into each
 proposition's regions, the clearance to obstacle regions, the filter-status counts, the
 largest QP slack, controller faults, non-finite flags, the largest wind component, and the
 observed-label word (the samples where the region set or the abstract state changes, enough
-to re-check the mission exactly: labels only matter up to stuttering, Section II-D).
+to re-check the mission exactly: labels only matter up to stuttering, Section II-D). A run
+is determined by its stored draw, so the worst ones are re-flown for their full traces
+(:func:`fly_traces` of :meth:`RunDraw.from_columns`).
 
 Chunks run locally (one after the other in this process, or in a pool of worker processes,
 one per core) or as tasks on a Dask cluster
@@ -1071,7 +1075,8 @@ def run_campaign(flight: CampaignSetup, spec: DrawPlan, out: str | os.PathLike,
         return late or interrupt.requested or (stop_after is not None and flown >= stop_after)
 
     with _Interrupt() as interrupt:
-        _fly_chunks(executor, workers, todo, host, spec, record, interrupt, t_start, ex, manifest)
+        _fly_chunks(ex, _Work(host, spec, tuple(todo), manifest["flight"]), record, interrupt,
+                    lambda: time_limit is not None and time.perf_counter() - t_start > time_limit)
     cols = store.read()
     complete = len(store.done() & set(range(spec.n_chunks))) == spec.n_chunks
     if interrupt.requested:
@@ -1123,74 +1128,113 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _fly_chunks(executor, workers, todo, host, spec, record, interrupt, t_start, ex, manifest):
-    """Fly the chunks ``todo`` on the executor, handing each finished one to ``record``."""
-    stop_after, time_limit = ex.stop_after, ex.time_limit
-    client, scheduler, connect_timeout = ex.client, ex.scheduler, ex.connect_timeout
-    match executor:
-        case "local" if workers == 1 or len(todo) <= 1:
-            for k in todo:
-                if interrupt.requested or (stop_after is not None and stop_after <= 0):
+@dataclass(frozen=True)
+class _Work:
+    """The chunks one :func:`run_campaign` call flies, and what they fly."""
+
+    host: CampaignSetup
+    spec: DrawPlan
+    todo: tuple
+    tag: str  # the flight's fingerprint, in the Dask task keys
+
+
+def _fly_chunks(ex: Execution, work: _Work, record, interrupt, late) -> None:
+    """Fly ``work``'s chunks on ``ex``'s executor, handing each finished one to ``record``.
+
+    ``record(k, cols, seconds, pid)`` stores a chunk and returns True when no further chunk
+    may start; ``late()`` is True once the time limit has passed.
+    """
+    match ex.executor:
+        case "local" if ex.workers == 1 or len(work.todo) <= 1:
+            for k in work.todo:
+                if interrupt.requested or (ex.stop_after is not None and ex.stop_after <= 0) or late():
                     break
-                if time_limit is not None and time.perf_counter() - t_start > time_limit:
-                    break
-                if record(*_chunk_task(host, spec, k)):
+                if record(*_chunk_task(work.host, work.spec, k)):
                     break
         case "local":
-            import concurrent.futures as cf
-            import multiprocessing
-
-            # spawn, not fork: the parent already runs XLA's threads
-            pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)),
-                                          mp_context=multiprocessing.get_context("spawn"),
-                                          initializer=_ignore_sigint)
-            try:
-                pending = {pool.submit(_chunk_task, host, spec, k) for k in todo}
-                stop = False
-                while pending and not stop:
-                    # poll, so that a Ctrl-C (a flag now) is seen within half a second
-                    done, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
-                    for fut in done:
-                        stop = record(*fut.result()) or stop
-                    stop = stop or interrupt.requested
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
+            _fly_pool(ex.workers, work, record, interrupt)
         case "dask":
-            own = None
-            try:
-                from dask.distributed import Client, LocalCluster, as_completed
-            except ImportError:
-                raise CampaignError(
-                    '--executor dask needs dask.distributed: pip install "barrierplan[campaign]"') from None
-            if client is None:
-                if scheduler:
-                    try:
-                        client = Client(scheduler, timeout=connect_timeout)
-                    except (OSError, TimeoutError) as exc:
-                        raise CampaignError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
-                    own = client
-                else:
-                    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
-                                           processes=True, dashboard_address=None)
-                    client = Client(cluster)
-                    own = client
-            try:
-                fl = client.scatter(host, broadcast=True)
-                futures = [client.submit(_chunk_task, fl, spec, k, key=f"chunk-{manifest['flight']}-{k}",
-                                         pure=False) for k in todo]
-                for fut in as_completed(futures):
-                    if record(*fut.result()):
-                        for f in futures:
-                            f.cancel()
-                        break
-            finally:
-                if own is not None:
-                    cluster = getattr(own, "cluster", None)
-                    own.close()
-                    if cluster is not None and not scheduler:
-                        cluster.close()
+            _fly_dask(ex, work, record)
         case _:
-            raise CampaignError(f"--executor must be local or dask, got {executor!r}")
+            raise CampaignError(f"--executor must be local or dask, got {ex.executor!r}")
+
+
+def _fly_pool(workers: int, work: _Work, record, interrupt) -> None:
+    """Fly the chunks in ``workers`` spawned worker processes."""
+    import concurrent.futures as cf
+    import multiprocessing
+
+    # spawn, not fork: the parent already runs XLA's threads
+    pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(work.todo)),
+                                  mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=_ignore_sigint)
+    try:
+        pending = {pool.submit(_chunk_task, work.host, work.spec, k) for k in work.todo}
+        stop = False
+        while pending and not stop:
+            # poll, so that a Ctrl-C (a flag now) is seen within half a second
+            done, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                stop = record(*fut.result()) or stop
+            stop = stop or interrupt.requested
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def dask_local_cluster(n_workers: int | None = None):
+    """A Dask LocalCluster of single-threaded worker processes that keeps quiet on stderr.
+
+    The nanny's and the workers' warnings (a worker killed at shutdown, memory notices) are
+    logged only from ERROR up, so a campaign's stderr carries its own progress and messages;
+    errors still reach the user.
+
+    Parameters
+    ----------
+    n_workers : int, optional
+        Worker processes (default: one per core).
+
+    Returns
+    -------
+    dask.distributed.LocalCluster
+    """
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
+                        processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+
+
+def _fly_dask(ex: Execution, work: _Work, record) -> None:
+    """Submit one task per chunk to ``ex.client``, ``ex.scheduler`` or a LocalCluster of ours."""
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise CampaignError(
+            '--executor dask needs dask.distributed: pip install "barrierplan[campaign]"') from None
+    client, own, cluster = ex.client, None, None
+    try:
+        if client is None and ex.scheduler:
+            try:
+                client = own = Client(ex.scheduler, timeout=ex.connect_timeout)
+            except (OSError, TimeoutError) as exc:
+                raise CampaignError(f"cannot reach the Dask scheduler {ex.scheduler}: {exc}") from None
+        elif client is None:
+            cluster = dask_local_cluster()
+            client = own = Client(cluster)
+        fl = client.scatter(work.host, broadcast=True)
+        futures = [client.submit(_chunk_task, fl, work.spec, k, key=f"chunk-{work.tag}-{k}", pure=False)
+                   for k in work.todo]
+        for fut in as_completed(futures):
+            if record(*fut.result()):
+                for f in futures:
+                    f.cancel()
+                break
+    finally:
+        if own is not None:
+            own.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:

@@ -140,14 +140,20 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     u_nom = materialize(t, track(t, x, local, loop.tracker, quad))
     a, c, lie = barrier_constraint(t, x, barrier, local, quad, loop.disturbance)
     a, c, lie = materialize(t, (a, c, lie))
-    if use_barrier:
+
+    def filtered(u_nom, a, c):
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
-        res = filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
-                           bounds=bounds)
-    else:
+        return filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
+                            bounds=bounds)
+
+    def nominal(u_nom, a, c):
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
-        res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
-                           slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+        return FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
+                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+
+    # use_barrier is traced: one compiled loop flies both the barrier and the nominal flight
+    res = jax.tree_util.tree_map(lambda f, n: jnp.where(use_barrier, f, n),
+                                 filtered(u_nom, a, c), nominal(u_nom, a, c))
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
     res, lgd = materialize(t, (res, lie.lgd))
@@ -261,13 +267,13 @@ def _chunked_vmap(run, batch_supervisor):
     The batch is padded to a multiple of the chunk by repeating its last run (the padding is
     cut off the result), so one compilation serves every batch size in a range.
     """
-    in_axes = (0, 0 if batch_supervisor else None, 0, None, None)
+    in_axes = (0, 0 if batch_supervisor else None, 0, None, None, None)
     vrun = jax.vmap(run, in_axes=in_axes)
 
-    def batched(x0, supervisor, wind, dt, t0):
+    def batched(x0, supervisor, wind, dt, t0, barrier):
         n = x0.shape[0]
         if n <= BATCH_CHUNK:
-            return vrun(x0, supervisor, wind, dt, t0)
+            return vrun(x0, supervisor, wind, dt, t0, barrier)
         chunks = -(-n // BATCH_CHUNK)
         pad = chunks * BATCH_CHUNK - n
 
@@ -282,7 +288,7 @@ def _chunked_vmap(run, batch_supervisor):
 
         def chunk(args):
             x, sup, w = args
-            return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0)
+            return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0, barrier)
 
         out = jax.lax.map(chunk, lanes)
         return jax.tree_util.tree_map(lambda a: a.reshape((chunks * BATCH_CHUNK,) + a.shape[2:])[:n], out)
@@ -302,8 +308,8 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     fn = _COMPILED.get(key)
     if fn is None:
 
-        def run(x0, supervisor, wind, dt, t0):
-            return _run(cfg, x0, supervisor, wind, loop, dt, t0, reducer)
+        def run(x0, supervisor, wind, dt, t0, barrier):
+            return _run(cfg + (barrier,), x0, supervisor, wind, loop, dt, t0, reducer)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
@@ -312,12 +318,13 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     return fn
 
 
-def _config(loop: ClosedLoop, duration, use_barrier, t0):
+def _config(loop: ClosedLoop, duration, t0):
     if not (isinstance(t0, int | float) and math.isfinite(t0)):
         raise ScenarioError(f"simulate: t0 must be a finite number, got {t0!r}")
     timing = loop.timing
     n_log = timing.samples(duration)
-    return (timing.control_every, timing.log_every // timing.control_every, n_log, bool(use_barrier))
+    # use_barrier is not here: it is a traced argument of the loop (one compilation for both)
+    return (timing.control_every, timing.log_every // timing.control_every, n_log)
 
 
 def _check_inputs(loop, x0, wind):
@@ -362,10 +369,11 @@ def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
         An argument is of the wrong kind or out of range.
     """
     _check_inputs(loop, x0, wind)
-    cfg = _config(loop, duration, use_barrier, t0)
+    cfg = _config(loop, duration, t0)
     fn = _compiled(cfg, False, False, loop)
     records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind,
-                 jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+                 jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
+                 jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
 
 
@@ -382,10 +390,10 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     if x0.ndim != 2 or x0.shape[1] != 12:
         raise ScenarioError(f"simulate_batch: x0 must have shape (B, 12), got {x0.shape}")
     _check_inputs(loop, x0[0], wind)
-    cfg = _config(loop, duration, use_barrier, t0)
+    cfg = _config(loop, duration, t0)
     fn = _compiled(cfg, True, batch_supervisor, loop)
     records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
-                 jnp.asarray(t0, jnp.float64))
+                 jnp.asarray(t0, jnp.float64), jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
 
 
@@ -417,9 +425,10 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
     if x0.ndim != 2 or x0.shape[1] != 12:
         raise ScenarioError(f"simulate_batch_reduced: x0 must have shape (B, 12), got {x0.shape}")
     _check_inputs(loop, x0[0], wind)
-    cfg = _config(loop, duration, use_barrier, t0)
+    cfg = _config(loop, duration, t0)
     fn = _compiled(cfg, True, False, loop, reducer)
-    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
+             jnp.asarray(bool(use_barrier)))
     return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
 
 
