@@ -407,14 +407,25 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
 
     Parameters
     ----------
-    loop, supervisor, wind, x0, duration, use_barrier, t0
-        As for :func:`simulate_batch` (``x0`` (B, 12); ``wind`` batched; ``duration`` s;
-        ``t0`` s); the supervisor is shared by the runs.
+    loop : ClosedLoop
+        Plant, barrier, tracker, filter, D and timing, as for :func:`simulate`.
+    supervisor : AbstractSupervisor
+        Shared by the runs.
+    wind : WindModel
+        Leaves with a leading batch axis B (:func:`stack`).
+    x0 : array, shape (B, 12)
+        Initial states.
+    duration : float
+        s, as for :func:`simulate`.
     reducer : object
         ``init()`` -> state pytree; ``update(state, record)`` -> state, with ``record`` one
         logged sample (the :class:`Trace` fields of one run at one time); ``finish(state)``
         -> dict of arrays; ``key()`` -> a hashable value of everything it bakes into the
         compiled loop (its arrays are compile-time constants).
+    use_barrier : bool
+        False: the nominal tracker alone.
+    t0 : float
+        Start time, s.
 
     Returns
     -------
