@@ -148,10 +148,8 @@ def test_the_checker_sees_a_backward_edge(tmp_path):
 # No function in src/ takes more than this many parameters (issue #12): settings travel as one
 # frozen value (PlannerConfig, ClosedLoop, RoadmapSettings), so a new knob changes one class.
 MAX_PARAMETERS = 8
-# Fixed on branch memory; remove on merge.
-TOO_MANY_PARAMETERS_ALLOWED = frozenset({
-    "simulation/campaign.py::_fly_chunks",
-})
+#: Functions excused from the limit (none).
+TOO_MANY_PARAMETERS_ALLOWED: frozenset = frozenset()
 
 
 def _parameter_counts(path: pathlib.Path):

@@ -169,14 +169,20 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     u_nom = materialize(t, plant.track(t, x, local))
     a, c, lie = barrier_constraint(t, x, barrier, local, plant, loop.disturbance)
     a, c, lie = materialize(t, (a, c, lie))
-    if use_barrier:
+
+    def filtered(u_nom, a, c):
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
-        res = filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
-                           bounds=bounds, weights=plant.qp_weights(loop.filter.lambda_f))
-    else:
+        return filter_input(u_nom, a, c + loop.filter.margin, lambda_f=loop.filter.lambda_f,
+                            bounds=bounds, weights=plant.qp_weights(loop.filter.lambda_f))
+
+    def nominal(u_nom, a, c):
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
-        res = FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
-                           slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+        return FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
+                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+
+    # use_barrier is traced: one compiled loop flies both the barrier and the nominal flight
+    res = jax.tree_util.tree_map(lambda f, n: jnp.where(use_barrier, f, n),
+                                 filtered(u_nom, a, c), nominal(u_nom, a, c))
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
     res, lgd = materialize(t, (res, lie.lgd))
@@ -191,7 +197,9 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
     return res.u, lgd, record
 
 
-def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
+def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
+    # reducer (optional): folds each logged record into a small state instead of stacking it
+    # (see simulate_batch_reduced); None returns the stacked records.
     control_every, updates_per_log, n_log, use_barrier = cfg
     plant = loop.plant
 
@@ -248,8 +256,17 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0):
         return state, record
 
     state = (x0, supervisor.init(), jnp.int32(0), wind.loop_state(t0, dt))
-    _, records = jax.lax.scan(log_interval, state, None, length=n_log)
-    return records
+    if reducer is None:
+        _, records = jax.lax.scan(log_interval, state, None, length=n_log)
+        return records
+
+    def fold(carry, _):
+        state, acc = carry
+        state, record = log_interval(state, None)
+        return (state, reducer.update(acc, record)), None
+
+    (_, acc), _ = jax.lax.scan(fold, (state, reducer.init()), None, length=n_log)
+    return reducer.finish(acc)
 
 
 #: XLA CPU's ``execute_sequential_buffer_threshold``, bytes. Its runtime runs a computation's
@@ -280,13 +297,13 @@ def _chunked_vmap(run, batch_supervisor):
     The batch is padded to a multiple of the chunk by repeating its last run (the padding is
     cut off the result), so one compilation serves every batch size in a range.
     """
-    in_axes = (0, 0 if batch_supervisor else None, 0, None, None)
+    in_axes = (0, 0 if batch_supervisor else None, 0, None, None, None)
     vrun = jax.vmap(run, in_axes=in_axes)
 
-    def batched(x0, supervisor, wind, dt, t0):
+    def batched(x0, supervisor, wind, dt, t0, barrier):
         n = x0.shape[0]
         if n <= BATCH_CHUNK:
-            return vrun(x0, supervisor, wind, dt, t0)
+            return vrun(x0, supervisor, wind, dt, t0, barrier)
         chunks = -(-n // BATCH_CHUNK)
         pad = chunks * BATCH_CHUNK - n
 
@@ -301,7 +318,7 @@ def _chunked_vmap(run, batch_supervisor):
 
         def chunk(args):
             x, sup, w = args
-            return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0)
+            return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0, barrier)
 
         out = jax.lax.map(chunk, lanes)
         return jax.tree_util.tree_map(lambda a: a.reshape((chunks * BATCH_CHUNK,) + a.shape[2:])[:n], out)
@@ -309,7 +326,7 @@ def _chunked_vmap(run, batch_supervisor):
     return batched
 
 
-def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
@@ -317,12 +334,12 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
     closed loop (and per configuration, pytree structure and shapes); the persistent cache
     keeps them between processes.
     """
-    key = (cfg, batched, batch_supervisor, loop.key())
+    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key())
     fn = _COMPILED.get(key)
     if fn is None:
 
-        def run(x0, supervisor, wind, dt, t0):
-            return _run(cfg, x0, supervisor, wind, loop, dt, t0)
+        def run(x0, supervisor, wind, dt, t0, barrier):
+            return _run(cfg + (barrier,), x0, supervisor, wind, loop, dt, t0, reducer)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
@@ -331,12 +348,13 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop):
     return fn
 
 
-def _config(loop: ClosedLoop, duration, use_barrier, t0):
+def _config(loop: ClosedLoop, duration, t0):
     if not (isinstance(t0, int | float) and math.isfinite(t0)):
         raise ScenarioError(f"simulate: t0 must be a finite number, got {t0!r}")
     timing = loop.timing
     n_log = timing.samples(duration)
-    return (timing.control_every, timing.log_every // timing.control_every, n_log, bool(use_barrier))
+    # use_barrier is not here: it is a traced argument of the loop (one compilation for both)
+    return (timing.control_every, timing.log_every // timing.control_every, n_log)
 
 
 def _check_inputs(loop, x0, wind):
@@ -384,11 +402,22 @@ def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
         An argument is of the wrong kind or out of range.
     """
     _check_inputs(loop, x0, wind)
-    cfg = _config(loop, duration, use_barrier, t0)
+    cfg = _config(loop, duration, t0)
     fn = _compiled(cfg, False, False, loop)
     records = fn(jnp.asarray(x0, jnp.float64), supervisor, wind,
-                 jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64))
+                 jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
+                 jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
+
+
+def _batch_x0(who, loop, x0, wind):
+    """Check a batch's arguments; return x0 as a (B, n) float64 array."""
+    x0 = jnp.asarray(x0, jnp.float64)
+    n = loop.plant.state_dim if isinstance(loop, ClosedLoop) else 12
+    if x0.ndim != 2 or x0.shape[1] != n:
+        raise ScenarioError(f"{who}: x0 must have shape (B, {n}), got {x0.shape}")
+    _check_inputs(loop, x0[0], wind)
+    return x0
 
 
 def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
@@ -420,16 +449,55 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     Trace
         Batched: arrays (B, N, ...).
     """
-    x0 = jnp.asarray(x0, jnp.float64)
-    n = loop.plant.state_dim if isinstance(loop, ClosedLoop) else 12
-    if x0.ndim != 2 or x0.shape[1] != n:
-        raise ScenarioError(f"simulate_batch: x0 must have shape (B, {n}), got {x0.shape}")
-    _check_inputs(loop, x0[0], wind)
-    cfg = _config(loop, duration, use_barrier, t0)
+    x0 = _batch_x0("simulate_batch", loop, x0, wind)
+    cfg = _config(loop, duration, t0)
     fn = _compiled(cfg, True, batch_supervisor, loop)
     records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
-                 jnp.asarray(t0, jnp.float64))
+                 jnp.asarray(t0, jnp.float64), jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
+
+
+def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                           reducer, *, use_barrier: bool = True, t0: float = 0.0) -> dict:
+    """Fly a batch like :func:`simulate_batch`, folding each run's samples into ``reducer`` as it flies.
+
+    No per-sample array is kept: the loop carries the reducer's state (one per run) and
+    returns only what ``reducer.finish`` makes of it, so memory does not grow with the
+    duration or the number of logged samples.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        Plant, barrier, tracker, filter, D and timing, as for :func:`simulate`.
+    supervisor : AbstractSupervisor
+        Shared by the runs.
+    wind : WindModel
+        Leaves with a leading batch axis B (:func:`stack`).
+    x0 : array, shape (B, n)
+        Initial states (n the plant's state dimension).
+    duration : float
+        s, as for :func:`simulate`.
+    reducer : object
+        ``init()`` -> state pytree; ``update(state, record)`` -> state, with ``record`` one
+        logged sample (the :class:`Trace` fields of one run at one time); ``finish(state)``
+        -> dict of arrays; ``key()`` -> a hashable value of everything it bakes into the
+        compiled loop (its arrays are compile-time constants).
+    use_barrier : bool
+        False: the nominal tracker alone.
+    t0 : float
+        Start time, s.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``reducer.finish`` per run, each with a leading batch axis B.
+    """
+    x0 = _batch_x0("simulate_batch_reduced", loop, x0, wind)
+    cfg = _config(loop, duration, t0)
+    fn = _compiled(cfg, True, False, loop, reducer)
+    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
+             jnp.asarray(bool(use_barrier)))
+    return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
 
 
 def stack(trees):
