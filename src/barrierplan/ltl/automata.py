@@ -21,6 +21,10 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple
 
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
+
 
 class AcceptanceKind(Enum):
     GENERALIZED_BUCHI = "generalized_buchi"
@@ -163,33 +167,32 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
             ids[q] = len(order)
             order.append(q)
     edges: list[dict] = []
-    # a lazy automaton may offer all letters at once (indexed by bit mask over aps)
-    table_of = getattr(aut, "successors_table", None) if letters is None else None
+    # a symbolic automaton gives each edge's letters at once (its label's minterms)
+    sym_of = getattr(aut, "symbolic_edges", None)
     k = 0
     while k < len(order):
         q = order[k]
         k += 1
         row = {}
-        if table_of is not None:
-            converted: dict = {}
-            for letter, es in zip(alphabet, table_of(q), strict=True):
-                out = converted.get(es)
-                if out is None:
-                    conv = []
-                    for e in es:
-                        t = ids.get(e.target)
-                        if t is None:
-                            t = ids[e.target] = len(order)
-                            order.append(e.target)
-                            if len(order) > max_states:
-                                raise SpecError(
-                                    f"the automaton has more than {max_states} states; simplify "
-                                    "the formula or restrict the letters"
-                                )
-                        conv.append(Edge(t, e.marks))
-                    out = converted[es] = tuple(sorted(set(conv)))
-                row[letter] = out
-            edges.append(row)
+        if sym_of is not None:
+            rows: dict = {x: [] for x in alphabet}
+            for lab, e in sym_of(q):
+                on = _letters_of(lab, aut.aps, alphabet, letters is None)
+                if not on:
+                    continue
+                t = ids.get(e.target)
+                if t is None:
+                    t = ids[e.target] = len(order)
+                    order.append(e.target)
+                    if len(order) > max_states:
+                        raise SpecError(
+                            f"the automaton has more than {max_states} states; simplify "
+                            "the formula or restrict the letters"
+                        )
+                edge = Edge(t, e.marks)
+                for x in on:
+                    rows[x].append(edge)
+            edges.append({x: tuple(sorted(set(es))) for x, es in rows.items()})
             continue
         for letter in alphabet:
             out = []
@@ -213,6 +216,154 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     return ExplicitAutomaton(
         aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, alphabet, names
     )
+
+
+def _letters_of(label: int, aps, alphabet, full: bool) -> list:
+    """The letters of ``alphabet`` satisfying ``label`` (``full``: alphabet is all of 2^aps,
+    so the label's cubes are expanded instead of testing every letter)."""
+    if not full:
+        ev = MANAGER.evaluate
+        return [x for x in alphabet if ev(label, x)]
+    apset = frozenset(aps)
+    found: set = set()
+    for cube in MANAGER.isop(label):
+        fixed = {a: pos for a, pos in cube if a in apset}
+        free = [a for a in aps if a not in fixed]
+        base = frozenset(a for a, pos in fixed.items() if pos)
+        subsets = [base]
+        for a in free:
+            subsets += [x | {a} for x in subsets]
+        found.update(subsets)
+    return [x for x in alphabet if x in found]
+
+
+class SymbolicAutomaton(AbstractAutomaton):
+    """A finite automaton whose edges carry symbolic labels (BDDs over ``aps``).
+
+    Parameters
+    ----------
+    aps : tuple of str
+    initial : tuple of int
+    acceptance : Acceptance
+    edges : list of tuple
+        ``edges[q]`` lists ``(label, Edge)`` pairs: ``label`` a node of
+        :data:`barrierplan.ltl.bdd.MANAGER`, the letters taking the edge (never false).
+    names : list of str, optional
+        A human-readable description of each state.
+
+    Attributes
+    ----------
+    is_deterministic : bool
+        One initial state and, in every state, pairwise disjoint labels covering every letter
+        (deterministic and complete, as ``ExplicitAutomaton``).
+    """
+
+    def __init__(self, aps, initial, acceptance, edges, names=None):
+        self.aps = tuple(aps)
+        self.initial = tuple(initial)
+        self.acceptance = acceptance
+        self.edges = [tuple(row) for row in edges]
+        self.names = names
+        self.is_deterministic = len(self.initial) == 1 and all(
+            _partition(row) for row in self.edges
+        )
+
+    @property
+    def num_states(self) -> int:
+        """The number of states."""
+        return len(self.edges)
+
+    @property
+    def num_edges(self) -> int:
+        """Edges counted as (source, target, marks) triples, letters merged."""
+        return sum(len({e for _, e in row}) for row in self.edges)
+
+    def symbolic_edges(self, state: int) -> tuple:
+        """The ``(label, Edge)`` pairs leaving ``state``.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        tuple of (int, Edge)
+        """
+        return self.edges[state]
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """The edges leaving ``state`` whose labels ``letter`` satisfies.
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        ev = MANAGER.evaluate
+        return tuple(e for lab, e in self.edges[state] if ev(lab, letter))
+
+
+def _partition(row) -> bool:
+    """Whether the labels of ``row`` are pairwise disjoint and cover every letter."""
+    mgr = MANAGER
+    seen = BFALSE
+    for lab, _ in row:
+        if mgr.conj(seen, lab) != BFALSE:
+            return False
+        seen = mgr.disj(seen, lab)
+    return seen == BTRUE
+
+
+def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> SymbolicAutomaton:
+    """Explore the states of a symbolic automaton reachable on some letter.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+        It must offer ``symbolic_edges(state)`` (as ``translate``'s automaton does).
+    max_states : int
+        Give up (``SpecError``) beyond this many states.
+
+    Returns
+    -------
+    SymbolicAutomaton
+        States renumbered in breadth-first order; no letter is enumerated.
+    """
+    from barrierplan.errors import SpecError
+
+    sym_of = getattr(aut, "symbolic_edges", None)
+    if sym_of is None:
+        raise SpecError(f"{type(aut).__name__} has no symbolic edges; use explore() with letters")
+    ids: dict[int, int] = {}
+    order: list[int] = []
+    for q in aut.initial:
+        if q not in ids:
+            ids[q] = len(order)
+            order.append(q)
+    edges: list[tuple] = []
+    k = 0
+    while k < len(order):
+        q = order[k]
+        k += 1
+        row = []
+        for lab, e in sym_of(q):
+            t = ids.get(e.target)
+            if t is None:
+                t = ids[e.target] = len(order)
+                order.append(e.target)
+                if len(order) > max_states:
+                    raise SpecError(
+                        f"the automaton has more than {max_states} states; simplify the formula"
+                    )
+            row.append((lab, Edge(t, e.marks)))
+        edges.append(tuple(row))
+    label = getattr(aut, "state_label", None)
+    names = [label(q) for q in order] if label is not None else None
+    return SymbolicAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, names)
 
 
 def _sccs(nodes, succ):
@@ -398,11 +549,27 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
     return not has_accepting_cycle(list(seen), edges_of, acc)
 
 
-def live_states(aut: ExplicitAutomaton) -> frozenset[int]:
-    """States of an explicit automaton from which some word is accepted (non-empty language)."""
+def _plain_edges(aut, v):
+    """The ``Edge`` values leaving state ``v`` of an explicit or symbolic automaton."""
+    if isinstance(aut, SymbolicAutomaton):
+        return [e for _, e in aut.edges[v]]
+    return [e for es in aut.edges[v].values() for e in es]
+
+
+def live_states(aut) -> frozenset[int]:
+    """States from which some word is accepted (non-empty language).
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+
+    Returns
+    -------
+    frozenset of int
+    """
 
     def edges_of(v):
-        return [(e.target, e.marks) for es in aut.edges[v].values() for e in es]
+        return [(e.target, e.marks) for e in _plain_edges(aut, v)]
 
     nodes = range(aut.num_states)
     good: set = set()
@@ -425,10 +592,19 @@ def live_states(aut: ExplicitAutomaton) -> frozenset[int]:
     return frozenset(good)
 
 
-def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
-    """Remove the states with empty language (and edges into them); keep the initial states."""
+def prune(aut):
+    """Remove the states with empty language (and edges into them); keep the initial states.
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+
+    Returns
+    -------
+    ExplicitAutomaton or SymbolicAutomaton
+        Of the same kind, states renumbered in breadth-first order.
+    """
     live = live_states(aut)
-    keep = sorted(live | set(aut.initial))
     # renumber in BFS order from the initial states over live states
     order: list[int] = []
     ids: dict[int, int] = {}
@@ -440,19 +616,25 @@ def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     while k < len(order):
         q = order[k]
         k += 1
-        for es in aut.edges[q].values():
-            for e in es:
-                if e.target in live and e.target not in ids:
-                    ids[e.target] = len(order)
-                    order.append(e.target)
-    del keep
+        for e in _plain_edges(aut, q):
+            if e.target in live and e.target not in ids:
+                ids[e.target] = len(order)
+                order.append(e.target)
+    names = [aut.names[q] for q in order] if aut.names else None
+    if isinstance(aut, SymbolicAutomaton):
+        rows = [
+            [(lab, Edge(ids[e.target], e.marks)) for lab, e in aut.edges[q] if e.target in live]
+            for q in order
+        ]
+        return SymbolicAutomaton(
+            aut.aps, [ids[q] for q in aut.initial], aut.acceptance, rows, names
+        )
     edges = []
     for q in order:
         row = {}
         for letter, es in aut.edges[q].items():
             row[letter] = tuple(Edge(ids[e.target], e.marks) for e in es if e.target in live)
         edges.append(row)
-    names = [aut.names[q] for q in order] if aut.names else None
     return ExplicitAutomaton(
         aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, aut.letters, names
     )

@@ -1,4 +1,4 @@
-r"""LTL\X → transition-based generalized Büchi automaton (TGBA), built lazily per letter.
+r"""LTL\X → transition-based generalized Büchi automaton (TGBA), with symbolic edge labels.
 
 The construction is the on-the-fly tableau of Gerth–Peled–Vardi–Wolper with transition-based
 acceptance as in Couvreur's and LTL2BA's translators:
@@ -18,8 +18,13 @@ a one-state deterministic automaton) and is discarded if two members contradict 
 parallel edges to the same state merge their marks; an edge to a state ``T2`` is dropped when
 another edge on the same letter reaches ``T1 ⊆ T2`` with at least the same marks.
 
-Letters are examined only when ``successors`` is asked for them, so a product with a
-transition system touches only the label sets that system can show.
+Edges are built symbolically: every alternative carries a label, a BDD over the propositions
+(:mod:`~barrierplan.ltl.bdd`) — a literal for ``p``/``!p``, conjunctions through products,
+and a dominated alternative loses the letters of the alternatives dominating it — so a state's
+edges (``symbolic_edges``) cost what its formulas cost, not 2^|AP| letters; on every letter
+the result is exactly the letter-by-letter construction's. States are discovered lazily, when
+a state's edges are asked for; ``successors`` evaluates the labels on one letter, so a product
+with a transition system reads only the label sets that system can show.
 """
 
 from __future__ import annotations
@@ -27,6 +32,9 @@ from __future__ import annotations
 from barrierplan.errors import SpecError
 
 from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 from .simplify import implies, simplify
 from .syntax import (
     FALSE,
@@ -53,37 +61,88 @@ __all__ = ["translate", "TableauAutomaton"]
 
 
 def _antichain(alts):
-    """Keep the alternatives not dominated by another (subset obligations and promises).
+    """Drop, letter by letter, the alternatives dominated by another one.
 
-    An alternative is ``(next, promises)``, both bit masks: ``next`` over the tableau's
-    closure, ``promises`` over the eventualities.
+    An alternative is ``(label, next, promises)``: ``label`` a BDD over the propositions (the
+    letters it applies to), ``next`` a bit mask over the tableau's closure, ``promises`` one
+    over the eventualities. On a letter, an alternative is dominated by another one on that
+    letter with subset obligations and subset promises; so its label loses the labels of the
+    alternatives dominating it (a strict partial order once equal pairs are merged, so on
+    each letter the minimal ones survive, exactly the letter-by-letter antichain).
     """
     if len(alts) <= 1:
-        return alts
-    alts = sorted(set(alts), key=lambda a: (a[0].bit_count(), a[1].bit_count()))
+        return tuple(a for a in alts if a[0] != BFALSE)
+    mgr = MANAGER
+    merged: dict = {}
+    for lab, n, p in alts:
+        if lab == BFALSE:
+            continue
+        key = (n, p)
+        old = merged.get(key)
+        merged[key] = lab if old is None else mgr.disj(old, lab)
+    items = sorted(merged.items(), key=lambda kv: (kv[0][0].bit_count(), kv[0][1].bit_count()))
     kept: list = []
-    for n, p in alts:
-        for n2, p2 in kept:
+    for i, ((n, p), lab) in enumerate(items):
+        over = BFALSE
+        for (n2, p2), lab2 in items[:i]:
             if not (p2 & ~p) and not (n2 & ~n):
-                break
-        else:
-            kept.append((n, p))
-    return kept
+                over = mgr.disj(over, lab2)
+                if over == BTRUE:
+                    break
+        lab = mgr.diff(lab, over)
+        if lab != BFALSE:
+            kept.append((lab, n, p))
+    return tuple(kept)
 
 
-_NOTHING = ((0, 0),)
+_NOTHING = ((BTRUE, 0, 0),)
 
 
 def _product(xs, ys):
+    """The alternatives of a conjunction: pairwise unions on the letters both apply to."""
     if not xs or not ys:
         return ()
-    if xs is _NOTHING or xs == _NOTHING:
+    if xs == _NOTHING:
         return ys
     if ys == _NOTHING:
         return xs
-    if len(xs) == 1 and len(ys) == 1:
-        return ((xs[0][0] | ys[0][0], xs[0][1] | ys[0][1]),)
-    return tuple(_antichain([(n1 | n2, p1 | p2) for n1, p1 in xs for n2, p2 in ys]))
+    conj = MANAGER.conj
+    out = []
+    for l1, n1, p1 in xs:
+        for l2, n2, p2 in ys:
+            lab = conj(l1, l2)
+            if lab != BFALSE:
+                out.append((lab, n1 | n2, p1 | p2))
+    return _antichain(out)
+
+
+def _intersect_promises(pls):
+    """Split the letters of one target by the promises of the alternatives applying to them.
+
+    ``pls`` lists ``(promises, label)``; on a letter the merged edge postpones the
+    intersection of the promises of the alternatives whose label holds (parallel edges
+    unite their marks). Returns disjoint ``(promises, label)`` pairs covering the union.
+    """
+    if len(pls) == 1:
+        return pls
+    mgr = MANAGER
+    parts: dict[int, int] = {}
+    for p, lab in pls:
+        new: dict[int, int] = {}
+        covered = BFALSE
+
+        def add(q, x, new=new):
+            if x != BFALSE:
+                old = new.get(q)
+                new[q] = x if old is None else mgr.disj(old, x)
+
+        for q, m in parts.items():
+            add(q & p, mgr.conj(m, lab))
+            add(q, mgr.diff(m, lab))
+            covered = mgr.disj(covered, m)
+        add(p, mgr.diff(lab, covered))
+        parts = new
+    return list(parts.items())
 
 
 def _bits(x: int):
@@ -131,13 +190,11 @@ class TableauAutomaton(AbstractAutomaton):
         ]
         self._closure = tuple(closure)
         self._cbit = {g: 1 << i for i, g in enumerate(closure)}
-        self._mask_of: dict[Formula, int] = {}
         self._neg: dict[Formula, Formula] = {}
         self._expand_cache: dict = {}
         self._succ_cache: dict = {}
-        self._members: dict = {}
+        self._sym_cache: dict = {}
         self._post_cache: dict = {}
-        self._table_cache: dict = {}
         self._reduce_cache: dict = {}
         self._imp: list[int | None] = [None] * len(closure)
         self._impby: list[int | None] = [None] * len(closure)
@@ -260,66 +317,135 @@ class TableauAutomaton(AbstractAutomaton):
         return result
 
     # -- one-step unfolding ----------------------------------------------------
-    def _mask(self, f: Formula) -> int:
-        m = self._mask_of.get(f)
-        if m is None:
-            m = 0
-            for a in f.props:
-                m |= self._bit[a]
-            self._mask_of[f] = m
-        return m
-
-    def _expand(self, f: Formula, m: int):
-        key = (f, m & self._mask(f))
-        got = self._expand_cache.get(key)
+    def _expand(self, f: Formula):
+        """The alternatives ``(label, next, promises)`` of ``f`` for one step (symbolic)."""
+        got = self._expand_cache.get(f)
         if got is not None:
             return got
+        mgr = MANAGER
         match f:
             case TrueConst():
                 r = _NOTHING
             case FalseConst():
                 r = ()
             case Prop(name):
-                r = _NOTHING if m & self._bit[name] else ()
+                r = ((mgr.literal(name), 0, 0),)
             case Not(Prop(name)):
-                r = () if m & self._bit[name] else _NOTHING
+                r = ((mgr.literal(name, False), 0, 0),)
             case And(ops):
                 r = _NOTHING
                 for o in ops:
-                    r = _product(r, self._expand(o, m))
+                    r = _product(r, self._expand(o))
                     if not r:
                         break
             case Or(ops):
-                r = _antichain([alt for o in ops for alt in self._expand(o, m)])
+                r = _antichain([alt for o in ops for alt in self._expand(o)])
             case Until(a, b):
                 bit, me = self._ev_bit[f], self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)]
+                    list(self._expand(b)) + [(lab, n | me, p | bit) for lab, n, p in self._expand(a)]
                 )
             case Finally(b):
-                r = _antichain(list(self._expand(b, m)) + [(self._cbit[f], self._ev_bit[f])])
+                r = _antichain(
+                    list(self._expand(b)) + [(BTRUE, self._cbit[f], self._ev_bit[f])]
+                )
             case StrongRelease(a, b):
                 # a M b ≡ b ∧ (a ∨ X(a M b)), least fixpoint: postponing is a promise
-                stay = list(self._expand(a, m)) + [(self._cbit[f], self._ev_bit[f])]
-                r = _product(self._expand(b, m), tuple(_antichain(stay)))
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], self._ev_bit[f])]
+                r = _product(self._expand(b), _antichain(stay))
             case Release(a, b):
-                stay = list(self._expand(a, m)) + [(self._cbit[f], 0)]
-                r = _product(self._expand(b, m), tuple(_antichain(stay)))
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], 0)]
+                r = _product(self._expand(b), _antichain(stay))
             case Globally(b):
-                r = _product(self._expand(b, m), ((self._cbit[f], 0),))
+                r = _product(self._expand(b), ((BTRUE, self._cbit[f], 0),))
             case WeakUntil(a, b):
                 me = self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)]
+                    list(self._expand(b)) + [(lab, n | me, p) for lab, n, p in self._expand(a)]
                 )
             case _:
                 raise TypeError(f"not a formula in negation normal form: {f!r}")
         r = tuple(r)
-        self._expand_cache[key] = r
+        self._expand_cache[f] = r
         return r
 
+    def symbolic_edges(self, state: int) -> tuple[tuple[int, Edge], ...]:
+        """The edges leaving ``state`` with their labels, computed once without letters.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        tuple of (int, Edge)
+            ``(label, edge)`` pairs: ``label`` is a BDD of :data:`barrierplan.ltl.bdd.MANAGER`
+            (the letters taking the edge), distinct edges per state, false labels left out.
+        """
+        got = self._sym_cache.get(state)
+        if got is not None:
+            return got
+        if not 0 <= state < len(self._states):
+            raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
+        alts = _NOTHING
+        for f in self._states[state]:
+            alts = _product(alts, self._expand(f))
+            if not alts:
+                break
+        out = self._edges_of(alts)
+        self._sym_cache[state] = out
+        return out
+
+    def _edges_of(self, alts) -> tuple[tuple[int, Edge], ...]:
+        """Turn the alternatives into labelled edges (reduce, merge, drop dominated).
+
+        On every letter this is what the letter-by-letter construction did: alternatives
+        whose next state reduces to the same target merge (their promises intersect), then
+        a target ``t`` is dropped when another target ``t2 ⊆ t`` has at least the marks.
+        """
+        got = self._post_cache.get(alts)
+        if got is not None:
+            return got
+        mgr = MANAGER
+        by_target: dict[int, list] = {}
+        for lab, n, p in alts:
+            t = self._reduce(n)
+            if t is not None:
+                by_target.setdefault(t, []).append((p, lab))
+        items: list = []  # (target, promises, label), labels of one target disjoint
+        for t, pls in by_target.items():
+            for p, lab in _intersect_promises(pls):
+                items.append((t, p, lab))
+        items.sort(key=lambda x: (x[0].bit_count(), x[1].bit_count(), x[0], x[1]))
+        full = self._all_marks
+        labels: dict[Edge, int] = {}
+        for i, (t, p, lab) in enumerate(items):
+            over = BFALSE
+            for t2, p2, lab2 in items[:i]:
+                if not (t2 & ~t) and not (p2 & ~p):
+                    over = mgr.disj(over, lab2)
+            lab = mgr.diff(lab, over)
+            if lab == BFALSE:
+                continue
+            e = Edge(self._state_id(t), frozenset(_bits(full & ~p)))
+            old = labels.get(e)
+            labels[e] = lab if old is None else mgr.disj(old, lab)
+        out = tuple((lab, e) for e, lab in sorted(labels.items()))
+        self._post_cache[alts] = out
+        return out
+
     def letter_mask(self, letter) -> int:
-        """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored)."""
+        """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored).
+
+        Parameters
+        ----------
+        letter : iterable of str
+
+        Returns
+        -------
+        int
+            Bit ``i`` set iff ``aps[i]`` is in ``letter``.
+        """
         m = 0
         bit = self._bit
         for a in letter:
@@ -329,105 +455,43 @@ class TableauAutomaton(AbstractAutomaton):
         return m
 
     def successors_mask(self, state: int, m: int) -> tuple[Edge, ...]:
-        """``successors`` for a letter given as a bit mask over ``aps``."""
-        key = (state, m)
+        """``successors`` for a letter given as a bit mask over ``aps``.
+
+        Parameters
+        ----------
+        state : int
+        m : int
+            Bit ``i`` set iff ``aps[i]`` holds.
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        return self.successors(state, frozenset(a for i, a in enumerate(self.aps) if m >> i & 1))
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """The edges leaving ``state`` on ``letter`` (its labels evaluated on the letter).
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            Names outside ``aps`` are ignored.
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        if type(letter) is not frozenset:
+            letter = frozenset(letter)
+        key = (state, letter)
         got = self._succ_cache.get(key)
         if got is not None:
             return got
-        members = self._members.get(state)
-        if members is None:
-            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
-        cache = self._expand_cache
-        alts = _NOTHING
-        for f, fm in members:
-            r = cache.get((f, m & fm))
-            if r is None:
-                r = self._expand(f, m)
-            alts = _product(alts, r)
-            if not alts:
-                break
-        out = self._edges_of(alts)
+        ev = MANAGER.evaluate
+        out = tuple(e for lab, e in self.symbolic_edges(state) if ev(lab, letter))
         self._succ_cache[key] = out
         return out
-
-    def _edges_of(self, alts) -> tuple[Edge, ...]:
-        """Turn one letter's alternatives into edges (reduce, merge, drop dominated)."""
-        got = self._post_cache.get(alts)
-        if got is not None:
-            return got
-        promised: dict[int, int] = {}
-        for n, p in alts:
-            t = self._reduce(n)
-            if t is None:
-                continue
-            # parallel edges to one state merge: their marks unite (promises intersect)
-            promised[t] = promised[t] & p if t in promised else p
-        if len(promised) > 1:
-            targets = sorted(
-                promised.items(), key=lambda kv: (kv[0].bit_count(), kv[1].bit_count())
-            )
-            kept: list = []
-            for t, p in targets:
-                for t2, p2 in kept:
-                    if not (t2 & ~t) and not (p2 & ~p):
-                        break
-                else:
-                    kept.append((t, p))
-        else:
-            kept = list(promised.items())
-        full = self._all_marks
-        edges = []
-        for t, p in kept:
-            marks = full & ~p
-            edges.append(Edge(self._state_id(t), frozenset(_bits(marks))))
-        edges.sort()
-        out = tuple(edges)
-        self._post_cache[alts] = out
-        return out
-
-    def successors_table(self, state: int) -> list[tuple[Edge, ...]]:
-        """The edges of ``state`` for every letter, indexed by the letter's bit mask.
-
-        The one-step unfoldings are combined formula by formula, splitting the alphabet
-        only on the propositions seen so far, so each product is computed once per class
-        of letters that the formulas read alike (not once per letter).
-        """
-        got = self._table_cache.get(state)
-        if got is not None:
-            return got
-        members = self._members.get(state)
-        if members is None:
-            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
-        cache = self._expand_cache
-        classes: dict[int, tuple] = {0: _NOTHING}
-        cum = 0
-        for f, fm in members:
-            new = fm & ~cum
-            subs = [0]
-            for b in _bits(new):
-                subs += [x | (1 << b) for x in subs]
-            refined: dict[int, tuple] = {}
-            for c, alts in classes.items():
-                for sub in subs:
-                    mm = c | sub
-                    if not alts:
-                        refined[mm] = ()
-                        continue
-                    r = cache.get((f, mm & fm))
-                    if r is None:
-                        r = self._expand(f, mm)
-                    refined[mm] = _product(alts, r)
-            classes = refined
-            cum |= fm
-        post = self._edges_of
-        table = [post(classes[m & cum]) for m in range(1 << len(self.aps))]
-        self._table_cache[state] = table
-        return table
-
-    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
-        if not 0 <= state < len(self._states):
-            raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
-        return self.successors_mask(state, self.letter_mask(letter))
 
     def state_label(self, state: int) -> str:
         s = self._states[state]
