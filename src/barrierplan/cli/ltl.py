@@ -149,14 +149,14 @@ def _check_batch(path: str) -> int:
 
 def _translate(args) -> int:
     from barrierplan.ltl import determinize, parse, to_dot, to_hoa, to_json, translate
-    from barrierplan.ltl.automata import explore, prune
+    from barrierplan.ltl.automata import explore_symbolic, prune
     from barrierplan.ltl.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
     if args.deterministic:
         aut = determinize(f)
     else:
-        aut = reduce_by_simulation(prune(explore(translate(f))))
+        aut = reduce_by_simulation(prune(explore_symbolic(translate(f))))
     match args.format:
         case "hoa":
             sys.stdout.write(to_hoa(aut, name=args.formula))
@@ -171,11 +171,11 @@ def _translate(args) -> int:
 
 def _info(args) -> int:
     from barrierplan.ltl import determinize, parse, propositions, simplify, to_string, translate
-    from barrierplan.ltl.automata import explore, prune
+    from barrierplan.ltl.automata import explore_symbolic, labels_disjoint, prune
     from barrierplan.ltl.simulation import reduce_by_simulation
 
     f = parse(formula_argument(args.formula))
-    tgba = reduce_by_simulation(prune(explore(translate(f))))
+    tgba = reduce_by_simulation(prune(explore_symbolic(translate(f))))
     det = determinize(f)
     info = {
         "formula": to_string(f),
@@ -194,7 +194,8 @@ def _info(args) -> int:
             "states": tgba.num_states,
             "edges": tgba.num_edges,
             "acceptance_sets": tgba.acceptance.count,
-            "deterministic": all(len(es) <= 1 for row in tgba.edges for es in row.values()),
+            "deterministic": len(tgba.initial) <= 1
+            and all(labels_disjoint(row) for row in tgba.edges),
         },
         "deterministic": {
             "states": det.num_states,

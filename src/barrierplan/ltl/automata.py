@@ -38,8 +38,100 @@ class Acceptance:
 
 
 class Edge(NamedTuple):
+    """An edge taken on one letter: its target state and its acceptance marks."""
+
     target: int
     marks: frozenset[int]
+
+
+class SymbolicEdge(NamedTuple):
+    """An edge with symbolic letters: BDDs of :data:`barrierplan.ltl.bdd.MANAGER`.
+
+    ``label`` is the set of letters taking the edge; ``marks[i]`` (one entry per acceptance
+    set, each a subset of ``label``) the letters on which the edge carries mark *i*. On a
+    letter of ``label`` the edge is ``Edge(target, {i : the letter is in marks[i]})``.
+    """
+
+    label: int
+    target: int
+    marks: tuple[int, ...]
+
+
+def edges_on(row, letter) -> tuple[Edge, ...]:
+    """The edges of ``row`` (symbolic edges) taken on ``letter``.
+
+    Parameters
+    ----------
+    row : iterable of SymbolicEdge
+    letter : set of str
+        The true propositions (others are false).
+
+    Returns
+    -------
+    tuple of Edge
+        Sorted, distinct.
+    """
+    ev = MANAGER.evaluate
+    out = set()
+    for e in row:
+        if ev(e.label, letter):
+            out.add(Edge(e.target, frozenset(i for i, m in enumerate(e.marks) if ev(m, letter))))
+    return tuple(sorted(out))
+
+
+def possible_marks(e: SymbolicEdge) -> frozenset[int]:
+    """The marks ``e`` carries on at least one letter.
+
+    Parameters
+    ----------
+    e : SymbolicEdge
+
+    Returns
+    -------
+    frozenset of int
+    """
+    return frozenset(i for i, m in enumerate(e.marks) if m != BFALSE)
+
+
+def split_marks(e: SymbolicEdge, limit: int | None = None):
+    """``e`` as ``(label, marks)`` pieces with constant marks (disjoint labels, union ``e.label``).
+
+    Parameters
+    ----------
+    e : SymbolicEdge
+    limit : int, optional
+        Give up (return None) when the pieces could exceed this many (2^m for m marks
+        that hold on some but not all letters of the label).
+
+    Returns
+    -------
+    list of (int, frozenset of int), or None
+        Exponential only in the marks whose letters genuinely differ (``GF t1 & ... & GF tk``:
+        2^k pieces), hence ``limit``.
+    """
+    mgr = MANAGER
+    varying = sum(1 for m in e.marks if m not in (BFALSE, e.label))
+    if limit is not None and varying < 62 and 1 << varying > limit:
+        return None  # the bound 2^varying is what the listing may cost; refuse it up front
+    parts = [(e.label, frozenset())]
+    for i, m in enumerate(e.marks):
+        if m == BFALSE:
+            continue
+        if m == e.label:
+            parts = [(lab, ms | {i}) for lab, ms in parts]
+            continue
+        new = []
+        for lab, ms in parts:
+            a = mgr.conj(lab, m)
+            if a != BFALSE:
+                new.append((a, ms | {i}))
+            b = mgr.diff(lab, m)
+            if b != BFALSE:
+                new.append((b, ms))
+        parts = new
+        if limit is not None and len(parts) > limit:
+            return None
+    return parts
 
 
 class AbstractAutomaton(ABC):
@@ -69,6 +161,10 @@ class AbstractAutomaton(ABC):
 
 # ----------------------------------------------------------------------------------------
 # Concrete automata and the algorithms every consumer needs (exploration, emptiness, lassos).
+
+
+#: Most propositions whose 2^|AP| letters are enumerated one by one (explicit automata).
+MAX_ENUMERATED_APS = 16
 
 
 def all_letters(aps) -> tuple[frozenset[str], ...]:
@@ -176,8 +272,8 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
         row = {}
         if sym_of is not None:
             rows: dict = {x: [] for x in alphabet}
-            for lab, e in sym_of(q):
-                on = _letters_of(lab, aut.aps, alphabet, letters is None)
+            for e in sym_of(q):
+                on = _letters_of(e.label, aut.aps, alphabet, letters is None)
                 if not on:
                     continue
                 t = ids.get(e.target)
@@ -189,9 +285,9 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
                             f"the automaton has more than {max_states} states; simplify "
                             "the formula or restrict the letters"
                         )
-                edge = Edge(t, e.marks)
+                ev = MANAGER.evaluate
                 for x in on:
-                    rows[x].append(edge)
+                    rows[x].append(Edge(t, frozenset(i for i, m in enumerate(e.marks) if ev(m, x))))
             edges.append({x: tuple(sorted(set(es))) for x, es in rows.items()})
             continue
         for letter in alphabet:
@@ -246,8 +342,7 @@ class SymbolicAutomaton(AbstractAutomaton):
     initial : tuple of int
     acceptance : Acceptance
     edges : list of tuple
-        ``edges[q]`` lists ``(label, Edge)`` pairs: ``label`` a node of
-        :data:`barrierplan.ltl.bdd.MANAGER`, the letters taking the edge (never false).
+        ``edges[q]`` lists the ``SymbolicEdge`` values leaving ``q`` (labels never false).
     names : list of str, optional
         A human-readable description of each state.
 
@@ -276,10 +371,12 @@ class SymbolicAutomaton(AbstractAutomaton):
     @property
     def num_edges(self) -> int:
         """Edges counted as (source, target, marks) triples, letters merged."""
-        return sum(len({e for _, e in row}) for row in self.edges)
+        return sum(
+            len({(e.target, ms) for e in row for _, ms in split_marks(e)}) for row in self.edges
+        )
 
     def symbolic_edges(self, state: int) -> tuple:
-        """The ``(label, Edge)`` pairs leaving ``state``.
+        """The symbolic edges leaving ``state``.
 
         Parameters
         ----------
@@ -287,7 +384,7 @@ class SymbolicAutomaton(AbstractAutomaton):
 
         Returns
         -------
-        tuple of (int, Edge)
+        tuple of SymbolicEdge
         """
         return self.edges[state]
 
@@ -303,15 +400,36 @@ class SymbolicAutomaton(AbstractAutomaton):
         -------
         tuple of Edge
         """
-        ev = MANAGER.evaluate
-        return tuple(e for lab, e in self.edges[state] if ev(lab, letter))
+        return edges_on(self.edges[state], letter)
+
+
+def labels_disjoint(row) -> bool:
+    """Whether the symbolic edges of ``row`` have pairwise disjoint labels (at most one edge
+    per letter).
+
+    Parameters
+    ----------
+    row : iterable of SymbolicEdge
+
+    Returns
+    -------
+    bool
+    """
+    mgr = MANAGER
+    seen = BFALSE
+    for e in row:
+        if mgr.conj(seen, e.label) != BFALSE:
+            return False
+        seen = mgr.disj(seen, e.label)
+    return True
 
 
 def _partition(row) -> bool:
     """Whether the labels of ``row`` are pairwise disjoint and cover every letter."""
     mgr = MANAGER
     seen = BFALSE
-    for lab, _ in row:
+    for e in row:
+        lab = e.label
         if mgr.conj(seen, lab) != BFALSE:
             return False
         seen = mgr.disj(seen, lab)
@@ -350,7 +468,7 @@ def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> Symbo
         q = order[k]
         k += 1
         row = []
-        for lab, e in sym_of(q):
+        for e in sym_of(q):
             t = ids.get(e.target)
             if t is None:
                 t = ids[e.target] = len(order)
@@ -359,7 +477,7 @@ def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> Symbo
                     raise SpecError(
                         f"the automaton has more than {max_states} states; simplify the formula"
                     )
-            row.append((lab, Edge(t, e.marks)))
+            row.append(e._replace(target=t))
         edges.append(tuple(row))
     label = getattr(aut, "state_label", None)
     names = [label(q) for q in order] if label is not None else None
@@ -552,7 +670,7 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
 def _plain_edges(aut, v):
     """The ``Edge`` values leaving state ``v`` of an explicit or symbolic automaton."""
     if isinstance(aut, SymbolicAutomaton):
-        return [e for _, e in aut.edges[v]]
+        return [Edge(e.target, possible_marks(e)) for e in aut.edges[v]]
     return [e for es in aut.edges[v].values() for e in es]
 
 
@@ -623,7 +741,7 @@ def prune(aut):
     names = [aut.names[q] for q in order] if aut.names else None
     if isinstance(aut, SymbolicAutomaton):
         rows = [
-            [(lab, Edge(ids[e.target], e.marks)) for lab, e in aut.edges[q] if e.target in live]
+            [e._replace(target=ids[e.target]) for e in aut.edges[q] if e.target in live]
             for q in order
         ]
         return SymbolicAutomaton(

@@ -51,6 +51,17 @@ class Manager:
         self._not: dict[int, int] = {}
         self._isop: dict[tuple[int, int], tuple] = {}
 
+    def clear_caches(self) -> None:
+        """Forget the memoized operations (the nodes stay valid), e.g. before a cold timing.
+
+        Returns
+        -------
+        None
+        """
+        self._and.clear()
+        self._not.clear()
+        self._isop.clear()
+
     # -- construction ----------------------------------------------------------------
     def _node(self, v: int, lo: int, hi: int) -> int:
         if lo == hi:

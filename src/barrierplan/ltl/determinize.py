@@ -36,17 +36,26 @@ from collections.abc import Iterable
 from barrierplan.errors import SpecError
 
 from .automata import (
+    MAX_ENUMERATED_APS,
     Acceptance,
     AcceptanceKind,
     Edge,
     ExplicitAutomaton,
+    SymbolicAutomaton,
+    SymbolicEdge,
     all_letters,
     explore,
+    explore_symbolic,
+    labels_disjoint,
     prune,
 )
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 from .semantics import evaluate
+from .simplify import simplify
 from .simulation import reduce_by_simulation
-from .syntax import And, Finally, Formula, Globally
+from .syntax import And, Finally, Formula, Globally, Or, negate, to_string
 from .translate import translate
 
 __all__ = ["determinize", "is_deterministic_tgba", "minimize"]
@@ -420,13 +429,19 @@ def _deterministic_buchi(f: Formula, aps, letters, max_states: int):
     chain = recurrence_chain(f)
     if chain is not None:
         return minimize(_complete(prune(_chain_automaton(chain, aps, letters))))
-    if isinstance(f, And):
+    if isinstance(f, (And, Or)):
         parts = []
         for o in f.operands:
             p = _deterministic_buchi(o, aps, letters, max_states)
             if p is None:
                 return None
             parts.append(p)
+        if isinstance(f, Or):
+            # a union of deterministic Büchi automata: Inf(m1) | Inf(m2) ≡ Inf(m1 ∪ m2)
+            # on the product, once each part has a single mark
+            parts = [_to_buchi(p) for p in parts]
+            union = _product(parts, aps, letters, max_states)
+            return minimize(_complete(prune(_merge_marks(union))))
         return minimize(_complete(prune(_product(parts, aps, letters, max_states))))
     tgba = translate(f, aps=aps)
     explicit = prune(explore(tgba, letters, max_states=max_states))
@@ -439,6 +454,164 @@ def _deterministic_buchi(f: Formula, aps, letters, max_states: int):
         if true_states:
             return minimize(_powerset(explicit, true_states[0], max_states))
     return None
+
+
+def _complement_to_cobuchi(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """A deterministic co-Büchi automaton (min-even parity, priorities 1 and 2) for the
+    complement of a deterministic complete generalized Büchi automaton with k ≥ 1 marks.
+
+    The complement of ``Inf(0) & ... & Inf(k-1)`` on the same runs is ``Fin(0) | ... |
+    Fin(k-1)``: some mark is seen finitely often. A counter ``i`` watches mark ``i``: an
+    edge carrying it is *bad* (priority 1) and moves the watch to the next mark the edge
+    does not carry (cyclically; ``i + 1`` if it carries all), any other edge is *good*
+    (priority 2). If some mark j is seen finitely often, after its last occurrence the
+    watch only moves until it reaches j, then stays: finitely many bad edges. If every
+    mark is seen infinitely often, the watched one always comes again: infinitely many bad
+    edges. So the run is accepted (least priority seen infinitely often even) iff the
+    original run is rejected; ``k`` copies of the states, often fewer after minimization.
+    """
+    k = aut.acceptance.count
+    ids: dict[tuple[int, int], int] = {}
+    order: list[tuple[int, int]] = []
+
+    def sid(x):
+        i = ids.get(x)
+        if i is None:
+            i = ids[x] = len(order)
+            order.append(x)
+        return i
+
+    start = sid((aut.initial[0], 0))
+    edges: list[dict] = []
+    j = 0
+    while j < len(order):
+        q, watch = order[j]
+        j += 1
+        row = {}
+        for x in aut.letters:
+            (e,) = aut.edges[q][x]
+            if watch in e.marks:
+                nxt = next(
+                    ((watch + d) % k for d in range(1, k) if (watch + d) % k not in e.marks),
+                    (watch + 1) % k,
+                )
+                row[x] = (Edge(sid((e.target, nxt)), frozenset({1})),)
+            else:
+                row[x] = (Edge(sid((e.target, watch)), frozenset({2})),)
+        edges.append(row)
+    names = None
+    if aut.names:
+        names = [f"not ({aut.names[q]}), watching mark {w}" for q, w in order]
+    return ExplicitAutomaton(
+        aut.aps, [start], Acceptance(AcceptanceKind.PARITY_MIN_EVEN, 3), edges, aut.letters, names
+    )
+
+
+def _to_buchi(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """A deterministic complete Büchi automaton (one mark) for a deterministic complete
+    generalized Büchi one, by the counter construction: state ``(q, i)`` waits for mark
+    ``i``; an edge carrying marks ``i, i+1, ...`` advances the counter, and reaching ``k``
+    is the accepting edge (counter back to 0). No mark (every run accepts): all edges marked.
+    """
+    k = aut.acceptance.count
+    buchi = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1)
+    if k == 1:
+        return aut
+    if k == 0:
+        edges = [
+            {x: tuple(Edge(e.target, frozenset({0})) for e in es) for x, es in row.items()}
+            for row in aut.edges
+        ]
+        return ExplicitAutomaton(aut.aps, aut.initial, buchi, edges, aut.letters, aut.names)
+    ids: dict[tuple[int, int], int] = {}
+    order: list[tuple[int, int]] = []
+
+    def sid(x):
+        i = ids.get(x)
+        if i is None:
+            i = ids[x] = len(order)
+            order.append(x)
+        return i
+
+    start = sid((aut.initial[0], 0))
+    edges = []
+    j = 0
+    while j < len(order):
+        q, level = order[j]
+        j += 1
+        row = {}
+        for x in aut.letters:
+            (e,) = aut.edges[q][x]
+            lv = level
+            while lv < k and lv in e.marks:
+                lv += 1
+            if lv == k:
+                row[x] = (Edge(sid((e.target, 0)), frozenset({0})),)
+            else:
+                row[x] = (Edge(sid((e.target, lv)), frozenset()),)
+        edges.append(row)
+    names = [f"{aut.names[q]} (mark {i} next)" for q, i in order] if aut.names else None
+    return ExplicitAutomaton(aut.aps, [start], buchi, edges, aut.letters, names)
+
+
+def _merge_marks(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """The same automaton with all its marks merged into mark 0 (Büchi: any mark counts)."""
+    edges = [
+        {
+            x: tuple(Edge(e.target, frozenset({0}) if e.marks else frozenset()) for e in es)
+            for x, es in row.items()
+        }
+        for row in aut.edges
+    ]
+    acc = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1)
+    return ExplicitAutomaton(aut.aps, aut.initial, acc, edges, aut.letters, aut.names)
+
+
+def _mixed_union(f: Formula, aps, letters, max_states: int):
+    """A deterministic parity automaton for ``r | p`` or ``r & p`` (``r`` with a
+    deterministic Büchi automaton B, ``p`` a persistence formula whose negation has one, so
+    that ``p`` has a co-Büchi automaton C), without Safra, or None.
+
+    On the product of B and C, for ``r | p`` an edge gets priority 0 if B's edge is
+    accepting, else 1 if C's edge is bad, else 2: the least priority seen infinitely often
+    is 0 iff B accepts, else 2 iff C accepts. For ``r & p``: 1 if C's edge is bad, else 2
+    if B's edge is accepting, else 3: the least is 2 iff C accepts and B accepts.
+    """
+    if not isinstance(f, (Or, And)):
+        return None
+    buchi, cobuchi = [], []
+    for o in f.operands:
+        p = _deterministic_buchi(o, aps, letters, max_states)
+        if p is not None:
+            buchi.append(p)
+            continue
+        if not o.is_persistence:
+            return None
+        dual = _deterministic_buchi(simplify(negate(o)), aps, letters, max_states)
+        if dual is None or dual.acceptance.count == 0:
+            return None
+        cobuchi.append(minimize(_complement_to_cobuchi(dual)))
+    if len(cobuchi) != 1 or not buchi:
+        return None
+    if len(buchi) == 1:
+        b = minimize(_to_buchi(buchi[0]))
+    else:
+        union = _product([_to_buchi(p) for p in buchi], aps, letters, max_states)
+        b = minimize(_complete(prune(_merge_marks(union))))
+    # the product keeps both parts' marks: 0 is B's, 1 + priority is C's
+    pair = _product([b, cobuchi[0]], aps, letters, max_states)
+    edges = []
+    for row in pair.edges:
+        out = {}
+        for x, ((e,)) in row.items():
+            if isinstance(f, Or):
+                pr = 0 if 0 in e.marks else (1 if 2 in e.marks else 2)
+            else:
+                pr = 1 if 2 in e.marks else (2 if 0 in e.marks else 3)
+            out[x] = (Edge(e.target, frozenset({pr})),)
+        edges.append(out)
+    acc = Acceptance(AcceptanceKind.PARITY_MIN_EVEN, 3 if isinstance(f, Or) else 4)
+    return minimize(ExplicitAutomaton(aps, pair.initial, acc, edges, letters, pair.names))
 
 
 def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
@@ -497,6 +670,32 @@ def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     )
 
 
+def _symbolic_deterministic(tgba, max_states: int):
+    """The symbolic TGBA completed with a rejecting sink, if it is deterministic; else None."""
+    sym = prune(explore_symbolic(tgba, max_states))
+    if len(sym.initial) != 1 or not all(labels_disjoint(row) for row in sym.edges):
+        return None
+    mgr = MANAGER
+    k = sym.acceptance.count
+    missing = [mgr.neg(mgr.union(e.label for e in row)) for row in sym.edges]
+    if all(m == BFALSE for m in missing):
+        return sym
+    rows = [list(row) for row in sym.edges]
+    acceptance = sym.acceptance
+    if k == 0:
+        # with no acceptance set every run accepts; mark the old edges so the sink rejects
+        acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, 1)
+        rows = [[e._replace(marks=(e.label,)) for e in row] for row in rows]
+        k = 1
+    sink = len(rows)
+    for row, m in zip(rows, missing, strict=True):
+        if m != BFALSE:
+            row.append(SymbolicEdge(m, sink, (BFALSE,) * k))
+    rows.append([SymbolicEdge(BTRUE, sink, (BFALSE,) * k)])
+    names = (list(sym.names) + ["false (sink)"]) if sym.names else None
+    return SymbolicAutomaton(sym.aps, sym.initial, acceptance, rows, names)
+
+
 def determinize(
     f: Formula,
     letters: Iterable[frozenset[str]] | None = None,
@@ -515,8 +714,11 @@ def determinize(
 
     Returns
     -------
-    ExplicitAutomaton
-        ``is_deterministic`` is true: exactly one edge per (state, letter). Acceptance is
+    ExplicitAutomaton or SymbolicAutomaton
+        ``is_deterministic`` is true: exactly one edge per (state, letter). A
+        ``SymbolicAutomaton`` only for more than 16 propositions and no ``letters`` when the
+        TGBA is already deterministic (otherwise ``SpecError``: the construction reads the
+        2^|AP| letters one by one). Acceptance is
         generalized Büchi when the TGBA of ``f`` is already deterministic, min-even parity
         otherwise. ``successors`` on a letter outside ``letters`` raises ``SpecError``.
 
@@ -532,12 +734,34 @@ def determinize(
     tgba = translate(f)
     aps = tgba.aps
     apset = frozenset(aps)
+    if letters is None and len(aps) > MAX_ENUMERATED_APS:
+        # too many letters to enumerate: only an already deterministic TGBA is handled, by
+        # completing its symbolic form
+        sym = _symbolic_deterministic(tgba, max_states)
+        if sym is not None:
+            return sym
+        raise SpecError(
+            f"determinizing {to_string(f)!r} reads its 2^{len(aps)} letters one by one (at most "
+            f"{MAX_ENUMERATED_APS} propositions); pass `letters=` (the label sets the system "
+            "shows: `barrierplan synth` does), or split the mission"
+        )
     if letters is None:
         alphabet = all_letters(aps)
     else:
         alphabet = tuple(dict.fromkeys(frozenset(x) & apset for x in letters))
         if not alphabet:
             raise SpecError("determinize() needs at least one letter")
+    if letters is None and isinstance(tgba.simplified, (And, Or)):
+        # a conjunction or union of parts with deterministic automata of their own: their
+        # product, without exploring the whole TGBA over every letter (unless the TGBA is
+        # deterministic already, which its symbolic form tells cheaply)
+        sym = prune(explore_symbolic(tgba, max_states))
+        if len(sym.initial) != 1 or not all(labels_disjoint(row) for row in sym.edges):
+            direct = _deterministic_buchi(tgba.simplified, aps, alphabet, max_states)
+            if direct is None:
+                direct = _mixed_union(tgba.simplified, aps, alphabet, max_states)
+            if direct is not None:
+                return direct
     explicit = prune(explore(tgba, None if letters is None else alphabet, max_states=max_states))
     if is_deterministic_tgba(explicit):
         return minimize(_complete(explicit))
@@ -553,6 +777,16 @@ def determinize(
     direct = _deterministic_buchi(tgba.simplified, aps, alphabet, max_states)
     if direct is not None:
         return direct
+    # a persistence formula whose negation (a recurrence formula) has a deterministic Büchi
+    # automaton without Safra: the same automaton with the acceptance complemented
+    if tgba.simplified.is_persistence:
+        dual = _deterministic_buchi(simplify(negate(f)), aps, alphabet, max_states)
+        if dual is not None and dual.acceptance.count > 0:
+            return minimize(_complement_to_cobuchi(dual))
+    # a union or conjunction of a recurrence part and a persistence part, without Safra
+    mixed = _mixed_union(tgba.simplified, aps, alphabet, max_states)
+    if mixed is not None:
+        return mixed
     # merge simulation-equivalent states and drop dominated edges before Safra
     explicit = reduce_by_simulation(explicit)
     if is_deterministic_tgba(explicit):

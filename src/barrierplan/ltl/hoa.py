@@ -1,23 +1,117 @@
 """Automata out: HOA v1 (Hanoi Omega-Automata format), Graphviz DOT and JSON.
 
 Edges are listed per (source, target, marks) with an explicit label: a disjunction of cubes
-over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge (a prime
-implicant cover, Quine–McCluskey). Acceptance marks are transition-based.
+over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge. A symbolic
+automaton (``translate``'s, or a ``SymbolicAutomaton``) is printed from its BDD labels (an
+irredundant sum of products, Minato–Morreale), without enumerating letters; an automaton
+stored per letter gets a prime implicant cover of its letters (Quine–McCluskey).
+Acceptance marks are transition-based.
 """
 
 from __future__ import annotations
 
 import json
 
-from .automata import AbstractAutomaton, AcceptanceKind, ExplicitAutomaton, explore
+from barrierplan.errors import SpecError
+
+from .automata import (
+    AbstractAutomaton,
+    AcceptanceKind,
+    ExplicitAutomaton,
+    SymbolicAutomaton,
+    explore,
+    explore_symbolic,
+    split_marks,
+)
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 
 __all__ = ["to_hoa", "to_dot", "to_json", "acceptance_formula", "acceptance_name"]
 
+#: Most edges printed once acceptance marks are made explicit (HOA lists marks per edge).
+MAX_PRINTED_EDGES = 200_000
 
-def _ensure_explicit(aut: AbstractAutomaton, letters=None) -> ExplicitAutomaton:
-    if isinstance(aut, ExplicitAutomaton) and letters is None:
-        return aut
-    return explore(aut, letters)
+
+class _Listing:
+    """What the printers need: states, and per state ``(target, marks, cubes)`` edges."""
+
+    def __init__(self, aut, rows, deterministic: bool, complete: bool):
+        self.aps = aut.aps
+        self.initial = aut.initial
+        self.acceptance = aut.acceptance
+        self.names = aut.names
+        self.num_states = len(rows)
+        self.rows = rows
+        self.deterministic = deterministic
+        self.complete = complete
+
+
+def _listing(aut: AbstractAutomaton, letters=None) -> _Listing:
+    """Explore ``aut`` if it is lazy (symbolically when possible) and group its edges."""
+    stored = isinstance(aut, (ExplicitAutomaton, SymbolicAutomaton))
+    if letters is None and not stored and hasattr(aut, "symbolic_edges"):
+        aut = explore_symbolic(aut)
+    elif letters is not None or not stored:
+        aut = explore(aut, letters)
+    if isinstance(aut, SymbolicAutomaton):
+        return _symbolic_listing(aut)
+    ex = aut
+    n = len(ex.aps)
+    rows = [
+        [(t, marks, _cover(minterms, n)) for t, marks, minterms in _grouped_edges(ex, q)]
+        for q in range(ex.num_states)
+    ]
+    deterministic = len(ex.initial) <= 1 and all(
+        len(es) <= 1 for row in ex.edges for es in row.values()
+    )
+    complete = len(ex.letters) == 1 << n and all(
+        len(es) >= 1 for row in ex.edges for es in row.values()
+    )
+    return _Listing(ex, rows, deterministic, complete)
+
+
+def _symbolic_listing(aut: SymbolicAutomaton) -> _Listing:
+    mgr = MANAGER
+    index = {a: i for i, a in enumerate(aut.aps)}
+    rows = []
+    printed = 0
+    deterministic = len(aut.initial) <= 1
+    complete = True
+    for q in range(aut.num_states):
+        groups: dict = {}
+        seen = BFALSE
+        for e in aut.edges[q]:
+            if deterministic and mgr.conj(seen, e.label) != BFALSE:
+                deterministic = False
+            seen = mgr.disj(seen, e.label)
+            pieces = split_marks(e, limit=MAX_PRINTED_EDGES - printed)
+            if pieces is None:
+                raise SpecError(
+                    f"the automaton has more than {MAX_PRINTED_EDGES} edges once its acceptance "
+                    "marks are listed per edge (as HOA, DOT and JSON do; "
+                    f"{sum(len(r) for r in aut.edges)} edges with symbolic marks); use "
+                    "translate() and successors() from Python, or fewer GF/F conjuncts"
+                )
+            for lab, ms in pieces:
+                key = (e.target, tuple(sorted(ms)))
+                old = groups.get(key)
+                groups[key] = lab if old is None else mgr.disj(old, lab)
+            printed += len(pieces)
+        complete = complete and seen == BTRUE
+        row = []
+        for (t, marks), lab in sorted(groups.items()):
+            cubes = []
+            for cube in mgr.isop(lab):
+                care = val = 0
+                for a, pos in cube:
+                    care |= 1 << index[a]
+                    if pos:
+                        val |= 1 << index[a]
+                cubes.append((care, val))
+            row.append((t, marks, sorted(cubes, key=lambda cv: (cv[0].bit_count(), cv))))
+        rows.append(row)
+    return _Listing(aut, rows, deterministic, complete)
 
 
 def _cover(minterms: set[int], nbits: int) -> list[tuple[int, int]]:
@@ -155,19 +249,13 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     [0] 0 {0}
     --END--
     """
-    ex = _ensure_explicit(aut, letters)
+    ex = _listing(aut, letters)
     n = len(ex.aps)
     idx_names = [str(i) for i in range(n)]
-    deterministic = len(ex.initial) <= 1 and all(
-        len(es) <= 1 for row in ex.edges for es in row.values()
-    )
-    complete = len(ex.letters) == 1 << n and all(
-        len(es) >= 1 for row in ex.edges for es in row.values()
-    )
     props = ["trans-labels", "explicit-labels", "trans-acc"]
-    if complete:
+    if ex.complete:
         props.append("complete")
-    if deterministic:
+    if ex.deterministic:
         props.append("deterministic")
     if ex.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
         props.append("colored")
@@ -187,8 +275,8 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
         if ex.names:
             head += " " + _hoa_quote(ex.names[q])
         lines.append(head)
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, n), idx_names)
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, idx_names)
             acc = (" {" + " ".join(map(str, marks)) + "}") if marks else ""
             lines.append(f"[{label}] {t}{acc}")
     lines.append("--END--")
@@ -197,7 +285,7 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str:
     """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces)."""
-    ex = _ensure_explicit(aut, letters)
+    ex = _listing(aut, letters)
     names = [a for a in ex.aps]
     out = ["digraph automaton {", "  rankdir=LR;", '  node [shape=circle, fontname="Helvetica"];']
     if name is not None:
@@ -209,8 +297,8 @@ def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     for q in ex.initial:
         out.append(f"  init -> {q};")
     for q in range(ex.num_states):
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, names, and_sep=" & ")
             if label == "t":
                 label = "true"
             if marks:
@@ -222,13 +310,13 @@ def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> dict:
     """Return the automaton as a JSON-ready dict (labels as proposition-name formulas)."""
-    ex = _ensure_explicit(aut, letters)
+    ex = _listing(aut, letters)
     names = list(ex.aps)
     states = []
     for q in range(ex.num_states):
         edges = []
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, names, and_sep=" & ")
             edges.append(
                 {"label": "true" if label == "t" else label, "target": t, "marks": list(marks)}
             )
@@ -238,6 +326,6 @@ def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> di
         "aps": names,
         "initial": list(ex.initial),
         "acceptance": {"kind": ex.acceptance.kind.value, "count": ex.acceptance.count},
-        "deterministic": ex.is_deterministic,
+        "deterministic": ex.deterministic and ex.complete,
         "states": states,
     }

@@ -254,6 +254,10 @@ def _mk_g(a: Formula) -> Formula:
         rest = [o for o in a.operands if not _suspendable(o)]
         sus = [o for o in a.operands if _suspendable(o)]
         return _mk_or((_mk_g(_mk_or(rest)), *sus))
+    if isinstance(a, Or) and all(o.is_eventual for o in a.operands):
+        # G(e1 | e2) ≡ GF(e1 | e2) ≡ GF e1 | GF e2 ≡ G e1 | G e2 for eventual e_i (F e ≡ e);
+        # e.g. G(Fa & Fb | Fz) ≡ GFa & GFb | GFz, a union of deterministic Büchi parts
+        return _mk_or(tuple(_mk_g(o) for o in a.operands))
     if isinstance(a, Release):  # G(x R y) ≡ G y
         return _mk_g(a.right)
     if isinstance(a, WeakUntil):  # G(x W y) ≡ G(x | y)

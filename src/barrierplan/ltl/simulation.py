@@ -21,13 +21,66 @@ new run is accepting. Nothing is added, so no word is gained.
 
 from __future__ import annotations
 
-from .automata import AcceptanceKind, Edge, ExplicitAutomaton
+from .automata import AcceptanceKind, Edge, ExplicitAutomaton, SymbolicAutomaton
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 
 __all__ = ["simulation_relation", "reduce_by_simulation"]
 
 
-def simulation_relation(aut: ExplicitAutomaton) -> list[set[int]]:
-    """``sim[q]``: the states r with q ≤ r (direct simulation, marks as sets)."""
+def _marks_within(e, f) -> int:
+    """The letters on which every mark of symbolic edge ``e`` is also a mark of ``f``."""
+    mgr = MANAGER
+    out = BTRUE
+    for me, mf in zip(e.marks, f.marks, strict=True):
+        if me != BFALSE:
+            out = mgr.diff(out, mgr.diff(me, mf))
+            if out == BFALSE:
+                break
+    return out
+
+
+def _symbolic_simulation(aut: SymbolicAutomaton) -> list[set[int]]:
+    """Direct simulation of a symbolic automaton: r simulates q iff every letter of every
+    edge of q is, with no fewer marks, a letter of an edge of r into a simulating state."""
+    mgr = MANAGER
+    n = aut.num_states
+    edges = aut.edges
+    sim = [set(range(n)) for _ in range(n)]
+    changed = True
+    while changed:
+        changed = False
+        for q in range(n):
+            for r in list(sim[q]):
+                if r == q:
+                    continue
+                for e in edges[q]:
+                    covered = mgr.union(
+                        mgr.conj(f.label, _marks_within(e, f))
+                        for f in edges[r]
+                        if f.target in sim[e.target]
+                    )
+                    if not mgr.implies(e.label, covered):
+                        sim[q].discard(r)
+                        changed = True
+                        break
+    return sim
+
+
+def simulation_relation(aut) -> list[set[int]]:
+    """``sim[q]``: the states r with q ≤ r (direct simulation, marks as sets).
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+
+    Returns
+    -------
+    list of set of int
+    """
+    if isinstance(aut, SymbolicAutomaton):
+        return _symbolic_simulation(aut)
     n = aut.num_states
     letters = aut.letters
     edges = aut.edges
@@ -51,15 +104,26 @@ def simulation_relation(aut: ExplicitAutomaton) -> list[set[int]]:
     return sim
 
 
-def reduce_by_simulation(aut: ExplicitAutomaton, max_states: int = 400) -> ExplicitAutomaton:
+def reduce_by_simulation(aut, max_states: int = 400):
     """Merge simulation-equivalent states and drop dominated edges (see the module docstring).
 
-    Automata with more than ``max_states`` states (or not generalized Büchi) are returned
-    unchanged: the refinement is quadratic in the states.
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+    max_states : int
+        Automata with more states (or not generalized Büchi) are returned unchanged: the
+        refinement is quadratic in the states.
+
+    Returns
+    -------
+    ExplicitAutomaton or SymbolicAutomaton
+        Of the same kind, with the same language.
     """
     if aut.acceptance.kind is not AcceptanceKind.GENERALIZED_BUCHI or aut.num_states > max_states:
         return aut
     sim = simulation_relation(aut)
+    if isinstance(aut, SymbolicAutomaton):
+        return _symbolic_quotient(aut, sim)
     n = aut.num_states
     # 1. quotient by mutual simulation; the class of q is named by its least member
     cls = [min(r for r in sim[q] if q in sim[r]) for q in range(n)]
@@ -113,3 +177,55 @@ def reduce_by_simulation(aut: ExplicitAutomaton, max_states: int = 400) -> Expli
     return ExplicitAutomaton(
         aut.aps, [ids[q] for q in init], aut.acceptance, edges, aut.letters, names
     )
+
+
+def _symbolic_quotient(aut: SymbolicAutomaton, sim) -> SymbolicAutomaton:
+    """The quotient by mutual simulation with dominated letters of edges dropped.
+
+    On every letter this is the explicit construction: an edge loses the letters on which
+    another edge into a simulating state has at least its marks; between two edges equal on
+    a letter (same target, same marks there) the first one listed keeps it.
+    """
+    mgr = MANAGER
+    n = aut.num_states
+    cls = [min(r for r in sim[q] if q in sim[r]) for q in range(n)]
+    reps = sorted(set(cls))
+    rows: dict[int, list] = {}
+    for c in reps:
+        es = list(
+            dict.fromkeys(
+                e._replace(target=cls[e.target]) for q in range(n) if cls[q] == c for e in aut.edges[q]
+            )
+        )
+        kept = []
+        for i, e in enumerate(es):
+            over = BFALSE
+            for j, f in enumerate(es):
+                if j == i or f.target not in sim[e.target]:
+                    continue
+                d = mgr.conj(f.label, _marks_within(e, f))
+                if f.target == e.target and j > i:
+                    d = mgr.diff(d, _marks_within(f, e))  # equal here: the earlier one stays
+                over = mgr.disj(over, d)
+            lab = mgr.diff(e.label, over)
+            if lab != BFALSE:
+                kept.append(e._replace(label=lab, marks=tuple(mgr.conj(m, lab) for m in e.marks)))
+        rows[c] = kept
+    init = sorted({cls[q] for q in aut.initial})
+    init = [q for q in init if not any(r != q and r in sim[q] for r in init)]
+    ids: dict[int, int] = {}
+    order: list[int] = []
+    for q in init:
+        ids[q] = len(order)
+        order.append(q)
+    k = 0
+    while k < len(order):
+        c = order[k]
+        k += 1
+        for e in rows[c]:
+            if e.target not in ids:
+                ids[e.target] = len(order)
+                order.append(e.target)
+    edges = [[e._replace(target=ids[e.target]) for e in rows[c]] for c in order]
+    names = [aut.names[c] for c in order] if aut.names else None
+    return SymbolicAutomaton(aut.aps, [ids[q] for q in init], aut.acceptance, edges, names)

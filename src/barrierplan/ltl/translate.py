@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from barrierplan.errors import SpecError
 
-from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge, SymbolicEdge, edges_on
 from .bdd import FALSE as BFALSE
 from .bdd import MANAGER
 from .bdd import TRUE as BTRUE
@@ -60,89 +60,143 @@ from .syntax import (
 __all__ = ["translate", "TableauAutomaton"]
 
 
-def _antichain(alts):
-    """Drop, letter by letter, the alternatives dominated by another one.
+# An alternative of the one-step unfolding is ``(label, next, postponed)``: ``label`` a BDD (the
+# letters it applies to), ``next`` a bit mask over the tableau's closure (the obligations of the
+# next state) and ``postponed`` a sorted tuple of ``(eventuality index, BDD)``: the letters of
+# ``label`` on which that eventuality is postponed (a Couvreur promise). Promises are symbolic
+# so that alternatives differing only in them merge: ``GF t1 & ... & GF tk`` unfolds into one
+# alternative, not 2^k.
 
-    An alternative is ``(label, next, promises)``: ``label`` a BDD over the propositions (the
-    letters it applies to), ``next`` a bit mask over the tableau's closure, ``promises`` one
-    over the eventualities. On a letter, an alternative is dominated by another one on that
-    letter with subset obligations and subset promises; so its label loses the labels of the
-    alternatives dominating it (a strict partial order once equal pairs are merged, so on
-    each letter the minimal ones survive, exactly the letter-by-letter antichain).
+
+def _restrict(post, lab):
+    """``post`` restricted to the letters of ``lab`` (empty entries dropped)."""
+    conj = MANAGER.conj
+    out = []
+    for i, b in post:
+        b = conj(b, lab)
+        if b != BFALSE:
+            out.append((i, b))
+    return tuple(out)
+
+
+def _merge_post(la, pa, lb, pb):
+    """Promises of two alternatives with the same next state, merged into one.
+
+    On a letter both apply to, an eventuality is postponed only if both postpone it (the
+    parallel edges unite their marks); elsewhere it is as in the one that applies.
     """
-    if len(alts) <= 1:
-        return tuple(a for a in alts if a[0] != BFALSE)
+    mgr = MANAGER
+    da, db = dict(pa), dict(pb)
+    out = []
+    for i in sorted(da.keys() | db.keys()):
+        a = da.get(i, BFALSE)
+        b = db.get(i, BFALSE)
+        x = mgr.disj(mgr.conj(a, b), mgr.disj(mgr.diff(a, lb), mgr.diff(b, la)))
+        if x != BFALSE:
+            out.append((i, x))
+    return tuple(out)
+
+
+def _included(pa, pb) -> int:
+    """The letters on which every eventuality postponed by ``pa`` is postponed by ``pb``."""
+    mgr = MANAGER
+    db = dict(pb)
+    out = BTRUE
+    for i, a in pa:
+        out = mgr.diff(out, mgr.diff(a, db.get(i, BFALSE)))
+        if out == BFALSE:
+            break
+    return out
+
+
+def _merge_by_next(alts) -> dict:
+    """``{next: (label, postponed)}``: alternatives with one next state merged."""
     mgr = MANAGER
     merged: dict = {}
-    for lab, n, p in alts:
+    for lab, n, post in alts:
         if lab == BFALSE:
             continue
-        key = (n, p)
-        old = merged.get(key)
-        merged[key] = lab if old is None else mgr.disj(old, lab)
-    items = sorted(merged.items(), key=lambda kv: (kv[0][0].bit_count(), kv[0][1].bit_count()))
+        old = merged.get(n)
+        if old is None:
+            merged[n] = (lab, post)
+        else:
+            ol, op = old
+            merged[n] = (mgr.disj(ol, lab), _merge_post(ol, op, lab, post))
+    return merged
+
+
+def _minimal(merged: dict) -> list:
+    """Drop, letter by letter, the entries of ``{mask: (label, postponed)}`` dominated by
+    another one: a strict subset of its obligations, applying on the letter, with no
+    postponed eventuality that it does not postpone too. Dominance is a strict partial
+    order (subset masks), so on each letter the minimal entries survive, as in the
+    letter-by-letter antichain. Returns ``[(label, mask, postponed)]``."""
+    mgr = MANAGER
+    items = sorted(merged.items(), key=lambda kv: kv[0].bit_count())
     kept: list = []
-    for i, ((n, p), lab) in enumerate(items):
+    for i, (n, (lab, post)) in enumerate(items):
         over = BFALSE
-        for (n2, p2), lab2 in items[:i]:
-            if not (p2 & ~p) and not (n2 & ~n):
-                over = mgr.disj(over, lab2)
-                if over == BTRUE:
-                    break
-        lab = mgr.diff(lab, over)
-        if lab != BFALSE:
-            kept.append((lab, n, p))
-    return tuple(kept)
+        for n2, (lab2, post2) in items[:i]:
+            if n2 != n and not (n2 & ~n):
+                over = mgr.disj(over, mgr.conj(lab2, _included(post2, post)))
+        if over != BFALSE:
+            lab = mgr.diff(lab, over)
+            if lab == BFALSE:
+                continue
+            post = _restrict(post, lab)
+        kept.append((lab, n, post))
+    return kept
 
 
-_NOTHING = ((BTRUE, 0, 0),)
+def _antichain(alts):
+    """The alternatives with one next state merged and the dominated letters dropped."""
+    if len(alts) <= 1:
+        return tuple(a for a in alts if a[0] != BFALSE)
+    return tuple(_minimal(_merge_by_next(alts)))
 
 
-def _product(xs, ys):
-    """The alternatives of a conjunction: pairwise unions on the letters both apply to."""
+_NOTHING = ((BTRUE, 0, ()),)
+
+
+def _product(xs, ys, reduce):
+    """The alternatives of a conjunction: pairwise unions on the letters both apply to.
+
+    ``reduce`` maps a next-state mask to its reduced form (members implied by others
+    dropped) or None (contradictory); reducing here, not only at the end, lets alternatives
+    that differ in a redundant member merge early (``GF t`` makes a postponed ``F t``
+    redundant), which keeps conjunctions of many such parts linear instead of exponential.
+    """
     if not xs or not ys:
         return ()
     if xs == _NOTHING:
         return ys
     if ys == _NOTHING:
         return xs
-    conj = MANAGER.conj
+    mgr = MANAGER
     out = []
     for l1, n1, p1 in xs:
         for l2, n2, p2 in ys:
-            lab = conj(l1, l2)
-            if lab != BFALSE:
-                out.append((lab, n1 | n2, p1 | p2))
+            lab = mgr.conj(l1, l2)
+            if lab == BFALSE:
+                continue
+            if not p1 or not p2:
+                post = _restrict(p1 or p2, lab) if (p1 or p2) else ()
+            else:
+                d = dict(p1)
+                for i, b in p2:
+                    d[i] = mgr.disj(d.get(i, BFALSE), b)
+                post = _restrict(tuple(sorted(d.items())), lab)
+            n = reduce(n1 | n2)
+            if n is not None:
+                out.append((lab, n, post))
     return _antichain(out)
 
 
-def _intersect_promises(pls):
-    """Split the letters of one target by the promises of the alternatives applying to them.
-
-    ``pls`` lists ``(promises, label)``; on a letter the merged edge postpones the
-    intersection of the promises of the alternatives whose label holds (parallel edges
-    unite their marks). Returns disjoint ``(promises, label)`` pairs covering the union.
-    """
-    if len(pls) == 1:
-        return pls
-    mgr = MANAGER
-    parts: dict[int, int] = {}
-    for p, lab in pls:
-        new: dict[int, int] = {}
-        covered = BFALSE
-
-        def add(q, x, new=new):
-            if x != BFALSE:
-                old = new.get(q)
-                new[q] = x if old is None else mgr.disj(old, x)
-
-        for q, m in parts.items():
-            add(q & p, mgr.conj(m, lab))
-            add(q, mgr.diff(m, lab))
-            covered = mgr.disj(covered, m)
-        add(p, mgr.diff(lab, covered))
-        parts = new
-    return list(parts.items())
+def _postpone(post, i: int, lab: int):
+    """``post`` with eventuality ``i`` also postponed on the letters of ``lab``."""
+    d = dict(post)
+    d[i] = MANAGER.disj(d.get(i, BFALSE), lab)
+    return tuple(sorted(d.items()))
 
 
 def _bits(x: int):
@@ -179,8 +233,7 @@ class TableauAutomaton(AbstractAutomaton):
         subs = list(subformulas(self.simplified))
         ev = [g for g in subs if isinstance(g, (Until, Finally, StrongRelease))]
         self.eventualities = tuple(ev)
-        self._ev_bit = {g: 1 << i for i, g in enumerate(ev)}
-        self._all_marks = (1 << len(ev)) - 1
+        self._ev_index = {g: i for i, g in enumerate(ev)}
         self.acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, len(ev))
         # the closure: every obligation a next state can hold is one of these
         closure = [
@@ -329,39 +382,40 @@ class TableauAutomaton(AbstractAutomaton):
             case FalseConst():
                 r = ()
             case Prop(name):
-                r = ((mgr.literal(name), 0, 0),)
+                r = ((mgr.literal(name), 0, ()),)
             case Not(Prop(name)):
-                r = ((mgr.literal(name, False), 0, 0),)
+                r = ((mgr.literal(name, False), 0, ()),)
             case And(ops):
                 r = _NOTHING
                 for o in ops:
-                    r = _product(r, self._expand(o))
+                    r = _product(r, self._expand(o), self._reduce)
                     if not r:
                         break
             case Or(ops):
                 r = _antichain([alt for o in ops for alt in self._expand(o)])
             case Until(a, b):
-                bit, me = self._ev_bit[f], self._cbit[f]
+                i, me = self._ev_index[f], self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b)) + [(lab, n | me, p | bit) for lab, n, p in self._expand(a)]
+                    list(self._expand(b))
+                    + [(lab, n | me, _postpone(p, i, lab)) for lab, n, p in self._expand(a)]
                 )
             case Finally(b):
-                r = _antichain(
-                    list(self._expand(b)) + [(BTRUE, self._cbit[f], self._ev_bit[f])]
-                )
+                i = self._ev_index[f]
+                r = _antichain(list(self._expand(b)) + [(BTRUE, self._cbit[f], ((i, BTRUE),))])
             case StrongRelease(a, b):
                 # a M b ≡ b ∧ (a ∨ X(a M b)), least fixpoint: postponing is a promise
-                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], self._ev_bit[f])]
-                r = _product(self._expand(b), _antichain(stay))
+                i = self._ev_index[f]
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], ((i, BTRUE),))]
+                r = _product(self._expand(b), _antichain(stay), self._reduce)
             case Release(a, b):
-                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], 0)]
-                r = _product(self._expand(b), _antichain(stay))
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], ())]
+                r = _product(self._expand(b), _antichain(stay), self._reduce)
             case Globally(b):
-                r = _product(self._expand(b), ((BTRUE, self._cbit[f], 0),))
+                r = _product(self._expand(b), ((BTRUE, self._cbit[f], ()),), self._reduce)
             case WeakUntil(a, b):
                 me = self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b)) + [(lab, n | me, p) for lab, n, p in self._expand(a)]
+                    list(self._expand(b)) + [(lab, n | me, post) for lab, n, post in self._expand(a)]
                 )
             case _:
                 raise TypeError(f"not a formula in negation normal form: {f!r}")
@@ -369,7 +423,7 @@ class TableauAutomaton(AbstractAutomaton):
         self._expand_cache[f] = r
         return r
 
-    def symbolic_edges(self, state: int) -> tuple[tuple[int, Edge], ...]:
+    def symbolic_edges(self, state: int) -> tuple[SymbolicEdge, ...]:
         """The edges leaving ``state`` with their labels, computed once without letters.
 
         Parameters
@@ -378,9 +432,9 @@ class TableauAutomaton(AbstractAutomaton):
 
         Returns
         -------
-        tuple of (int, Edge)
-            ``(label, edge)`` pairs: ``label`` is a BDD of :data:`barrierplan.ltl.bdd.MANAGER`
-            (the letters taking the edge), distinct edges per state, false labels left out.
+        tuple of SymbolicEdge
+            Labels and marks are BDDs of :data:`barrierplan.ltl.bdd.MANAGER`; one edge per
+            target (false labels left out).
         """
         got = self._sym_cache.get(state)
         if got is not None:
@@ -389,50 +443,40 @@ class TableauAutomaton(AbstractAutomaton):
             raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
         alts = _NOTHING
         for f in self._states[state]:
-            alts = _product(alts, self._expand(f))
+            alts = _product(alts, self._expand(f), self._reduce)
             if not alts:
                 break
         out = self._edges_of(alts)
         self._sym_cache[state] = out
         return out
 
-    def _edges_of(self, alts) -> tuple[tuple[int, Edge], ...]:
+    def _edges_of(self, alts) -> tuple[SymbolicEdge, ...]:
         """Turn the alternatives into labelled edges (reduce, merge, drop dominated).
 
-        On every letter this is what the letter-by-letter construction did: alternatives
-        whose next state reduces to the same target merge (their promises intersect), then
-        a target ``t`` is dropped when another target ``t2 ⊆ t`` has at least the marks.
+        On every letter this is the letter-by-letter construction: alternatives whose next
+        state reduces to the same target merge (their promises intersect), then a target
+        ``t`` is dropped when another target ``t2 ⊊ t`` has at least its marks; the edge
+        carries mark *i* on the letters where eventuality *i* is not postponed.
         """
         got = self._post_cache.get(alts)
         if got is not None:
             return got
         mgr = MANAGER
-        by_target: dict[int, list] = {}
-        for lab, n, p in alts:
+        reduced = []
+        for lab, n, post in alts:
             t = self._reduce(n)
             if t is not None:
-                by_target.setdefault(t, []).append((p, lab))
-        items: list = []  # (target, promises, label), labels of one target disjoint
-        for t, pls in by_target.items():
-            for p, lab in _intersect_promises(pls):
-                items.append((t, p, lab))
-        items.sort(key=lambda x: (x[0].bit_count(), x[1].bit_count(), x[0], x[1]))
-        full = self._all_marks
-        labels: dict[Edge, int] = {}
-        for i, (t, p, lab) in enumerate(items):
-            over = BFALSE
-            for t2, p2, lab2 in items[:i]:
-                if not (t2 & ~t) and not (p2 & ~p):
-                    over = mgr.disj(over, lab2)
-            lab = mgr.diff(lab, over)
-            if lab == BFALSE:
-                continue
-            e = Edge(self._state_id(t), frozenset(_bits(full & ~p)))
-            old = labels.get(e)
-            labels[e] = lab if old is None else mgr.disj(old, lab)
-        out = tuple((lab, e) for e, lab in sorted(labels.items()))
-        self._post_cache[alts] = out
-        return out
+                reduced.append((lab, t, post))
+        k = len(self.eventualities)
+        out = []
+        for lab, t, post in _minimal(_merge_by_next(reduced)):
+            d = dict(post)
+            marks = tuple(mgr.diff(lab, d.get(i, BFALSE)) for i in range(k))
+            out.append(SymbolicEdge(lab, self._state_id(t), marks))
+        out.sort(key=lambda e: (e.target, e.label))
+        result = tuple(out)
+        self._post_cache[alts] = result
+        return result
 
     def letter_mask(self, letter) -> int:
         """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored).
@@ -488,8 +532,7 @@ class TableauAutomaton(AbstractAutomaton):
         got = self._succ_cache.get(key)
         if got is not None:
             return got
-        ev = MANAGER.evaluate
-        out = tuple(e for lab, e in self.symbolic_edges(state) if ev(lab, letter))
+        out = edges_on(self.symbolic_edges(state), letter)
         self._succ_cache[key] = out
         return out
 
