@@ -173,3 +173,49 @@ def test_recurrence_persistence_union_without_safra():
     d = determinize(f)
     assert d.is_deterministic and d.num_states <= 30  # was 3,466 through Safra
     _check_language(f, d, 2, n=300)
+
+
+@pytest.mark.parametrize(
+    "text, most",
+    [
+        ("!((GF p1 & GF p2 & GF p3) -> G(q -> F r))", 6),  # genltl go-theta: recurrence & persistence
+        ("F(p1 & F(p2 & F p3)) & F(q1 & F(q2 & F q3))", 16),  # ccj-alpha: product of guarantees
+        ("GF a | FG b", 4),
+    ],
+)
+def test_products_of_parts_without_safra(text, most):
+    f = parse(text)
+    d = determinize(f)
+    assert d.is_deterministic and d.num_states <= most
+    _check_language(f, d, 3, n=300)
+
+
+def _nested_equivalences(depth, temporal):
+    text = "a1"
+    for i in range(2, depth + 1):
+        atom = f"G a{i}" if temporal and i % 3 == 0 else f"a{i}"
+        text = f"({atom} <-> {text})" if i % 2 else f"({atom} xor {text})"
+    return parse(text)
+
+
+def test_nnf_of_nested_equivalences_is_linear():
+    from barrierplan.ltl.syntax import nnf, subformulas
+
+    for temporal in (False, True):
+        f = _nested_equivalences(20, temporal)
+        g = nnf(f)
+        # both polarities of each of the 20 levels, shared: not 4^20 nodes
+        assert sum(1 for _ in subformulas(g)) <= 10 * 20
+        rng = random.Random(4)
+        for _ in range(10):
+            prefix, loop = random_lasso(rng, sorted(f.props), 2, 2)
+            assert evaluate(g, prefix, loop) == evaluate(f, prefix, loop)
+
+
+def test_nested_boolean_equivalences_translate():
+    f = _nested_equivalences(20, False)  # the parity of 20 propositions: a linear BDD
+    a = translate(f)
+    rng = random.Random(5)
+    for _ in range(30):
+        x = frozenset(p for p in f.props if rng.random() < 0.5)
+        assert accepts_lasso(a, [], [x]) == evaluate(f, [], [x])

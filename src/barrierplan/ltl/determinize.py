@@ -595,9 +595,12 @@ def _mixed_union(f: Formula, aps, letters, max_states: int):
         return None
     if len(buchi) == 1:
         b = minimize(_to_buchi(buchi[0]))
-    else:
+    elif isinstance(f, Or):
         union = _product([_to_buchi(p) for p in buchi], aps, letters, max_states)
         b = minimize(_complete(prune(_merge_marks(union))))
+    else:
+        both = minimize(_complete(prune(_product(buchi, aps, letters, max_states))))
+        b = minimize(_to_buchi(both))
     # the product keeps both parts' marks: 0 is B's, 1 + priority is C's
     pair = _product([b, cobuchi[0]], aps, letters, max_states)
     edges = []

@@ -169,12 +169,17 @@ def _structurally_equal(f: Formula, g: Formula) -> bool:
     (dictionaries and sets of formulas are everywhere in the tableau).
     """
     todo = [(f, g)]
+    compared: set = set()  # pairs already queued: shared subtrees (a DAG) compared once
     while todo:
         x, y = todo.pop()
         if x is y:
             continue
         if type(x) is not type(y) or x._hash != y._hash:
             return False
+        pair = (id(x), id(y))
+        if pair in compared:
+            continue
+        compared.add(pair)
         for name in type(x)._compared:
             a, b = getattr(x, name), getattr(y, name)
             if isinstance(a, Formula):
@@ -654,10 +659,21 @@ def nnf(f: Formula, negated: bool = False) -> Formula:
         If ``f`` nests deeper than `MAX_DEPTH` (see `require_depth`).
     """
     require_depth(f, "translation")
-    return _nnf(f, negated)
+    return _nnf(f, negated, {})
 
 
-def _nnf(f: Formula, negated: bool = False) -> Formula:
+def _nnf(f: Formula, negated: bool, memo: dict) -> Formula:
+    """NNF with every (subformula, polarity) converted once: ``<->`` and ``xor`` use both
+    polarities of both sides, so without sharing nested ones would cost 4^depth; with it
+    the result is a DAG of linear size (equal subtrees are the same objects)."""
+    key = (f, negated)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _nnf_node(f, negated, lambda g, neg=False: _nnf(g, neg, memo))
+    return got
+
+
+def _nnf_node(f: Formula, negated: bool, _nnf) -> Formula:
     match f:
         case TrueConst():
             return FALSE if negated else TRUE
