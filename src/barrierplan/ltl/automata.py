@@ -156,7 +156,18 @@ class AbstractAutomaton(ABC):
 
     @abstractmethod
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
-        """Return the edges leaving ``state`` on ``letter`` (restricted to ``aps``)."""
+        """Return the edges leaving ``state`` on ``letter`` (restricted to ``aps``).
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            The true propositions; names outside ``aps`` are ignored.
+
+        Returns
+        -------
+        tuple of Edge
+        """
 
 
 # ----------------------------------------------------------------------------------------
@@ -168,14 +179,26 @@ MAX_ENUMERATED_APS = 16
 
 
 def all_letters(aps) -> tuple[frozenset[str], ...]:
-    """Return the 2^|aps| letters over ``aps``, in bit-mask order (bit i = ``aps[i]``)."""
+    """Return the 2^|aps| letters over ``aps``, in bit-mask order (bit i = ``aps[i]``).
+
+    Parameters
+    ----------
+    aps : iterable of str
+        At most :data:`MAX_ENUMERATED_APS` names (the letters are enumerated one by one).
+
+    Returns
+    -------
+    tuple of frozenset of str
+    """
     aps = tuple(aps)
-    if len(aps) > 16:
+    if len(aps) > MAX_ENUMERATED_APS:
         from barrierplan.errors import SpecError
 
         raise SpecError(
-            f"{len(aps)} propositions give 2^{len(aps)} letters, too many to enumerate; "
-            "pass the letters the system can actually show"
+            f"{len(aps)} propositions give 2^{len(aps)} letters, too many to enumerate one by "
+            f"one (at most {MAX_ENUMERATED_APS} propositions); pass `letters=` (the label sets "
+            "the system can show, as synthesis does) or use the symbolic form "
+            "(explore_symbolic)"
         )
     return tuple(
         frozenset(a for i, a in enumerate(aps) if m >> i & 1) for m in range(1 << len(aps))
@@ -215,6 +238,7 @@ class ExplicitAutomaton(AbstractAutomaton):
 
     @property
     def num_states(self) -> int:
+        """The number of states."""
         return len(self.edges)
 
     @property
@@ -223,6 +247,18 @@ class ExplicitAutomaton(AbstractAutomaton):
         return sum(len({e for es in row.values() for e in es}) for row in self.edges)
 
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """Return the edges leaving ``state`` on ``letter``.
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            Projected to ``aps``; it must be one of ``letters``.
+
+        Returns
+        -------
+        tuple of Edge
+        """
         if type(letter) is frozenset and letter <= self._apset:
             key = letter
         else:
@@ -248,6 +284,15 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     -------
     ExplicitAutomaton
         States renumbered in breadth-first order from the initial states.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset of str, optional
+        Default: all of 2^aps (at most 16 propositions; a symbolic automaton's labels are
+        expanded cube by cube).
+    max_states : int
+        Give up (``SpecError``) beyond this many states.
     """
     from barrierplan.errors import SpecError
 
@@ -540,6 +585,12 @@ def has_accepting_cycle(nodes, edges_of, acceptance: Acceptance) -> bool:
         The nodes to consider (edges leaving this set are ignored).
     edges_of : callable
         ``edges_of(v)`` returns ``(target, marks)`` pairs.
+
+    acceptance : Acceptance
+
+    Returns
+    -------
+    bool
     """
     nodes = list(nodes)
     allowed = set(nodes)
@@ -593,6 +644,16 @@ def accepts_lasso(aut: AbstractAutomaton, prefix, loop) -> bool:
     The product of the automaton with the lasso (positions of ``prefix + loop``, the last
     looping back to the first of ``loop``) is explored from the initial states; the word is
     accepted iff some reachable cycle satisfies the acceptance condition.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    prefix, loop : sequence of set of str
+        The word's letters (``loop`` non-empty).
+
+    Returns
+    -------
+    bool
     """
     letters = [frozenset(x) for x in prefix] + [frozenset(x) for x in loop]
     n, total = len(prefix), len(letters)
@@ -630,6 +691,17 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
     """Decide whether two generalized Büchi automata accept no common word.
 
     ``letters`` defaults to all letters over the union of both alphabets.
+
+    Parameters
+    ----------
+    a, b : AbstractAutomaton
+        Generalized Büchi automata.
+    letters : iterable of frozenset of str, optional
+
+    Returns
+    -------
+    bool
+        True iff no word is accepted by both.
     """
     for x in (a, b):
         if x.acceptance.kind is not AcceptanceKind.GENERALIZED_BUCHI:

@@ -62,7 +62,16 @@ __all__ = ["determinize", "is_deterministic_tgba", "minimize"]
 
 
 def is_deterministic_tgba(aut: ExplicitAutomaton) -> bool:
-    """At most one edge per (state, letter) and one initial state (completeness not needed)."""
+    """At most one edge per (state, letter) and one initial state (completeness not needed).
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton
+
+    Returns
+    -------
+    bool
+    """
     return len(aut.initial) == 1 and all(len(es) <= 1 for row in aut.edges for es in row.values())
 
 
@@ -328,6 +337,11 @@ def recurrence_chain(f: Formula) -> tuple[Formula, ...] | None:
     This is the patrol shape ``GF(l1 & F(l2 & F(l3 & F l4)))``: visit l1, then l2, ... then
     ln, infinitely often (each ``F`` includes the present, so one letter may serve several
     ``b_i``). Returns None for any other formula.
+
+    Parameters
+    ----------
+    f : Formula
+        A simplified formula.
     """
     if not (isinstance(f, Globally) and isinstance(f.operand, Finally)):
         return None
@@ -623,6 +637,16 @@ def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     Two states are merged when, on every letter, their edges carry the same marks and lead
     to merged states; runs of the quotient map to runs with the same marks, so the language
     is unchanged for any transition-based acceptance condition.
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton
+        Deterministic.
+
+    Returns
+    -------
+    ExplicitAutomaton
+        Bisimilar states merged, BFS order from the initial state.
     """
     n = aut.num_states
     letters = aut.letters

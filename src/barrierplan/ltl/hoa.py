@@ -181,7 +181,16 @@ def _grouped_edges(aut: ExplicitAutomaton, q: int):
 
 
 def acceptance_name(aut: AbstractAutomaton) -> str:
-    """The HOA ``acc-name`` of the automaton's acceptance condition."""
+    """The HOA ``acc-name`` of the automaton's acceptance condition.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+
+    Returns
+    -------
+    str
+    """
     acc = aut.acceptance
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
         if acc.count == 0:
@@ -195,7 +204,16 @@ def acceptance_name(aut: AbstractAutomaton) -> str:
 
 
 def acceptance_formula(aut: AbstractAutomaton) -> str:
-    """The HOA ``Acceptance:`` value (number of sets and the condition)."""
+    """The HOA ``Acceptance:`` value (number of sets and the condition).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+
+    Returns
+    -------
+    str
+    """
     acc = aut.acceptance
     k = acc.count
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
@@ -230,6 +248,11 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     letters : iterable of frozenset, optional
     name : str, optional
         The ``name:`` header (e.g. the formula).
+
+    Returns
+    -------
+    str
+        The HOA text, newline-terminated.
 
     Examples
     --------
@@ -284,7 +307,18 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 
 def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str:
-    """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces)."""
+    """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset, optional
+    name : str, optional
+
+    Returns
+    -------
+    str
+    """
     ex = _listing(aut, letters)
     names = [a for a in ex.aps]
     out = ["digraph automaton {", "  rankdir=LR;", '  node [shape=circle, fontname="Helvetica"];']
@@ -309,7 +343,18 @@ def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 
 def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> dict:
-    """Return the automaton as a JSON-ready dict (labels as proposition-name formulas)."""
+    """Return the automaton as a JSON-ready dict (labels as proposition-name formulas).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset, optional
+    name : str, optional
+
+    Returns
+    -------
+    dict
+    """
     ex = _listing(aut, letters)
     names = list(ex.aps)
     states = []

@@ -79,7 +79,12 @@ class Monitor:
         self.steps = 0
 
     def reset(self) -> None:
-        """Forget the trace read so far."""
+        """Forget the trace read so far.
+
+        Returns
+        -------
+        None
+        """
         self._pos.reset()
         self._neg.reset()
         self.steps = 0
@@ -94,7 +99,16 @@ class Monitor:
         return Verdict.PENDING
 
     def step(self, letter: Iterable[str]) -> Verdict:
-        """Read one letter (the propositions true now; others are ignored); return the verdict."""
+        """Read one letter (the propositions true now; others are ignored); return the verdict.
+
+        Parameters
+        ----------
+        letter : iterable of str
+
+        Returns
+        -------
+        Verdict
+        """
         if isinstance(letter, (str, bytes, Mapping)) or not isinstance(letter, Iterable):
             raise WordError(
                 f"a letter is a collection of proposition names, got {type(letter).__name__} "
@@ -107,7 +121,16 @@ class Monitor:
         return self.verdict
 
     def run(self, trace: Iterable[Iterable[str]]) -> Verdict:
-        """Read every letter of ``trace`` and return the final verdict."""
+        """Read every letter of ``trace`` and return the final verdict.
+
+        Parameters
+        ----------
+        trace : iterable of iterable of str
+
+        Returns
+        -------
+        Verdict
+        """
         for letter in trace:
             self.step(letter)
         return self.verdict

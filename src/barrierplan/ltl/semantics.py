@@ -53,6 +53,15 @@ def check_word(prefix, loop) -> tuple[tuple[frozenset, ...], tuple[frozenset, ..
     ``prefix`` and ``loop`` are sequences (lists, tuples) of letters; a letter is a
     collection of proposition names (a list, tuple or set; not a mapping, not a string).
 
+    Parameters
+    ----------
+    prefix, loop : sequence of collections of str
+
+    Returns
+    -------
+    (tuple of frozenset, tuple of frozenset)
+        The prefix and the loop.
+
     Raises
     ------
     WordError

@@ -337,6 +337,14 @@ def _simp(f: Formula) -> Formula:
 def simplify(f: Formula) -> Formula:
     """Return an equivalent formula in negation normal form, simplified.
 
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    Formula
+
     Examples
     --------
     >>> from barrierplan.ltl import parse, to_string

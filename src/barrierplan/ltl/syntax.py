@@ -98,34 +98,42 @@ class Formula:
 
     @property
     def is_safety(self) -> bool:
+        """Syntactically in the Manna–Pnueli class (safety), as Spot's ``is_syntactic_safety``."""
         return bool(self._flags & _SAFETY)
 
     @property
     def is_guarantee(self) -> bool:
+        """Syntactically in the Manna–Pnueli class (guarantee), as Spot's ``is_syntactic_guarantee``."""
         return bool(self._flags & _GUARANTEE)
 
     @property
     def is_obligation(self) -> bool:
+        """Syntactically in the Manna–Pnueli class (obligation), as Spot's ``is_syntactic_obligation``."""
         return bool(self._flags & _OBLIGATION)
 
     @property
     def is_recurrence(self) -> bool:
+        """Syntactically in the Manna–Pnueli class (recurrence), as Spot's ``is_syntactic_recurrence``."""
         return bool(self._flags & _RECURRENCE)
 
     @property
     def is_persistence(self) -> bool:
+        """Syntactically in the Manna–Pnueli class (persistence), as Spot's ``is_syntactic_persistence``."""
         return bool(self._flags & _PERSISTENCE)
 
     @property
     def is_eventual(self) -> bool:
+        """A pure eventuality (``F f ≡ f``)."""
         return bool(self._flags & _EVENTUAL)
 
     @property
     def is_universal(self) -> bool:
+        """Purely universal (``G f ≡ f``)."""
         return bool(self._flags & _UNIVERSAL)
 
     @property
     def is_boolean(self) -> bool:
+        """No temporal operator."""
         return bool(self._flags & _BOOLEAN)
 
     @property
@@ -255,7 +263,18 @@ MAX_DEPTH = 200
 
 
 def require_depth(f: Formula, stage: str) -> None:
-    """Raise `SpecError` if ``f`` nests deeper than `MAX_DEPTH` levels (see ``Formula.depth``)."""
+    """Raise `SpecError` if ``f`` nests deeper than `MAX_DEPTH` levels (see ``Formula.depth``).
+
+    Parameters
+    ----------
+    f : Formula
+    stage : str
+        Named in the error message.
+
+    Returns
+    -------
+    None
+    """
     if f.depth > MAX_DEPTH:
         raise SpecError(
             f"the formula nests {f.depth} levels deep; {stage} supports at most {MAX_DEPTH} "
@@ -580,6 +599,14 @@ _UNARY = (Not, Finally, Globally)
 def propositions(f: Formula) -> frozenset[str]:
     """Return the atomic propositions that occur in ``f``.
 
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    frozenset of str
+
     Examples
     --------
     >>> from barrierplan.ltl import parse
@@ -591,7 +618,16 @@ def propositions(f: Formula) -> frozenset[str]:
 
 
 def subformulas(f: Formula):
-    """Yield every subformula of ``f`` once, children before parents."""
+    """Yield every subformula of ``f`` once, children before parents.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    iterator of Formula
+    """
     seen: set = set()
     stack = [(f, False)]
     while stack:
@@ -619,7 +655,16 @@ def subformulas(f: Formula):
 
 
 def conjunction(operands) -> Formula:
-    """Return the conjunction of ``operands`` (``true`` if empty, the operand if single)."""
+    """Return the conjunction of ``operands`` (``true`` if empty, the operand if single).
+
+    Parameters
+    ----------
+    operands : iterable of Formula
+
+    Returns
+    -------
+    Formula
+    """
     ops = tuple(operands)
     if not ops:
         return TRUE
@@ -627,7 +672,16 @@ def conjunction(operands) -> Formula:
 
 
 def disjunction(operands) -> Formula:
-    """Return the disjunction of ``operands`` (``false`` if empty, the operand if single)."""
+    """Return the disjunction of ``operands`` (``false`` if empty, the operand if single).
+
+    Parameters
+    ----------
+    operands : iterable of Formula
+
+    Returns
+    -------
+    Formula
+    """
     ops = tuple(operands)
     if not ops:
         return FALSE
@@ -639,6 +693,14 @@ def negate(f: Formula) -> Formula:
 
     ``->``, ``<->`` and ``xor`` are expanded; the result uses only ``!`` on propositions,
     ``&``, ``|``, ``U``, ``R``, ``W``, ``M``, ``F`` and ``G``, and is equivalent to ``!f``.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    Formula
 
     Examples
     --------
@@ -657,6 +719,16 @@ def nnf(f: Formula, negated: bool = False) -> Formula:
     ------
     SpecError
         If ``f`` nests deeper than `MAX_DEPTH` (see `require_depth`).
+
+    Parameters
+    ----------
+    f : Formula
+    negated : bool
+
+    Returns
+    -------
+    Formula
+        Shares equal subformulas (a DAG of linear size for nested ``<->``/``xor``).
     """
     require_depth(f, "translation")
     return _nnf(f, negated, {})
@@ -768,6 +840,14 @@ def to_string(f: Formula) -> str:
 
     Printing uses an explicit stack, so a formula of any depth prints.
 
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    str
+
     Examples
     --------
     >>> from barrierplan.ltl import parse
@@ -836,30 +916,75 @@ def _emit(f: Formula, out: list[str], todo: list) -> None:
 
 
 def is_safety(f: Formula) -> bool:
-    """Syntactic safety (Spot's ``is_syntactic_safety``); cached on the node."""
+    """Syntactic safety (Spot's ``is_syntactic_safety``); cached on the node.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    bool
+    """
     _check(f, "is_safety(f): f")
     return f.is_safety
 
 
 def is_guarantee(f: Formula) -> bool:
-    """Syntactic guarantee (Spot's ``is_syntactic_guarantee``); cached on the node."""
+    """Syntactic guarantee (Spot's ``is_syntactic_guarantee``); cached on the node.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    bool
+    """
     _check(f, "is_guarantee(f): f")
     return f.is_guarantee
 
 
 def is_obligation(f: Formula) -> bool:
-    """Syntactic obligation (Spot's ``is_syntactic_obligation``); cached on the node."""
+    """Syntactic obligation (Spot's ``is_syntactic_obligation``); cached on the node.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    bool
+    """
     _check(f, "is_obligation(f): f")
     return f.is_obligation
 
 
 def is_recurrence(f: Formula) -> bool:
-    """Syntactic recurrence (Spot's ``is_syntactic_recurrence``); cached on the node."""
+    """Syntactic recurrence (Spot's ``is_syntactic_recurrence``); cached on the node.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    bool
+    """
     _check(f, "is_recurrence(f): f")
     return f.is_recurrence
 
 
 def is_persistence(f: Formula) -> bool:
-    """Syntactic persistence (Spot's ``is_syntactic_persistence``); cached on the node."""
+    """Syntactic persistence (Spot's ``is_syntactic_persistence``); cached on the node.
+
+    Parameters
+    ----------
+    f : Formula
+
+    Returns
+    -------
+    bool
+    """
     _check(f, "is_persistence(f): f")
     return f.is_persistence

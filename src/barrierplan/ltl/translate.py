@@ -270,10 +270,20 @@ class TableauAutomaton(AbstractAutomaton):
     # -- states ----------------------------------------------------------------
     @property
     def num_states_discovered(self) -> int:
+        """The number of states discovered so far."""
         return len(self._states)
 
     def state_formulas(self, state: int) -> frozenset:
-        """The obligations (a set of NNF formulas, read as a conjunction) of ``state``."""
+        """The obligations (a set of NNF formulas, read as a conjunction) of ``state``.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        frozenset of Formula
+        """
         return self._states[state]
 
     def _state_id(self, key) -> int:
@@ -537,6 +547,16 @@ class TableauAutomaton(AbstractAutomaton):
         return out
 
     def state_label(self, state: int) -> str:
+        """The obligations of ``state`` printed in Spot's syntax (``true`` when none).
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        str
+        """
         s = self._states[state]
         return " & ".join(sorted(to_string(g) for g in s)) if s else "true"
 
