@@ -235,7 +235,8 @@ def main() -> int:
               f" vs SPIN {sum(r['spin_states'] for r in both)}")
     timeouts = [r for r in rows if r["spin_proc"] is None] if have_spin else []
     if timeouts:
-        print(f"SPIN did not finish within {args.timeout:g} s on {len(timeouts)}: "
+        print(f"SPIN gave no claim (timeout after {args.timeout:g} s, or an error) on "
+              f"{len(timeouts)}: "
               + ", ".join(r["kind"] for r in timeouts))
     for r in rows:
         if r.get("note"):

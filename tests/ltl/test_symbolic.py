@@ -219,3 +219,16 @@ def test_nested_boolean_equivalences_translate():
     for _ in range(30):
         x = frozenset(p for p in f.props if rng.random() < 0.5)
         assert accepts_lasso(a, [], [x]) == evaluate(f, [], [x])
+
+
+def test_cli_on_thirty_propositions(capsys):
+    from barrierplan.cli import main
+
+    assert main(["ltl", "translate", MIX_30]) == 0
+    out = capsys.readouterr().out
+    assert "AP: 30 " in out and "States: 16" in out
+    # one state, but 2^29 mark combinations: a one-line refusal, not a hang
+    for action in ("translate", "info"):
+        assert main(["ltl", action, SURVEILLANCE_30]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "edges" in err

@@ -174,6 +174,9 @@ class AbstractAutomaton(ABC):
 # Concrete automata and the algorithms every consumer needs (exploration, emptiness, lassos).
 
 
+#: Most edges ``SymbolicAutomaton.num_edges`` counts (with acceptance marks made explicit).
+MAX_COUNTED_EDGES = 200_000
+
 #: Most propositions whose 2^|AP| letters are enumerated one by one (explicit automata).
 MAX_ENUMERATED_APS = 16
 
@@ -415,10 +418,27 @@ class SymbolicAutomaton(AbstractAutomaton):
 
     @property
     def num_edges(self) -> int:
-        """Edges counted as (source, target, marks) triples, letters merged."""
-        return sum(
-            len({(e.target, ms) for e in row for _, ms in split_marks(e)}) for row in self.edges
-        )
+        """Edges counted as (source, target, marks) triples, letters merged.
+
+        Raises ``SpecError`` beyond :data:`MAX_COUNTED_EDGES` (marks varying over 2^m
+        combinations on one edge make the count itself exponential).
+        """
+        total = 0
+        for row in self.edges:
+            seen = set()
+            for e in row:
+                pieces = split_marks(e, limit=MAX_COUNTED_EDGES)
+                if pieces is None:
+                    from barrierplan.errors import SpecError
+
+                    raise SpecError(
+                        f"the automaton has more than {MAX_COUNTED_EDGES} edges once its "
+                        "acceptance marks are listed per edge (as `ltl info` counts them); from Python, "
+                        "count symbolic_edges() instead"
+                    )
+                seen.update((e.target, ms) for _, ms in pieces)
+            total += len(seen)
+        return total
 
     def symbolic_edges(self, state: int) -> tuple:
         """The symbolic edges leaving ``state``.
