@@ -4,7 +4,8 @@ Edges are listed per (source, target, marks) with an explicit label: a disjuncti
 over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge. A symbolic
 automaton (``translate``'s, or a ``SymbolicAutomaton``) is printed from its BDD labels (an
 irredundant sum of products, Minato–Morreale), without enumerating letters; an automaton
-stored per letter gets a prime implicant cover of its letters (Quine–McCluskey).
+stored per letter has each edge's letters turned into a BDD first (Shannon splits, linear in
+the letters), then printed the same way.
 Acceptance marks are transition-based.
 """
 
@@ -58,8 +59,12 @@ def _listing(aut: AbstractAutomaton, letters=None) -> _Listing:
         return _symbolic_listing(aut)
     ex = aut
     n = len(ex.aps)
+    index = {a: i for i, a in enumerate(ex.aps)}
     rows = [
-        [(t, marks, _cover(minterms, n)) for t, marks, minterms in _grouped_edges(ex, q)]
+        [
+            (t, marks, _cubes(_bdd_of_minterms(minterms, ex.aps), index))
+            for t, marks, minterms in _grouped_edges(ex, q)
+        ]
         for q in range(ex.num_states)
     ]
     deterministic = len(ex.initial) <= 1 and all(
@@ -69,6 +74,38 @@ def _listing(aut: AbstractAutomaton, letters=None) -> _Listing:
         len(es) >= 1 for row in ex.edges for es in row.values()
     )
     return _Listing(ex, rows, deterministic, complete)
+
+
+def _cubes(label: int, index: dict) -> list[tuple[int, int]]:
+    """The ISOP of a BDD label as ``(care, value)`` masks over AP indices, fewest literals first."""
+    cubes = []
+    for cube in MANAGER.isop(label):
+        care = val = 0
+        for a, pos in cube:
+            care |= 1 << index[a]
+            if pos:
+                val |= 1 << index[a]
+        cubes.append((care, val))
+    return sorted(cubes, key=lambda cv: (cv[0].bit_count(), cv))
+
+
+def _bdd_of_minterms(minterms, aps) -> int:
+    """The BDD of a set of letters given as bit masks over ``aps`` (Shannon splits on each
+    proposition in turn: linear in the letters times the propositions)."""
+    mgr = MANAGER
+    full = 1 << len(aps)
+
+    def build(ms, i):
+        if not ms:
+            return BFALSE
+        if len(ms) == full >> i:  # every letter over the remaining propositions
+            return BTRUE
+        lo = [m for m in ms if not m >> i & 1]
+        hi = [m for m in ms if m >> i & 1]
+        x = mgr.literal(aps[i])
+        return mgr.disj(mgr.diff(build(lo, i + 1), x), mgr.conj(x, build(hi, i + 1)))
+
+    return build(sorted(set(minterms)), 0)
 
 
 def _symbolic_listing(aut: SymbolicAutomaton) -> _Listing:
@@ -99,51 +136,8 @@ def _symbolic_listing(aut: SymbolicAutomaton) -> _Listing:
                 groups[key] = lab if old is None else mgr.disj(old, lab)
             printed += len(pieces)
         complete = complete and seen == BTRUE
-        row = []
-        for (t, marks), lab in sorted(groups.items()):
-            cubes = []
-            for cube in mgr.isop(lab):
-                care = val = 0
-                for a, pos in cube:
-                    care |= 1 << index[a]
-                    if pos:
-                        val |= 1 << index[a]
-                cubes.append((care, val))
-            row.append((t, marks, sorted(cubes, key=lambda cv: (cv[0].bit_count(), cv))))
-        rows.append(row)
+        rows.append([(t, marks, _cubes(lab, index)) for (t, marks), lab in sorted(groups.items())])
     return _Listing(aut, rows, deterministic, complete)
-
-
-def _cover(minterms: set[int], nbits: int) -> list[tuple[int, int]]:
-    """A small set of cubes ``(care, value)`` whose union is exactly ``minterms``."""
-    full = (1 << nbits) - 1
-    if len(minterms) == 1 << nbits:
-        return [(0, 0)]
-    current = {(full, m) for m in minterms}
-    primes: set = set()
-    while current:
-        merged = set()
-        used = set()
-        for care, val in current:
-            c = care
-            while c:
-                b = c & -c
-                c ^= b
-                other = (care, val ^ b)
-                if other in current:
-                    merged.add((care & ~b, val & ~b))
-                    used.add((care, val))
-                    used.add(other)
-        primes |= current - used
-        current = merged
-    remaining = set(minterms)
-    chosen = []
-    plist = sorted(primes, key=lambda cv: (cv[0].bit_count(), cv))
-    while remaining:
-        best = max(plist, key=lambda cv: sum(1 for m in remaining if m & cv[0] == cv[1]))
-        chosen.append(best)
-        remaining = {m for m in remaining if m & best[0] != best[1]}
-    return chosen
 
 
 def _cube_text(care: int, val: int, names) -> str:
