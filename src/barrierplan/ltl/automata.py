@@ -21,6 +21,10 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple
 
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
+
 
 class AcceptanceKind(Enum):
     GENERALIZED_BUCHI = "generalized_buchi"
@@ -34,8 +38,100 @@ class Acceptance:
 
 
 class Edge(NamedTuple):
+    """An edge taken on one letter: its target state and its acceptance marks."""
+
     target: int
     marks: frozenset[int]
+
+
+class SymbolicEdge(NamedTuple):
+    """An edge with symbolic letters: BDDs of :data:`barrierplan.ltl.bdd.MANAGER`.
+
+    ``label`` is the set of letters taking the edge; ``marks[i]`` (one entry per acceptance
+    set, each a subset of ``label``) the letters on which the edge carries mark *i*. On a
+    letter of ``label`` the edge is ``Edge(target, {i : the letter is in marks[i]})``.
+    """
+
+    label: int
+    target: int
+    marks: tuple[int, ...]
+
+
+def edges_on(row, letter) -> tuple[Edge, ...]:
+    """The edges of ``row`` (symbolic edges) taken on ``letter``.
+
+    Parameters
+    ----------
+    row : iterable of SymbolicEdge
+    letter : set of str
+        The true propositions (others are false).
+
+    Returns
+    -------
+    tuple of Edge
+        Sorted, distinct.
+    """
+    ev = MANAGER.evaluate
+    out = set()
+    for e in row:
+        if ev(e.label, letter):
+            out.add(Edge(e.target, frozenset(i for i, m in enumerate(e.marks) if ev(m, letter))))
+    return tuple(sorted(out))
+
+
+def possible_marks(e: SymbolicEdge) -> frozenset[int]:
+    """The marks ``e`` carries on at least one letter.
+
+    Parameters
+    ----------
+    e : SymbolicEdge
+
+    Returns
+    -------
+    frozenset of int
+    """
+    return frozenset(i for i, m in enumerate(e.marks) if m != BFALSE)
+
+
+def split_marks(e: SymbolicEdge, limit: int | None = None):
+    """``e`` as ``(label, marks)`` pieces with constant marks (disjoint labels, union ``e.label``).
+
+    Parameters
+    ----------
+    e : SymbolicEdge
+    limit : int, optional
+        Give up (return None) when the pieces could exceed this many (2^m for m marks
+        that hold on some but not all letters of the label).
+
+    Returns
+    -------
+    list of (int, frozenset of int), or None
+        Exponential only in the marks whose letters genuinely differ (``GF t1 & ... & GF tk``:
+        2^k pieces), hence ``limit``.
+    """
+    mgr = MANAGER
+    varying = sum(1 for m in e.marks if m not in (BFALSE, e.label))
+    if limit is not None and varying < 62 and 1 << varying > limit:
+        return None  # the bound 2^varying is what the listing may cost; refuse it up front
+    parts = [(e.label, frozenset())]
+    for i, m in enumerate(e.marks):
+        if m == BFALSE:
+            continue
+        if m == e.label:
+            parts = [(lab, ms | {i}) for lab, ms in parts]
+            continue
+        new = []
+        for lab, ms in parts:
+            a = mgr.conj(lab, m)
+            if a != BFALSE:
+                new.append((a, ms | {i}))
+            b = mgr.diff(lab, m)
+            if b != BFALSE:
+                new.append((b, ms))
+        parts = new
+        if limit is not None and len(parts) > limit:
+            return None
+    return parts
 
 
 class AbstractAutomaton(ABC):
@@ -60,22 +156,52 @@ class AbstractAutomaton(ABC):
 
     @abstractmethod
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
-        """Return the edges leaving ``state`` on ``letter`` (restricted to ``aps``)."""
+        """Return the edges leaving ``state`` on ``letter`` (restricted to ``aps``).
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            The true propositions; names outside ``aps`` are ignored.
+
+        Returns
+        -------
+        tuple of Edge
+        """
 
 
 # ----------------------------------------------------------------------------------------
 # Concrete automata and the algorithms every consumer needs (exploration, emptiness, lassos).
 
 
+#: Most edges ``SymbolicAutomaton.num_edges`` counts (with acceptance marks made explicit).
+MAX_COUNTED_EDGES = 200_000
+
+#: Most propositions whose 2^|AP| letters are enumerated one by one (explicit automata).
+MAX_ENUMERATED_APS = 16
+
+
 def all_letters(aps) -> tuple[frozenset[str], ...]:
-    """Return the 2^|aps| letters over ``aps``, in bit-mask order (bit i = ``aps[i]``)."""
+    """Return the 2^|aps| letters over ``aps``, in bit-mask order (bit i = ``aps[i]``).
+
+    Parameters
+    ----------
+    aps : iterable of str
+        At most :data:`MAX_ENUMERATED_APS` names (the letters are enumerated one by one).
+
+    Returns
+    -------
+    tuple of frozenset of str
+    """
     aps = tuple(aps)
-    if len(aps) > 16:
+    if len(aps) > MAX_ENUMERATED_APS:
         from barrierplan.errors import SpecError
 
         raise SpecError(
-            f"{len(aps)} propositions give 2^{len(aps)} letters, too many to enumerate; "
-            "pass the letters the system can actually show"
+            f"{len(aps)} propositions give 2^{len(aps)} letters, too many to enumerate one by "
+            f"one (at most {MAX_ENUMERATED_APS} propositions); pass `letters=` (the label sets "
+            "the system can show, as synthesis does) or use the symbolic form "
+            "(explore_symbolic)"
         )
     return tuple(
         frozenset(a for i, a in enumerate(aps) if m >> i & 1) for m in range(1 << len(aps))
@@ -115,6 +241,7 @@ class ExplicitAutomaton(AbstractAutomaton):
 
     @property
     def num_states(self) -> int:
+        """The number of states."""
         return len(self.edges)
 
     @property
@@ -123,6 +250,18 @@ class ExplicitAutomaton(AbstractAutomaton):
         return sum(len({e for es in row.values() for e in es}) for row in self.edges)
 
     def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """Return the edges leaving ``state`` on ``letter``.
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            Projected to ``aps``; it must be one of ``letters``.
+
+        Returns
+        -------
+        tuple of Edge
+        """
         if type(letter) is frozenset and letter <= self._apset:
             key = letter
         else:
@@ -148,6 +287,15 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     -------
     ExplicitAutomaton
         States renumbered in breadth-first order from the initial states.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset of str, optional
+        Default: all of 2^aps (at most 16 propositions; a symbolic automaton's labels are
+        expanded cube by cube).
+    max_states : int
+        Give up (``SpecError``) beyond this many states.
     """
     from barrierplan.errors import SpecError
 
@@ -163,33 +311,32 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
             ids[q] = len(order)
             order.append(q)
     edges: list[dict] = []
-    # a lazy automaton may offer all letters at once (indexed by bit mask over aps)
-    table_of = getattr(aut, "successors_table", None) if letters is None else None
+    # a symbolic automaton gives each edge's letters at once (its label's minterms)
+    sym_of = getattr(aut, "symbolic_edges", None)
     k = 0
     while k < len(order):
         q = order[k]
         k += 1
         row = {}
-        if table_of is not None:
-            converted: dict = {}
-            for letter, es in zip(alphabet, table_of(q), strict=True):
-                out = converted.get(es)
-                if out is None:
-                    conv = []
-                    for e in es:
-                        t = ids.get(e.target)
-                        if t is None:
-                            t = ids[e.target] = len(order)
-                            order.append(e.target)
-                            if len(order) > max_states:
-                                raise SpecError(
-                                    f"the automaton has more than {max_states} states; simplify "
-                                    "the formula or restrict the letters"
-                                )
-                        conv.append(Edge(t, e.marks))
-                    out = converted[es] = tuple(sorted(set(conv)))
-                row[letter] = out
-            edges.append(row)
+        if sym_of is not None:
+            rows: dict = {x: [] for x in alphabet}
+            for e in sym_of(q):
+                on = _letters_of(e.label, aut.aps, alphabet, letters is None)
+                if not on:
+                    continue
+                t = ids.get(e.target)
+                if t is None:
+                    t = ids[e.target] = len(order)
+                    order.append(e.target)
+                    if len(order) > max_states:
+                        raise SpecError(
+                            f"the automaton has more than {max_states} states; simplify "
+                            "the formula or restrict the letters"
+                        )
+                ev = MANAGER.evaluate
+                for x in on:
+                    rows[x].append(Edge(t, frozenset(i for i, m in enumerate(e.marks) if ev(m, x))))
+            edges.append({x: tuple(sorted(set(es))) for x, es in rows.items()})
             continue
         for letter in alphabet:
             out = []
@@ -213,6 +360,193 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     return ExplicitAutomaton(
         aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, alphabet, names
     )
+
+
+def _letters_of(label: int, aps, alphabet, full: bool) -> list:
+    """The letters of ``alphabet`` satisfying ``label`` (``full``: alphabet is all of 2^aps,
+    so the label's cubes are expanded instead of testing every letter)."""
+    if not full:
+        ev = MANAGER.evaluate
+        return [x for x in alphabet if ev(label, x)]
+    apset = frozenset(aps)
+    found: set = set()
+    for cube in MANAGER.isop(label):
+        fixed = {a: pos for a, pos in cube if a in apset}
+        free = [a for a in aps if a not in fixed]
+        base = frozenset(a for a, pos in fixed.items() if pos)
+        subsets = [base]
+        for a in free:
+            subsets += [x | {a} for x in subsets]
+        found.update(subsets)
+    return [x for x in alphabet if x in found]
+
+
+class SymbolicAutomaton(AbstractAutomaton):
+    """A finite automaton whose edges carry symbolic labels (BDDs over ``aps``).
+
+    Parameters
+    ----------
+    aps : tuple of str
+    initial : tuple of int
+    acceptance : Acceptance
+    edges : list of tuple
+        ``edges[q]`` lists the ``SymbolicEdge`` values leaving ``q`` (labels never false).
+    names : list of str, optional
+        A human-readable description of each state.
+
+    Attributes
+    ----------
+    is_deterministic : bool
+        One initial state and, in every state, pairwise disjoint labels covering every letter
+        (deterministic and complete, as ``ExplicitAutomaton``).
+    """
+
+    def __init__(self, aps, initial, acceptance, edges, names=None):
+        self.aps = tuple(aps)
+        self.initial = tuple(initial)
+        self.acceptance = acceptance
+        self.edges = [tuple(row) for row in edges]
+        self.names = names
+        self.is_deterministic = len(self.initial) == 1 and all(
+            _partition(row) for row in self.edges
+        )
+
+    @property
+    def num_states(self) -> int:
+        """The number of states."""
+        return len(self.edges)
+
+    @property
+    def num_edges(self) -> int:
+        """Edges counted as (source, target, marks) triples, letters merged.
+
+        Raises ``SpecError`` beyond :data:`MAX_COUNTED_EDGES` (marks varying over 2^m
+        combinations on one edge make the count itself exponential).
+        """
+        total = 0
+        for row in self.edges:
+            seen = set()
+            for e in row:
+                pieces = split_marks(e, limit=MAX_COUNTED_EDGES)
+                if pieces is None:
+                    from barrierplan.errors import SpecError
+
+                    raise SpecError(
+                        f"the automaton has more than {MAX_COUNTED_EDGES} edges once its "
+                        "acceptance marks are listed per edge (as `ltl info` counts them); from Python, "
+                        "count symbolic_edges() instead"
+                    )
+                seen.update((e.target, ms) for _, ms in pieces)
+            total += len(seen)
+        return total
+
+    def symbolic_edges(self, state: int) -> tuple:
+        """The symbolic edges leaving ``state``.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        tuple of SymbolicEdge
+        """
+        return self.edges[state]
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """The edges leaving ``state`` whose labels ``letter`` satisfies.
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        return edges_on(self.edges[state], letter)
+
+
+def labels_disjoint(row) -> bool:
+    """Whether the symbolic edges of ``row`` have pairwise disjoint labels (at most one edge
+    per letter).
+
+    Parameters
+    ----------
+    row : iterable of SymbolicEdge
+
+    Returns
+    -------
+    bool
+    """
+    mgr = MANAGER
+    seen = BFALSE
+    for e in row:
+        if mgr.conj(seen, e.label) != BFALSE:
+            return False
+        seen = mgr.disj(seen, e.label)
+    return True
+
+
+def _partition(row) -> bool:
+    """Whether the labels of ``row`` are pairwise disjoint and cover every letter."""
+    mgr = MANAGER
+    seen = BFALSE
+    for e in row:
+        lab = e.label
+        if mgr.conj(seen, lab) != BFALSE:
+            return False
+        seen = mgr.disj(seen, lab)
+    return seen == BTRUE
+
+
+def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> SymbolicAutomaton:
+    """Explore the states of a symbolic automaton reachable on some letter.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+        It must offer ``symbolic_edges(state)`` (as ``translate``'s automaton does).
+    max_states : int
+        Give up (``SpecError``) beyond this many states.
+
+    Returns
+    -------
+    SymbolicAutomaton
+        States renumbered in breadth-first order; no letter is enumerated.
+    """
+    from barrierplan.errors import SpecError
+
+    sym_of = getattr(aut, "symbolic_edges", None)
+    if sym_of is None:
+        raise SpecError(f"{type(aut).__name__} has no symbolic edges; use explore() with letters")
+    ids: dict[int, int] = {}
+    order: list[int] = []
+    for q in aut.initial:
+        if q not in ids:
+            ids[q] = len(order)
+            order.append(q)
+    edges: list[tuple] = []
+    k = 0
+    while k < len(order):
+        q = order[k]
+        k += 1
+        row = []
+        for e in sym_of(q):
+            t = ids.get(e.target)
+            if t is None:
+                t = ids[e.target] = len(order)
+                order.append(e.target)
+                if len(order) > max_states:
+                    raise SpecError(
+                        f"the automaton has more than {max_states} states; simplify the formula"
+                    )
+            row.append(e._replace(target=t))
+        edges.append(tuple(row))
+    label = getattr(aut, "state_label", None)
+    names = [label(q) for q in order] if label is not None else None
+    return SymbolicAutomaton(aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, names)
 
 
 def _sccs(nodes, succ):
@@ -271,6 +605,12 @@ def has_accepting_cycle(nodes, edges_of, acceptance: Acceptance) -> bool:
         The nodes to consider (edges leaving this set are ignored).
     edges_of : callable
         ``edges_of(v)`` returns ``(target, marks)`` pairs.
+
+    acceptance : Acceptance
+
+    Returns
+    -------
+    bool
     """
     nodes = list(nodes)
     allowed = set(nodes)
@@ -324,6 +664,16 @@ def accepts_lasso(aut: AbstractAutomaton, prefix, loop) -> bool:
     The product of the automaton with the lasso (positions of ``prefix + loop``, the last
     looping back to the first of ``loop``) is explored from the initial states; the word is
     accepted iff some reachable cycle satisfies the acceptance condition.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    prefix, loop : sequence of set of str
+        The word's letters (``loop`` non-empty).
+
+    Returns
+    -------
+    bool
     """
     letters = [frozenset(x) for x in prefix] + [frozenset(x) for x in loop]
     n, total = len(prefix), len(letters)
@@ -361,6 +711,17 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
     """Decide whether two generalized Büchi automata accept no common word.
 
     ``letters`` defaults to all letters over the union of both alphabets.
+
+    Parameters
+    ----------
+    a, b : AbstractAutomaton
+        Generalized Büchi automata.
+    letters : iterable of frozenset of str, optional
+
+    Returns
+    -------
+    bool
+        True iff no word is accepted by both.
     """
     for x in (a, b):
         if x.acceptance.kind is not AcceptanceKind.GENERALIZED_BUCHI:
@@ -398,11 +759,27 @@ def product_is_empty(a: AbstractAutomaton, b: AbstractAutomaton, letters=None) -
     return not has_accepting_cycle(list(seen), edges_of, acc)
 
 
-def live_states(aut: ExplicitAutomaton) -> frozenset[int]:
-    """States of an explicit automaton from which some word is accepted (non-empty language)."""
+def _plain_edges(aut, v):
+    """The ``Edge`` values leaving state ``v`` of an explicit or symbolic automaton."""
+    if isinstance(aut, SymbolicAutomaton):
+        return [Edge(e.target, possible_marks(e)) for e in aut.edges[v]]
+    return [e for es in aut.edges[v].values() for e in es]
+
+
+def live_states(aut) -> frozenset[int]:
+    """States from which some word is accepted (non-empty language).
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+
+    Returns
+    -------
+    frozenset of int
+    """
 
     def edges_of(v):
-        return [(e.target, e.marks) for es in aut.edges[v].values() for e in es]
+        return [(e.target, e.marks) for e in _plain_edges(aut, v)]
 
     nodes = range(aut.num_states)
     good: set = set()
@@ -425,10 +802,19 @@ def live_states(aut: ExplicitAutomaton) -> frozenset[int]:
     return frozenset(good)
 
 
-def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
-    """Remove the states with empty language (and edges into them); keep the initial states."""
+def prune(aut):
+    """Remove the states with empty language (and edges into them); keep the initial states.
+
+    Parameters
+    ----------
+    aut : ExplicitAutomaton or SymbolicAutomaton
+
+    Returns
+    -------
+    ExplicitAutomaton or SymbolicAutomaton
+        Of the same kind, states renumbered in breadth-first order.
+    """
     live = live_states(aut)
-    keep = sorted(live | set(aut.initial))
     # renumber in BFS order from the initial states over live states
     order: list[int] = []
     ids: dict[int, int] = {}
@@ -440,19 +826,25 @@ def prune(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     while k < len(order):
         q = order[k]
         k += 1
-        for es in aut.edges[q].values():
-            for e in es:
-                if e.target in live and e.target not in ids:
-                    ids[e.target] = len(order)
-                    order.append(e.target)
-    del keep
+        for e in _plain_edges(aut, q):
+            if e.target in live and e.target not in ids:
+                ids[e.target] = len(order)
+                order.append(e.target)
+    names = [aut.names[q] for q in order] if aut.names else None
+    if isinstance(aut, SymbolicAutomaton):
+        rows = [
+            [e._replace(target=ids[e.target]) for e in aut.edges[q] if e.target in live]
+            for q in order
+        ]
+        return SymbolicAutomaton(
+            aut.aps, [ids[q] for q in aut.initial], aut.acceptance, rows, names
+        )
     edges = []
     for q in order:
         row = {}
         for letter, es in aut.edges[q].items():
             row[letter] = tuple(Edge(ids[e.target], e.marks) for e in es if e.target in live)
         edges.append(row)
-    names = [aut.names[q] for q in order] if aut.names else None
     return ExplicitAutomaton(
         aut.aps, [ids[q] for q in aut.initial], aut.acceptance, edges, aut.letters, names
     )

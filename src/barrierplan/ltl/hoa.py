@@ -1,55 +1,143 @@
 """Automata out: HOA v1 (Hanoi Omega-Automata format), Graphviz DOT and JSON.
 
 Edges are listed per (source, target, marks) with an explicit label: a disjunction of cubes
-over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge (a prime
-implicant cover, Quine–McCluskey). Acceptance marks are transition-based.
+over AP indices (``[0&!1 | 2]``) that covers exactly the letters taking that edge. A symbolic
+automaton (``translate``'s, or a ``SymbolicAutomaton``) is printed from its BDD labels (an
+irredundant sum of products, Minato–Morreale), without enumerating letters; an automaton
+stored per letter has each edge's letters turned into a BDD first (Shannon splits, linear in
+the letters), then printed the same way.
+Acceptance marks are transition-based.
 """
 
 from __future__ import annotations
 
 import json
 
-from .automata import AbstractAutomaton, AcceptanceKind, ExplicitAutomaton, explore
+from barrierplan.errors import SpecError
+
+from .automata import (
+    AbstractAutomaton,
+    AcceptanceKind,
+    ExplicitAutomaton,
+    SymbolicAutomaton,
+    explore,
+    explore_symbolic,
+    split_marks,
+)
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 
 __all__ = ["to_hoa", "to_dot", "to_json", "acceptance_formula", "acceptance_name"]
 
-
-def _ensure_explicit(aut: AbstractAutomaton, letters=None) -> ExplicitAutomaton:
-    if isinstance(aut, ExplicitAutomaton) and letters is None:
-        return aut
-    return explore(aut, letters)
+#: Most edges printed once acceptance marks are made explicit (HOA lists marks per edge).
+MAX_PRINTED_EDGES = 200_000
 
 
-def _cover(minterms: set[int], nbits: int) -> list[tuple[int, int]]:
-    """A small set of cubes ``(care, value)`` whose union is exactly ``minterms``."""
-    full = (1 << nbits) - 1
-    if len(minterms) == 1 << nbits:
-        return [(0, 0)]
-    current = {(full, m) for m in minterms}
-    primes: set = set()
-    while current:
-        merged = set()
-        used = set()
-        for care, val in current:
-            c = care
-            while c:
-                b = c & -c
-                c ^= b
-                other = (care, val ^ b)
-                if other in current:
-                    merged.add((care & ~b, val & ~b))
-                    used.add((care, val))
-                    used.add(other)
-        primes |= current - used
-        current = merged
-    remaining = set(minterms)
-    chosen = []
-    plist = sorted(primes, key=lambda cv: (cv[0].bit_count(), cv))
-    while remaining:
-        best = max(plist, key=lambda cv: sum(1 for m in remaining if m & cv[0] == cv[1]))
-        chosen.append(best)
-        remaining = {m for m in remaining if m & best[0] != best[1]}
-    return chosen
+class _Listing:
+    """What the printers need: states, and per state ``(target, marks, cubes)`` edges."""
+
+    def __init__(self, aut, rows, deterministic: bool, complete: bool):
+        self.aps = aut.aps
+        self.initial = aut.initial
+        self.acceptance = aut.acceptance
+        self.names = aut.names
+        self.num_states = len(rows)
+        self.rows = rows
+        self.deterministic = deterministic
+        self.complete = complete
+
+
+def _listing(aut: AbstractAutomaton, letters=None) -> _Listing:
+    """Explore ``aut`` if it is lazy (symbolically when possible) and group its edges."""
+    stored = isinstance(aut, (ExplicitAutomaton, SymbolicAutomaton))
+    if letters is None and not stored and hasattr(aut, "symbolic_edges"):
+        aut = explore_symbolic(aut)
+    elif letters is not None or not stored:
+        aut = explore(aut, letters)
+    if isinstance(aut, SymbolicAutomaton):
+        return _symbolic_listing(aut)
+    ex = aut
+    n = len(ex.aps)
+    index = {a: i for i, a in enumerate(ex.aps)}
+    rows = [
+        [
+            (t, marks, _cubes(_bdd_of_minterms(minterms, ex.aps), index))
+            for t, marks, minterms in _grouped_edges(ex, q)
+        ]
+        for q in range(ex.num_states)
+    ]
+    deterministic = len(ex.initial) <= 1 and all(
+        len(es) <= 1 for row in ex.edges for es in row.values()
+    )
+    complete = len(ex.letters) == 1 << n and all(
+        len(es) >= 1 for row in ex.edges for es in row.values()
+    )
+    return _Listing(ex, rows, deterministic, complete)
+
+
+def _cubes(label: int, index: dict) -> list[tuple[int, int]]:
+    """The ISOP of a BDD label as ``(care, value)`` masks over AP indices, fewest literals first."""
+    cubes = []
+    for cube in MANAGER.isop(label):
+        care = val = 0
+        for a, pos in cube:
+            care |= 1 << index[a]
+            if pos:
+                val |= 1 << index[a]
+        cubes.append((care, val))
+    return sorted(cubes, key=lambda cv: (cv[0].bit_count(), cv))
+
+
+def _bdd_of_minterms(minterms, aps) -> int:
+    """The BDD of a set of letters given as bit masks over ``aps`` (Shannon splits on each
+    proposition in turn: linear in the letters times the propositions)."""
+    mgr = MANAGER
+    full = 1 << len(aps)
+
+    def build(ms, i):
+        if not ms:
+            return BFALSE
+        if len(ms) == full >> i:  # every letter over the remaining propositions
+            return BTRUE
+        lo = [m for m in ms if not m >> i & 1]
+        hi = [m for m in ms if m >> i & 1]
+        x = mgr.literal(aps[i])
+        return mgr.disj(mgr.diff(build(lo, i + 1), x), mgr.conj(x, build(hi, i + 1)))
+
+    return build(sorted(set(minterms)), 0)
+
+
+def _symbolic_listing(aut: SymbolicAutomaton) -> _Listing:
+    mgr = MANAGER
+    index = {a: i for i, a in enumerate(aut.aps)}
+    rows = []
+    printed = 0
+    deterministic = len(aut.initial) <= 1
+    complete = True
+    for q in range(aut.num_states):
+        groups: dict = {}
+        seen = BFALSE
+        for e in aut.edges[q]:
+            if deterministic and mgr.conj(seen, e.label) != BFALSE:
+                deterministic = False
+            seen = mgr.disj(seen, e.label)
+            pieces = split_marks(e, limit=MAX_PRINTED_EDGES - printed)
+            if pieces is None:
+                raise SpecError(
+                    f"the automaton has more than {MAX_PRINTED_EDGES} edges once its acceptance "
+                    "marks are listed per edge (as HOA, DOT and JSON do; "
+                    f"{sum(len(r) for r in aut.edges)} edges with symbolic marks); use "
+                    "translate() and successors() from Python, or fewer GF/F conjuncts"
+                )
+            for lab, ms in pieces:
+                key = (e.target, tuple(sorted(ms)))
+                old = groups.get(key)
+                groups[key] = lab if old is None else mgr.disj(old, lab)
+            printed += len(pieces)
+        complete = complete and seen == BTRUE
+        rows.append([(t, marks, _cubes(lab, index)) for (t, marks), lab in sorted(groups.items())])
+    return _Listing(aut, rows, deterministic, complete)
 
 
 def _cube_text(care: int, val: int, names) -> str:
@@ -87,7 +175,16 @@ def _grouped_edges(aut: ExplicitAutomaton, q: int):
 
 
 def acceptance_name(aut: AbstractAutomaton) -> str:
-    """The HOA ``acc-name`` of the automaton's acceptance condition."""
+    """The HOA ``acc-name`` of the automaton's acceptance condition.
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+
+    Returns
+    -------
+    str
+    """
     acc = aut.acceptance
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
         if acc.count == 0:
@@ -101,7 +198,16 @@ def acceptance_name(aut: AbstractAutomaton) -> str:
 
 
 def acceptance_formula(aut: AbstractAutomaton) -> str:
-    """The HOA ``Acceptance:`` value (number of sets and the condition)."""
+    """The HOA ``Acceptance:`` value (number of sets and the condition).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+
+    Returns
+    -------
+    str
+    """
     acc = aut.acceptance
     k = acc.count
     if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
@@ -137,6 +243,11 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     name : str, optional
         The ``name:`` header (e.g. the formula).
 
+    Returns
+    -------
+    str
+        The HOA text, newline-terminated.
+
     Examples
     --------
     >>> from barrierplan.ltl import parse, translate
@@ -155,19 +266,13 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     [0] 0 {0}
     --END--
     """
-    ex = _ensure_explicit(aut, letters)
+    ex = _listing(aut, letters)
     n = len(ex.aps)
     idx_names = [str(i) for i in range(n)]
-    deterministic = len(ex.initial) <= 1 and all(
-        len(es) <= 1 for row in ex.edges for es in row.values()
-    )
-    complete = len(ex.letters) == 1 << n and all(
-        len(es) >= 1 for row in ex.edges for es in row.values()
-    )
     props = ["trans-labels", "explicit-labels", "trans-acc"]
-    if complete:
+    if ex.complete:
         props.append("complete")
-    if deterministic:
+    if ex.deterministic:
         props.append("deterministic")
     if ex.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
         props.append("colored")
@@ -187,8 +292,8 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
         if ex.names:
             head += " " + _hoa_quote(ex.names[q])
         lines.append(head)
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, n), idx_names)
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, idx_names)
             acc = (" {" + " ".join(map(str, marks)) + "}") if marks else ""
             lines.append(f"[{label}] {t}{acc}")
     lines.append("--END--")
@@ -196,8 +301,19 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 
 def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str:
-    """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces)."""
-    ex = _ensure_explicit(aut, letters)
+    """Return a Graphviz DOT drawing (edge labels over proposition names, marks in braces).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset, optional
+    name : str, optional
+
+    Returns
+    -------
+    str
+    """
+    ex = _listing(aut, letters)
     names = [a for a in ex.aps]
     out = ["digraph automaton {", "  rankdir=LR;", '  node [shape=circle, fontname="Helvetica"];']
     if name is not None:
@@ -209,8 +325,8 @@ def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     for q in ex.initial:
         out.append(f"  init -> {q};")
     for q in range(ex.num_states):
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, names, and_sep=" & ")
             if label == "t":
                 label = "true"
             if marks:
@@ -221,14 +337,25 @@ def to_dot(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
 
 
 def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> dict:
-    """Return the automaton as a JSON-ready dict (labels as proposition-name formulas)."""
-    ex = _ensure_explicit(aut, letters)
+    """Return the automaton as a JSON-ready dict (labels as proposition-name formulas).
+
+    Parameters
+    ----------
+    aut : AbstractAutomaton
+    letters : iterable of frozenset, optional
+    name : str, optional
+
+    Returns
+    -------
+    dict
+    """
+    ex = _listing(aut, letters)
     names = list(ex.aps)
     states = []
     for q in range(ex.num_states):
         edges = []
-        for t, marks, minterms in _grouped_edges(ex, q):
-            label = _label(_cover(minterms, len(names)), names, and_sep=" & ")
+        for t, marks, cubes in ex.rows[q]:
+            label = _label(cubes, names, and_sep=" & ")
             edges.append(
                 {"label": "true" if label == "t" else label, "target": t, "marks": list(marks)}
             )
@@ -238,6 +365,6 @@ def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> di
         "aps": names,
         "initial": list(ex.initial),
         "acceptance": {"kind": ex.acceptance.kind.value, "count": ex.acceptance.count},
-        "deterministic": ex.is_deterministic,
+        "deterministic": ex.deterministic and ex.complete,
         "states": states,
     }

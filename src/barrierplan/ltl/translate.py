@@ -1,4 +1,4 @@
-r"""LTL\X → transition-based generalized Büchi automaton (TGBA), built lazily per letter.
+r"""LTL\X → transition-based generalized Büchi automaton (TGBA), with symbolic edge labels.
 
 The construction is the on-the-fly tableau of Gerth–Peled–Vardi–Wolper with transition-based
 acceptance as in Couvreur's and LTL2BA's translators:
@@ -18,15 +18,23 @@ a one-state deterministic automaton) and is discarded if two members contradict 
 parallel edges to the same state merge their marks; an edge to a state ``T2`` is dropped when
 another edge on the same letter reaches ``T1 ⊆ T2`` with at least the same marks.
 
-Letters are examined only when ``successors`` is asked for them, so a product with a
-transition system touches only the label sets that system can show.
+Edges are built symbolically: every alternative carries a label, a BDD over the propositions
+(:mod:`~barrierplan.ltl.bdd`) — a literal for ``p``/``!p``, conjunctions through products,
+and a dominated alternative loses the letters of the alternatives dominating it — so a state's
+edges (``symbolic_edges``) cost what its formulas cost, not 2^|AP| letters; on every letter
+the result is exactly the letter-by-letter construction's. States are discovered lazily, when
+a state's edges are asked for; ``successors`` evaluates the labels on one letter, so a product
+with a transition system reads only the label sets that system can show.
 """
 
 from __future__ import annotations
 
 from barrierplan.errors import SpecError
 
-from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge
+from .automata import AbstractAutomaton, Acceptance, AcceptanceKind, Edge, SymbolicEdge, edges_on
+from .bdd import FALSE as BFALSE
+from .bdd import MANAGER
+from .bdd import TRUE as BTRUE
 from .simplify import implies, simplify
 from .syntax import (
     FALSE,
@@ -52,38 +60,143 @@ from .syntax import (
 __all__ = ["translate", "TableauAutomaton"]
 
 
-def _antichain(alts):
-    """Keep the alternatives not dominated by another (subset obligations and promises).
+# An alternative of the one-step unfolding is ``(label, next, postponed)``: ``label`` a BDD (the
+# letters it applies to), ``next`` a bit mask over the tableau's closure (the obligations of the
+# next state) and ``postponed`` a sorted tuple of ``(eventuality index, BDD)``: the letters of
+# ``label`` on which that eventuality is postponed (a Couvreur promise). Promises are symbolic
+# so that alternatives differing only in them merge: ``GF t1 & ... & GF tk`` unfolds into one
+# alternative, not 2^k.
 
-    An alternative is ``(next, promises)``, both bit masks: ``next`` over the tableau's
-    closure, ``promises`` over the eventualities.
+
+def _restrict(post, lab):
+    """``post`` restricted to the letters of ``lab`` (empty entries dropped)."""
+    conj = MANAGER.conj
+    out = []
+    for i, b in post:
+        b = conj(b, lab)
+        if b != BFALSE:
+            out.append((i, b))
+    return tuple(out)
+
+
+def _merge_post(la, pa, lb, pb):
+    """Promises of two alternatives with the same next state, merged into one.
+
+    On a letter both apply to, an eventuality is postponed only if both postpone it (the
+    parallel edges unite their marks); elsewhere it is as in the one that applies.
     """
-    if len(alts) <= 1:
-        return alts
-    alts = sorted(set(alts), key=lambda a: (a[0].bit_count(), a[1].bit_count()))
-    kept: list = []
-    for n, p in alts:
-        for n2, p2 in kept:
-            if not (p2 & ~p) and not (n2 & ~n):
-                break
+    mgr = MANAGER
+    da, db = dict(pa), dict(pb)
+    out = []
+    for i in sorted(da.keys() | db.keys()):
+        a = da.get(i, BFALSE)
+        b = db.get(i, BFALSE)
+        x = mgr.disj(mgr.conj(a, b), mgr.disj(mgr.diff(a, lb), mgr.diff(b, la)))
+        if x != BFALSE:
+            out.append((i, x))
+    return tuple(out)
+
+
+def _included(pa, pb) -> int:
+    """The letters on which every eventuality postponed by ``pa`` is postponed by ``pb``."""
+    mgr = MANAGER
+    db = dict(pb)
+    out = BTRUE
+    for i, a in pa:
+        out = mgr.diff(out, mgr.diff(a, db.get(i, BFALSE)))
+        if out == BFALSE:
+            break
+    return out
+
+
+def _merge_by_next(alts) -> dict:
+    """``{next: (label, postponed)}``: alternatives with one next state merged."""
+    mgr = MANAGER
+    merged: dict = {}
+    for lab, n, post in alts:
+        if lab == BFALSE:
+            continue
+        old = merged.get(n)
+        if old is None:
+            merged[n] = (lab, post)
         else:
-            kept.append((n, p))
+            ol, op = old
+            merged[n] = (mgr.disj(ol, lab), _merge_post(ol, op, lab, post))
+    return merged
+
+
+def _minimal(merged: dict) -> list:
+    """Drop, letter by letter, the entries of ``{mask: (label, postponed)}`` dominated by
+    another one: a strict subset of its obligations, applying on the letter, with no
+    postponed eventuality that it does not postpone too. Dominance is a strict partial
+    order (subset masks), so on each letter the minimal entries survive, as in the
+    letter-by-letter antichain. Returns ``[(label, mask, postponed)]``."""
+    mgr = MANAGER
+    items = sorted(merged.items(), key=lambda kv: kv[0].bit_count())
+    kept: list = []
+    for i, (n, (lab, post)) in enumerate(items):
+        over = BFALSE
+        for n2, (lab2, post2) in items[:i]:
+            if n2 != n and not (n2 & ~n):
+                over = mgr.disj(over, mgr.conj(lab2, _included(post2, post)))
+        if over != BFALSE:
+            lab = mgr.diff(lab, over)
+            if lab == BFALSE:
+                continue
+            post = _restrict(post, lab)
+        kept.append((lab, n, post))
     return kept
 
 
-_NOTHING = ((0, 0),)
+def _antichain(alts):
+    """The alternatives with one next state merged and the dominated letters dropped."""
+    if len(alts) <= 1:
+        return tuple(a for a in alts if a[0] != BFALSE)
+    return tuple(_minimal(_merge_by_next(alts)))
 
 
-def _product(xs, ys):
+_NOTHING = ((BTRUE, 0, ()),)
+
+
+def _product(xs, ys, reduce):
+    """The alternatives of a conjunction: pairwise unions on the letters both apply to.
+
+    ``reduce`` maps a next-state mask to its reduced form (members implied by others
+    dropped) or None (contradictory); reducing here, not only at the end, lets alternatives
+    that differ in a redundant member merge early (``GF t`` makes a postponed ``F t``
+    redundant), which keeps conjunctions of many such parts linear instead of exponential.
+    """
     if not xs or not ys:
         return ()
-    if xs is _NOTHING or xs == _NOTHING:
+    if xs == _NOTHING:
         return ys
     if ys == _NOTHING:
         return xs
-    if len(xs) == 1 and len(ys) == 1:
-        return ((xs[0][0] | ys[0][0], xs[0][1] | ys[0][1]),)
-    return tuple(_antichain([(n1 | n2, p1 | p2) for n1, p1 in xs for n2, p2 in ys]))
+    mgr = MANAGER
+    out = []
+    for l1, n1, p1 in xs:
+        for l2, n2, p2 in ys:
+            lab = mgr.conj(l1, l2)
+            if lab == BFALSE:
+                continue
+            if not p1 or not p2:
+                post = _restrict(p1 or p2, lab) if (p1 or p2) else ()
+            else:
+                d = dict(p1)
+                for i, b in p2:
+                    d[i] = mgr.disj(d.get(i, BFALSE), b)
+                post = _restrict(tuple(sorted(d.items())), lab)
+            n = reduce(n1 | n2)
+            if n is not None:
+                out.append((lab, n, post))
+    return _antichain(out)
+
+
+def _postpone(post, i: int, lab: int):
+    """``post`` with eventuality ``i`` also postponed on the letters of ``lab``."""
+    d = dict(post)
+    d[i] = MANAGER.disj(d.get(i, BFALSE), lab)
+    return tuple(sorted(d.items()))
 
 
 def _bits(x: int):
@@ -120,8 +233,7 @@ class TableauAutomaton(AbstractAutomaton):
         subs = list(subformulas(self.simplified))
         ev = [g for g in subs if isinstance(g, (Until, Finally, StrongRelease))]
         self.eventualities = tuple(ev)
-        self._ev_bit = {g: 1 << i for i, g in enumerate(ev)}
-        self._all_marks = (1 << len(ev)) - 1
+        self._ev_index = {g: i for i, g in enumerate(ev)}
         self.acceptance = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, len(ev))
         # the closure: every obligation a next state can hold is one of these
         closure = [
@@ -131,13 +243,11 @@ class TableauAutomaton(AbstractAutomaton):
         ]
         self._closure = tuple(closure)
         self._cbit = {g: 1 << i for i, g in enumerate(closure)}
-        self._mask_of: dict[Formula, int] = {}
         self._neg: dict[Formula, Formula] = {}
         self._expand_cache: dict = {}
         self._succ_cache: dict = {}
-        self._members: dict = {}
+        self._sym_cache: dict = {}
         self._post_cache: dict = {}
-        self._table_cache: dict = {}
         self._reduce_cache: dict = {}
         self._imp: list[int | None] = [None] * len(closure)
         self._impby: list[int | None] = [None] * len(closure)
@@ -160,10 +270,20 @@ class TableauAutomaton(AbstractAutomaton):
     # -- states ----------------------------------------------------------------
     @property
     def num_states_discovered(self) -> int:
+        """The number of states discovered so far."""
         return len(self._states)
 
     def state_formulas(self, state: int) -> frozenset:
-        """The obligations (a set of NNF formulas, read as a conjunction) of ``state``."""
+        """The obligations (a set of NNF formulas, read as a conjunction) of ``state``.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        frozenset of Formula
+        """
         return self._states[state]
 
     def _state_id(self, key) -> int:
@@ -260,66 +380,126 @@ class TableauAutomaton(AbstractAutomaton):
         return result
 
     # -- one-step unfolding ----------------------------------------------------
-    def _mask(self, f: Formula) -> int:
-        m = self._mask_of.get(f)
-        if m is None:
-            m = 0
-            for a in f.props:
-                m |= self._bit[a]
-            self._mask_of[f] = m
-        return m
-
-    def _expand(self, f: Formula, m: int):
-        key = (f, m & self._mask(f))
-        got = self._expand_cache.get(key)
+    def _expand(self, f: Formula):
+        """The alternatives ``(label, next, promises)`` of ``f`` for one step (symbolic)."""
+        got = self._expand_cache.get(f)
         if got is not None:
             return got
+        mgr = MANAGER
         match f:
             case TrueConst():
                 r = _NOTHING
             case FalseConst():
                 r = ()
             case Prop(name):
-                r = _NOTHING if m & self._bit[name] else ()
+                r = ((mgr.literal(name), 0, ()),)
             case Not(Prop(name)):
-                r = () if m & self._bit[name] else _NOTHING
+                r = ((mgr.literal(name, False), 0, ()),)
             case And(ops):
                 r = _NOTHING
                 for o in ops:
-                    r = _product(r, self._expand(o, m))
+                    r = _product(r, self._expand(o), self._reduce)
                     if not r:
                         break
             case Or(ops):
-                r = _antichain([alt for o in ops for alt in self._expand(o, m)])
+                r = _antichain([alt for o in ops for alt in self._expand(o)])
             case Until(a, b):
-                bit, me = self._ev_bit[f], self._cbit[f]
+                i, me = self._ev_index[f], self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b, m)) + [(n | me, p | bit) for n, p in self._expand(a, m)]
+                    list(self._expand(b))
+                    + [(lab, n | me, _postpone(p, i, lab)) for lab, n, p in self._expand(a)]
                 )
             case Finally(b):
-                r = _antichain(list(self._expand(b, m)) + [(self._cbit[f], self._ev_bit[f])])
+                i = self._ev_index[f]
+                r = _antichain(list(self._expand(b)) + [(BTRUE, self._cbit[f], ((i, BTRUE),))])
             case StrongRelease(a, b):
                 # a M b ≡ b ∧ (a ∨ X(a M b)), least fixpoint: postponing is a promise
-                stay = list(self._expand(a, m)) + [(self._cbit[f], self._ev_bit[f])]
-                r = _product(self._expand(b, m), tuple(_antichain(stay)))
+                i = self._ev_index[f]
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], ((i, BTRUE),))]
+                r = _product(self._expand(b), _antichain(stay), self._reduce)
             case Release(a, b):
-                stay = list(self._expand(a, m)) + [(self._cbit[f], 0)]
-                r = _product(self._expand(b, m), tuple(_antichain(stay)))
+                stay = list(self._expand(a)) + [(BTRUE, self._cbit[f], ())]
+                r = _product(self._expand(b), _antichain(stay), self._reduce)
             case Globally(b):
-                r = _product(self._expand(b, m), ((self._cbit[f], 0),))
+                r = _product(self._expand(b), ((BTRUE, self._cbit[f], ()),), self._reduce)
             case WeakUntil(a, b):
                 me = self._cbit[f]
                 r = _antichain(
-                    list(self._expand(b, m)) + [(n | me, p) for n, p in self._expand(a, m)]
+                    list(self._expand(b)) + [(lab, n | me, post) for lab, n, post in self._expand(a)]
                 )
             case _:
                 raise TypeError(f"not a formula in negation normal form: {f!r}")
         r = tuple(r)
-        self._expand_cache[key] = r
+        self._expand_cache[f] = r
         return r
 
+    def symbolic_edges(self, state: int) -> tuple[SymbolicEdge, ...]:
+        """The edges leaving ``state`` with their labels, computed once without letters.
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        tuple of SymbolicEdge
+            Labels and marks are BDDs of :data:`barrierplan.ltl.bdd.MANAGER`; one edge per
+            target (false labels left out).
+        """
+        got = self._sym_cache.get(state)
+        if got is not None:
+            return got
+        if not 0 <= state < len(self._states):
+            raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
+        alts = _NOTHING
+        for f in self._states[state]:
+            alts = _product(alts, self._expand(f), self._reduce)
+            if not alts:
+                break
+        out = self._edges_of(alts)
+        self._sym_cache[state] = out
+        return out
+
+    def _edges_of(self, alts) -> tuple[SymbolicEdge, ...]:
+        """Turn the alternatives into labelled edges (reduce, merge, drop dominated).
+
+        On every letter this is the letter-by-letter construction: alternatives whose next
+        state reduces to the same target merge (their promises intersect), then a target
+        ``t`` is dropped when another target ``t2 ⊊ t`` has at least its marks; the edge
+        carries mark *i* on the letters where eventuality *i* is not postponed.
+        """
+        got = self._post_cache.get(alts)
+        if got is not None:
+            return got
+        mgr = MANAGER
+        reduced = []
+        for lab, n, post in alts:
+            t = self._reduce(n)
+            if t is not None:
+                reduced.append((lab, t, post))
+        k = len(self.eventualities)
+        out = []
+        for lab, t, post in _minimal(_merge_by_next(reduced)):
+            d = dict(post)
+            marks = tuple(mgr.diff(lab, d.get(i, BFALSE)) for i in range(k))
+            out.append(SymbolicEdge(lab, self._state_id(t), marks))
+        out.sort(key=lambda e: (e.target, e.label))
+        result = tuple(out)
+        self._post_cache[alts] = result
+        return result
+
     def letter_mask(self, letter) -> int:
-        """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored)."""
+        """The bit mask of ``letter`` over ``aps`` (names outside ``aps`` are ignored).
+
+        Parameters
+        ----------
+        letter : iterable of str
+
+        Returns
+        -------
+        int
+            Bit ``i`` set iff ``aps[i]`` is in ``letter``.
+        """
         m = 0
         bit = self._bit
         for a in letter:
@@ -329,107 +509,54 @@ class TableauAutomaton(AbstractAutomaton):
         return m
 
     def successors_mask(self, state: int, m: int) -> tuple[Edge, ...]:
-        """``successors`` for a letter given as a bit mask over ``aps``."""
-        key = (state, m)
+        """``successors`` for a letter given as a bit mask over ``aps``.
+
+        Parameters
+        ----------
+        state : int
+        m : int
+            Bit ``i`` set iff ``aps[i]`` holds.
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        return self.successors(state, frozenset(a for i, a in enumerate(self.aps) if m >> i & 1))
+
+    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
+        """The edges leaving ``state`` on ``letter`` (its labels evaluated on the letter).
+
+        Parameters
+        ----------
+        state : int
+        letter : frozenset of str
+            Names outside ``aps`` are ignored.
+
+        Returns
+        -------
+        tuple of Edge
+        """
+        if type(letter) is not frozenset:
+            letter = frozenset(letter)
+        key = (state, letter)
         got = self._succ_cache.get(key)
         if got is not None:
             return got
-        members = self._members.get(state)
-        if members is None:
-            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
-        cache = self._expand_cache
-        alts = _NOTHING
-        for f, fm in members:
-            r = cache.get((f, m & fm))
-            if r is None:
-                r = self._expand(f, m)
-            alts = _product(alts, r)
-            if not alts:
-                break
-        out = self._edges_of(alts)
+        out = edges_on(self.symbolic_edges(state), letter)
         self._succ_cache[key] = out
         return out
 
-    def _edges_of(self, alts) -> tuple[Edge, ...]:
-        """Turn one letter's alternatives into edges (reduce, merge, drop dominated)."""
-        got = self._post_cache.get(alts)
-        if got is not None:
-            return got
-        promised: dict[int, int] = {}
-        for n, p in alts:
-            t = self._reduce(n)
-            if t is None:
-                continue
-            # parallel edges to one state merge: their marks unite (promises intersect)
-            promised[t] = promised[t] & p if t in promised else p
-        if len(promised) > 1:
-            targets = sorted(
-                promised.items(), key=lambda kv: (kv[0].bit_count(), kv[1].bit_count())
-            )
-            kept: list = []
-            for t, p in targets:
-                for t2, p2 in kept:
-                    if not (t2 & ~t) and not (p2 & ~p):
-                        break
-                else:
-                    kept.append((t, p))
-        else:
-            kept = list(promised.items())
-        full = self._all_marks
-        edges = []
-        for t, p in kept:
-            marks = full & ~p
-            edges.append(Edge(self._state_id(t), frozenset(_bits(marks))))
-        edges.sort()
-        out = tuple(edges)
-        self._post_cache[alts] = out
-        return out
-
-    def successors_table(self, state: int) -> list[tuple[Edge, ...]]:
-        """The edges of ``state`` for every letter, indexed by the letter's bit mask.
-
-        The one-step unfoldings are combined formula by formula, splitting the alphabet
-        only on the propositions seen so far, so each product is computed once per class
-        of letters that the formulas read alike (not once per letter).
-        """
-        got = self._table_cache.get(state)
-        if got is not None:
-            return got
-        members = self._members.get(state)
-        if members is None:
-            members = self._members[state] = [(f, self._mask(f)) for f in self._states[state]]
-        cache = self._expand_cache
-        classes: dict[int, tuple] = {0: _NOTHING}
-        cum = 0
-        for f, fm in members:
-            new = fm & ~cum
-            subs = [0]
-            for b in _bits(new):
-                subs += [x | (1 << b) for x in subs]
-            refined: dict[int, tuple] = {}
-            for c, alts in classes.items():
-                for sub in subs:
-                    mm = c | sub
-                    if not alts:
-                        refined[mm] = ()
-                        continue
-                    r = cache.get((f, mm & fm))
-                    if r is None:
-                        r = self._expand(f, mm)
-                    refined[mm] = _product(alts, r)
-            classes = refined
-            cum |= fm
-        post = self._edges_of
-        table = [post(classes[m & cum]) for m in range(1 << len(self.aps))]
-        self._table_cache[state] = table
-        return table
-
-    def successors(self, state: int, letter: frozenset[str]) -> tuple[Edge, ...]:
-        if not 0 <= state < len(self._states):
-            raise SpecError(f"state {state} does not exist (discovered: {len(self._states)})")
-        return self.successors_mask(state, self.letter_mask(letter))
-
     def state_label(self, state: int) -> str:
+        """The obligations of ``state`` printed in Spot's syntax (``true`` when none).
+
+        Parameters
+        ----------
+        state : int
+
+        Returns
+        -------
+        str
+        """
         s = self._states[state]
         return " & ".join(sorted(to_string(g) for g in s)) if s else "true"
 
