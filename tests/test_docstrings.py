@@ -37,7 +37,7 @@ PACKAGES = (
     "_validate",
     "_pytree",
     "_jax",
-    "scenario",
+    "scenario", "ltl",
 )
 
 #: Public names excused from the check (none: every listed package is documented).

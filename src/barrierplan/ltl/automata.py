@@ -27,12 +27,28 @@ from .bdd import TRUE as BTRUE
 
 
 class AcceptanceKind(Enum):
+    """How an automaton's acceptance marks are read.
+
+    ``GENERALIZED_BUCHI``: a run is accepting when it visits every set infinitely often;
+    ``PARITY_MIN_EVEN``: when the least set visited infinitely often has an even index.
+    """
+
     GENERALIZED_BUCHI = "generalized_buchi"
     PARITY_MIN_EVEN = "parity_min_even"
 
 
 @dataclass(frozen=True, slots=True)
 class Acceptance:
+    """An acceptance condition: its kind and its number of mark sets.
+
+    Attributes
+    ----------
+    kind : AcceptanceKind
+        How the marks are read.
+    count : int
+        Number of acceptance sets (marks 0 .. count - 1).
+    """
+
     kind: AcceptanceKind
     count: int
 

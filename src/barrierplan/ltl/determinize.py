@@ -342,6 +342,11 @@ def recurrence_chain(f: Formula) -> tuple[Formula, ...] | None:
     ----------
     f : Formula
         A simplified formula.
+
+    Returns
+    -------
+    tuple of Formula or None
+        The Boolean ``b_i`` in order, or None when ``f`` is not of that shape.
     """
     if not (isinstance(f, Globally) and isinstance(f.operand, Finally)):
         return None

@@ -98,7 +98,15 @@ def check_word(prefix, loop) -> tuple[tuple[frozenset, ...], tuple[frozenset, ..
 
 
 class Lasso:
-    """The positions of a lasso word and their successor (``succ[n+m-1] = n``)."""
+    """The positions of a lasso word and their successor (``succ[n+m-1] = n``).
+
+    Parameters
+    ----------
+    prefix : sequence of frozenset of str
+        The letters read once (may be empty).
+    loop : sequence of frozenset of str
+        The letters repeated forever (non-empty for a word).
+    """
 
     __slots__ = ("letters", "n", "m")
 

@@ -73,8 +73,10 @@ _ALL = _CLASSES | _EVENTUAL | _UNIVERSAL | _BOOLEAN
 class Formula:
     """Base of every LTL\\X node (abstract; build nodes with the concrete classes or `parse`).
 
-    Attributes (cached, read-only)
-    ------------------------------
+    The attributes below are computed once, when a node is built, and are read-only.
+
+    Attributes
+    ----------
     is_safety, is_guarantee, is_obligation, is_recurrence, is_persistence : bool
         Syntactic Manna–Pnueli classes, as Spot's ``is_syntactic_*``.
     is_eventual, is_universal : bool
@@ -287,7 +289,15 @@ _NOFIELD = dict(init=False, repr=False, compare=False)
 
 @_node
 class TrueConst(Formula):
-    """The constant ``true`` (also written ``1``)."""
+    """The constant ``true`` (also written ``1``).
+
+    Attributes
+    ----------
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
@@ -300,7 +310,15 @@ class TrueConst(Formula):
 
 @_node
 class FalseConst(Formula):
-    """The constant ``false`` (also written ``0``)."""
+    """The constant ``false`` (also written ``0``).
+
+    Attributes
+    ----------
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     _flags: int = field(**_NOFIELD)
     _hash: int = field(**_NOFIELD)
@@ -317,7 +335,17 @@ FALSE = FalseConst()
 
 @_node
 class Prop(Formula):
-    """An atomic proposition."""
+    """An atomic proposition.
+
+    Attributes
+    ----------
+    name : str
+        The proposition's name.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     name: str
     _flags: int = field(**_NOFIELD)
@@ -333,7 +361,17 @@ class Prop(Formula):
 
 @_node
 class Not(Formula):
-    """Negation ``!φ``."""
+    """Negation ``!φ``.
+
+    Attributes
+    ----------
+    operand : Formula
+        The formula the operator applies to.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     operand: Formula
     _flags: int = field(**_NOFIELD)
@@ -375,7 +413,17 @@ def _nary_init(self, name: str) -> None:
 
 @_node
 class And(Formula):
-    """Conjunction ``φ1 & ... & φn`` (n ≥ 2, operands in the order written)."""
+    """Conjunction ``φ1 & ... & φn`` (n ≥ 2, operands in the order written).
+
+    Attributes
+    ----------
+    operands : tuple of Formula
+        The operands, in the order written.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     operands: tuple[Formula, ...]
     _flags: int = field(**_NOFIELD)
@@ -389,7 +437,17 @@ class And(Formula):
 
 @_node
 class Or(Formula):
-    """Disjunction ``φ1 | ... | φn`` (n ≥ 2, operands in the order written)."""
+    """Disjunction ``φ1 | ... | φn`` (n ≥ 2, operands in the order written).
+
+    Attributes
+    ----------
+    operands : tuple of Formula
+        The operands, in the order written.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     operands: tuple[Formula, ...]
     _flags: int = field(**_NOFIELD)
@@ -414,7 +472,19 @@ def _has(flags: int, bit: int) -> int:
 
 @_node
 class Implies(Formula):
-    """Implication ``φ -> ψ``."""
+    """Implication ``φ -> ψ``.
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -444,7 +514,19 @@ def _equiv_flags(both: int) -> int:
 
 @_node
 class Equiv(Formula):
-    """Equivalence ``φ <-> ψ``."""
+    """Equivalence ``φ <-> ψ``.
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -460,7 +542,19 @@ class Equiv(Formula):
 
 @_node
 class Xor(Formula):
-    """Exclusive or ``φ xor ψ``."""
+    """Exclusive or ``φ xor ψ``.
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -476,7 +570,19 @@ class Xor(Formula):
 
 @_node
 class Until(Formula):
-    """Strong until ``φ U ψ`` (paper, Section II-B)."""
+    """Strong until ``φ U ψ`` (paper, Section II-B).
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -496,7 +602,19 @@ class Until(Formula):
 
 @_node
 class WeakUntil(Formula):
-    """Weak until ``φ W ψ ≡ (φ U ψ) | G φ``."""
+    """Weak until ``φ W ψ ≡ (φ U ψ) | G φ``.
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -516,7 +634,19 @@ class WeakUntil(Formula):
 
 @_node
 class Release(Formula):
-    """Release ``φ R ψ ≡ !(!φ U !ψ)`` (also written ``V``)."""
+    """Release ``φ R ψ ≡ !(!φ U !ψ)`` (also written ``V``).
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -536,7 +666,19 @@ class Release(Formula):
 
 @_node
 class StrongRelease(Formula):
-    """Strong release ``φ M ψ ≡ ψ U (φ & ψ)``."""
+    """Strong release ``φ M ψ ≡ ψ U (φ & ψ)``.
+
+    Attributes
+    ----------
+    left : Formula
+        The left operand.
+    right : Formula
+        The right operand.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     left: Formula
     right: Formula
@@ -556,7 +698,17 @@ class StrongRelease(Formula):
 
 @_node
 class Finally(Formula):
-    """Eventually ``F φ`` (also written ``<>``)."""
+    """Eventually ``F φ`` (also written ``<>``).
+
+    Attributes
+    ----------
+    operand : Formula
+        The formula the operator applies to.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     operand: Formula
     _flags: int = field(**_NOFIELD)
@@ -575,7 +727,17 @@ class Finally(Formula):
 
 @_node
 class Globally(Formula):
-    """Always ``G φ`` (also written ``[]``)."""
+    """Always ``G φ`` (also written ``[]``).
+
+    Attributes
+    ----------
+    operand : Formula
+        The formula the operator applies to.
+    props : frozenset of str
+        The atomic propositions used (cached).
+    depth : int
+        Nesting depth (cached; see :class:`Formula`).
+    """
 
     operand: Formula
     _flags: int = field(**_NOFIELD)

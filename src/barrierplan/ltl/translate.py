@@ -217,6 +217,13 @@ class TableauAutomaton(AbstractAutomaton):
         The simplified negation normal form actually translated.
     eventualities : tuple of Formula
         Acceptance set *i* belongs to ``eventualities[i]``.
+
+    Parameters
+    ----------
+    formula : Formula
+        The LTL\\X formula to translate.
+    aps : iterable of str, optional
+        The alphabet's propositions (a superset of the formula's); default the formula's.
     """
 
     def __init__(self, formula: Formula, aps=None):
