@@ -59,15 +59,48 @@ class DisturbanceSet:
             object.__setattr__(self, "bound", nonnegative("disturbance.bound", self.bound))
 
     def extreme_point(self, direction):
-        r"""The d in D minimising :math:`\text{direction} \cdot d` (a vertex: :math:`-d_{max}\,\mathrm{sign}`)."""
+        r"""The d in D minimising :math:`\text{direction} \cdot d` (a vertex: :math:`-d_{max}\,\mathrm{sign}`).
+
+        Parameters
+        ----------
+        direction : array_like, shape (3,)
+            The vector d is paired with, e.g. :math:`L_{g_d}h_1` (any units).
+
+        Returns
+        -------
+        array, shape (3,)
+            The minimising vertex of D, N.
+        """
         return -self.bound * jnp.sign(jnp.asarray(direction))
 
     def robust_term(self, lgd):
-        r""":math:`\min_{d \in D} L_{g_d}h\,d = -d_{max}\|L_{g_d}h\|_1`."""
+        r""":math:`\min_{d \in D} L_{g_d}h\,d = -d_{max}\|L_{g_d}h\|_1`.
+
+        Parameters
+        ----------
+        lgd : array_like, shape (3,)
+            :math:`L_{g_d}h`, the barrier's gradient along the disturbance input, 1/(N s).
+
+        Returns
+        -------
+        scalar array
+            The worst disturbance contribution to :math:`\dot h`, 1/s (<= 0).
+        """
         return -self.bound * jnp.sum(jnp.abs(jnp.asarray(lgd)))
 
     def clip(self, d):
-        """The nearest point of D to the force d (componentwise clip), N."""
+        """The nearest point of D to the force d (componentwise clip), N.
+
+        Parameters
+        ----------
+        d : array_like, shape (3,)
+            A force, N.
+
+        Returns
+        -------
+        array, shape (3,)
+            d with each component clipped to :math:`[-d_{max}, d_{max}]`, N.
+        """
         return jnp.clip(d, -self.bound, self.bound)
 
 
@@ -91,6 +124,13 @@ def _smootherstep(s):
 class ConstantWind:
     """A constant force ``amplitude * direction / |direction|`` (N).
 
+    Attributes
+    ----------
+    direction : array_like, shape (3,)
+        Direction the force pushes (normalised on construction; must be non-zero).
+    amplitude : float
+        Force magnitude, N (>= 0).
+
     Examples
     --------
     >>> ConstantWind(direction=(0, 2.0, 0), amplitude=3.0).force(0.0).tolist()
@@ -106,7 +146,20 @@ class ConstantWind:
             object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
 
     def force(self, t, lgd_h1=None):
-        """Return the force at time t (s), shape (3,)."""
+        """Return the force at time t (s), shape (3,).
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,), optional
+                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         return jnp.asarray(self.amplitude) * jnp.asarray(self.direction) + 0.0 * t
 
 
@@ -162,24 +215,65 @@ class Gust:
 
     @classmethod
     def paper(cls) -> Gust:
-        """The built-in scenario's gust: 30 N from the east between t = 60 and 80 s, 2 s ramps."""
+        """The built-in scenario's gust: 30 N from the east between t = 60 and 80 s, 2 s ramps.
+
+        Returns
+        -------
+        Gust
+            The paper's gust.
+        """
         return cls(start=60.0, end=80.0, direction=(-1.0, 0.0, 0.0), amplitude=30.0, rise=2.0)
 
     def envelope(self, t):
-        """Return the gust's scale in [0, 1] at time t."""
+        """Return the gust's scale in [0, 1] at time t.
+
+        Parameters
+        ----------
+        t : float or array
+            Time t, s.
+
+        Returns
+        -------
+        scalar array
+            0 outside [start, end], 1 on [start + rise, end - rise], the C² ramp between.
+        """
         rise = jnp.maximum(self.rise, 1e-12)
         up = _smootherstep((t - self.start) / rise)
         down = _smootherstep((self.end - t) / rise)
         return jnp.minimum(up, down)
 
     def force(self, t, lgd_h1=None):
-        """Return the force at time t (s), shape (3,)."""
+        """Return the force at time t (s), shape (3,).
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,), optional
+                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         return self.envelope(t) * self.amplitude * jnp.asarray(self.direction)
 
 
 @pytree_dataclass
 class SinusoidWind:
     """``amplitude * direction * sin(2 pi t / period + phase)`` (N).
+
+    Attributes
+    ----------
+    direction : array_like, shape (3,)
+        Direction the force pushes (normalised on construction; must be non-zero).
+    amplitude : float
+        Peak force, N (>= 0).
+    period : float
+        Period, s (> 0).
+    phase : float
+        Phase at t = 0, rad.
 
     Examples
     --------
@@ -202,7 +296,20 @@ class SinusoidWind:
         object.__setattr__(self, "phase", finite_scalar(f"{_KEY}.phase", self.phase))
 
     def force(self, t, lgd_h1=None):
-        """Return the force at time t (s), shape (3,)."""
+        """Return the force at time t (s), shape (3,).
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,), optional
+                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         s = sin(2.0 * math.pi * t / self.period + self.phase)
         return self.amplitude * s * jnp.asarray(self.direction)
 
@@ -219,6 +326,18 @@ class Turbulence:
     log-uniformly in :math:`[0.2, 5] / \tau_c` (a band around the correlation time
     :math:`\tau_c`), the weights fall off as :math:`\Omega^{-5/6}` (a von Kármán-like slope).
     The same seed gives the same wind.
+
+    Attributes
+    ----------
+    amplitude : float
+        a, the bound on each component, N (>= 0).
+    correlation_time : float
+        :math:`\tau_c`, s (> 0).
+    seed : int
+        Seed of the modes' draw (>= 0).
+    omegas, phases, weights : array, shape (3, M), derived
+        The modes' angular frequencies :math:`\Omega_{ik}` (rad/s), phases :math:`\varphi_{ik}`
+        (rad) and weights :math:`w_k` (sum 1 per axis); computed from the three above, not set.
 
     Examples
     --------
@@ -254,7 +373,20 @@ class Turbulence:
         object.__setattr__(self, "weights", weights)
 
     def force(self, t, lgd_h1=None):
-        """Return the force at time t (s), shape (3,)."""
+        """Return the force at time t (s), shape (3,).
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,), optional
+                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         return self._sum(sin(self._phase(t)))
 
     def _phase(self, t):
@@ -264,23 +396,59 @@ class Turbulence:
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
 
     def loop_state(self, t, dt):
-        r"""The phasors at t and the half-step rotation: ``((sin, cos), (cos(Ω dt/2), sin(Ω dt/2)))``, each (3, M).
+        """The phasors at t and the half-step rotation: ``((sin, cos), (cos(Ω dt/2), sin(Ω dt/2)))``, each (3, M).
 
         The simulator advances the modes by rotating their phasors (angle addition) instead
         of evaluating 48 sines at every RK4 stage, which made the wind most of a batched
         step's cost; it re-anchors them exactly at every logged sample
         (:meth:`WindModel.reanchor`), the rotation being computed once.
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+        dt : float
+            The integrator's step, s.
+
+        Returns
+        -------
+        tuple
+            ``((sin, cos), (cos_half, sin_half))``, four arrays of shape (3, M).
         """
         half = 0.5 * dt * jnp.asarray(self.omegas)
         sh, ch = sin_cos(half)
         return (self.phasors(t), (ch, sh))
 
     def phasors(self, t):
-        """Return ``(sin, cos)`` of the modes' phases at t, each (3, M)."""
+        r"""Return ``(sin, cos)`` of the modes' phases at t, each (3, M).
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+
+        Returns
+        -------
+        tuple of array
+            Sine and cosine of :math:`\Omega_{ik} t + \varphi_{ik}`.
+        """
         return sin_cos(self._phase(t))
 
     def stage_forces(self, state):
-        """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt."""
+        """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt.
+
+        Parameters
+        ----------
+        state : tuple
+            The phasors at t and the half-step rotation, as :meth:`loop_state` returns them.
+
+        Returns
+        -------
+        forces : tuple of 3 arrays, shape (3,)
+            Forces at RK4's stage times t, t + dt/2, t + dt, N.
+        state : tuple
+            The state at t + dt (phasors rotated by a full step).
+        """
         (s0, c0), rot = state
         ch, sh = rot
         s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
@@ -291,6 +459,11 @@ class Turbulence:
 @pytree_dataclass
 class WorstCase:
     r"""The adversary: :math:`d_i = -a\,\mathrm{sign}(L_{g_d}h_{1,i})`, the d in the box of half-width a minimising :math:`\mathcal{L}h_1`.
+
+    Attributes
+    ----------
+    amplitude : float
+        a, the box's half-width, N (>= 0).
 
     Examples
     --------
@@ -305,7 +478,21 @@ class WorstCase:
             object.__setattr__(self, "amplitude", nonnegative(f"{_KEY}.amplitude", self.amplitude))
 
     def force(self, t, lgd_h1=None):
-        """Return the worst force for the barrier gradient ``lgd_h1`` (shape (3,))."""
+        """Return the worst force for the barrier gradient ``lgd_h1`` (shape (3,)).
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,)
+                The barrier's disturbance gradient :math:`L_{g_d}h_1` from the loop (required; the
+                default None raises TypeError).
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         if lgd_h1 is None:
             raise TypeError("WorstCase.force needs lgd_h1, the barrier's L_gd h1 from the loop")
         return DisturbanceSet(self.amplitude).extreme_point(lgd_h1)
@@ -351,22 +538,73 @@ class WindModel:
 
     @classmethod
     def calm(cls, bound: float) -> WindModel:
-        """No wind, with the assumed bound ``bound`` (N)."""
+        """No wind, with the assumed bound ``bound`` (N).
+
+        Parameters
+        ----------
+        bound : float
+            :math:`d_{max}`, N (>= 0).
+
+        Returns
+        -------
+        WindModel
+            A model with no profiles.
+        """
         return cls(profiles=(), bound=bound)
 
     def force(self, t, lgd_h1):
-        """Return the applied force at time t (s) given the loop's L_gd h1, shape (3,), in D."""
+        """Return the applied force at time t (s) given the loop's L_gd h1, shape (3,), in D.
+
+            Parameters
+            ----------
+            t : float or array
+                Time t, s.
+            lgd_h1 : array, shape (3,)
+                The barrier's disturbance gradient :math:`L_{g_d}h_1`, read only by a
+                :class:`WorstCase` profile.
+
+            Returns
+            -------
+            array, shape (3,)
+                World-frame force d(t), N.
+        """
         total = jnp.zeros(3) + 0.0 * t
         for prof in self.profiles:
             total = total + prof.force(t, lgd_h1)
         return DisturbanceSet(self.bound).clip(total)
 
     def loop_state(self, t, dt):
-        """Return the simulator's wind state at time t for steps of dt (a pytree; () for stateless profiles)."""
+        """Return the simulator's wind state at time t for steps of dt (a pytree; () for stateless profiles).
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+        dt : float
+            The integrator's step, s.
+
+        Returns
+        -------
+        tuple
+            One entry per profile: :meth:`Turbulence.loop_state` or ().
+        """
         return tuple(p.loop_state(t, dt) if isinstance(p, Turbulence) else () for p in self.profiles)
 
     def reanchor(self, t, state):
-        """Return ``state`` (from :meth:`loop_state`) with the turbulence phasors recomputed exactly at t."""
+        """Return ``state`` (from :meth:`loop_state`) with the turbulence phasors recomputed exactly at t.
+
+        Parameters
+        ----------
+        t : float
+            Time t, s, of the logged sample.
+        state : tuple
+            The wind state from :meth:`loop_state` or :meth:`stage_forces`.
+
+        Returns
+        -------
+        tuple
+            The same structure, free of the rotations' accumulated rounding.
+        """
         return tuple((p.phasors(t), st[1]) if isinstance(p, Turbulence) else st
                      for p, st in zip(self.profiles, state))
 
@@ -375,6 +613,24 @@ class WindModel:
 
         Equal to ``force`` at those times up to rounding (the turbulence phasors are rotated,
         not re-evaluated; a test bounds the difference).
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+        dt : float
+            The integrator's step, s.
+        lgd_h1 : array, shape (3,)
+            The barrier's disturbance gradient :math:`L_{g_d}h_1`, read by a :class:`WorstCase`.
+        state : tuple
+            The wind state at t (:meth:`loop_state`).
+
+        Returns
+        -------
+        forces : tuple of 3 arrays, shape (3,)
+            Clipped forces at the three stage times, N.
+        state : tuple
+            The wind state at t + dt.
         """
         totals = [jnp.zeros(3) + 0.0 * t for _ in range(3)]
         new = []

@@ -20,6 +20,11 @@ DISTURBANCE_DIM = 3
 class DoubleIntegratorParams:
     """Mass of the point, kg (> 0).
 
+    Attributes
+    ----------
+    mass : float
+        m, kg (> 0).
+
     Examples
     --------
     >>> float(DoubleIntegratorParams(mass=2.0).mass)
@@ -34,22 +39,78 @@ class DoubleIntegratorParams:
 
 
 def drift(x, p: DoubleIntegratorParams):
-    """Return f(x) = (v, 0), shape (6,)."""
+    """Return f(x) = (v, 0), shape (6,).
+
+    Parameters
+    ----------
+    x : array, shape (6,)
+        State (p, v): position, m, and velocity, m/s.
+    p : DoubleIntegratorParams
+        The point's mass.
+
+    Returns
+    -------
+    array, shape (6,)
+        The drift (m/s, m/s²).
+    """
     return jnp.concatenate([x[3:6], jnp.zeros(3, dtype=x.dtype)])
 
 
 def input_matrix(x, p: DoubleIntegratorParams):
-    """Return g_u(x) = [0; I/m], shape (6, 3)."""
+    """Return g_u(x) = [0; I/m], shape (6, 3).
+
+    Parameters
+    ----------
+    x : array, shape (6,)
+        State (p, v): position, m, and velocity, m/s.
+    p : DoubleIntegratorParams
+        The point's mass.
+
+    Returns
+    -------
+    array, shape (6, 3)
+        Maps a force u (N) to dx/dt; 1/kg in the velocity rows.
+    """
     return jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3) / p.mass]).astype(x.dtype)
 
 
 def disturbance_matrix(x, p: DoubleIntegratorParams):
-    """Return g_d(x) = [0; I/m], shape (6, 3)."""
+    """Return g_d(x) = [0; I/m], shape (6, 3).
+
+    Parameters
+    ----------
+    x : array, shape (6,)
+        State (p, v): position, m, and velocity, m/s.
+    p : DoubleIntegratorParams
+        The point's mass.
+
+    Returns
+    -------
+    array, shape (6, 3)
+        Maps a disturbance force d (N) to dx/dt; equal to g_u.
+    """
     return input_matrix(x, p)
 
 
 def dynamics(x, u, d, p: DoubleIntegratorParams):
-    """Return dx/dt = f(x) + g_u u + g_d d, shape (6,)."""
+    """Return dx/dt = f(x) + g_u u + g_d d, shape (6,).
+
+    Parameters
+    ----------
+    x : array, shape (6,)
+        State (p, v): position, m, and velocity, m/s.
+    u : array, shape (3,)
+        Control force, N.
+    d : array, shape (3,)
+        Disturbance force, N.
+    p : DoubleIntegratorParams
+        The point's mass.
+
+    Returns
+    -------
+    array, shape (6,)
+        (v, (u + d)/m): m/s and m/s².
+    """
     return jnp.concatenate([x[3:6], (u + d) / p.mass])
 
 

@@ -74,7 +74,13 @@ class QuadrotorParams:
 
     @classmethod
     def paper(cls) -> QuadrotorParams:
-        """Table I: m = 5 kg, J = 0.01 I kg m^2, g = 9.81 m/s^2."""
+        """Table I: m = 5 kg, J = 0.01 I kg m^2, g = 9.81 m/s^2.
+
+        Returns
+        -------
+        QuadrotorParams
+            The paper's vehicle.
+        """
         return cls(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81)
 
 
@@ -86,6 +92,16 @@ def _trig(euler):
 
 def rotation(euler):
     r"""Return :math:`R(\xi) = R_z(\psi) R_y(\theta) R_x(\phi)` (body to world), shape (3, 3).
+
+    Parameters
+    ----------
+    euler : array, shape (3,)
+        :math:`\xi = (\phi, \theta, \psi)`, roll, pitch, yaw, rad.
+
+    Returns
+    -------
+    array, shape (3, 3)
+        The rotation matrix (dimensionless).
 
     Examples
     --------
@@ -104,7 +120,18 @@ def rotation(euler):
 
 
 def thrust_axis(euler):
-    r"""Return the body z axis in the world frame, :math:`R(\xi) e_3`, shape (3,)."""
+    r"""Return the body z axis in the world frame, :math:`R(\xi) e_3`, shape (3,).
+
+    Parameters
+    ----------
+    euler : array, shape (3,)
+        :math:`\xi = (\phi, \theta, \psi)`, roll, pitch, yaw, rad.
+
+    Returns
+    -------
+    array, shape (3,)
+        A unit vector, world frame.
+    """
     (cf, ct, cp), (sf, st, sp) = _trig(euler)
     return jnp.array([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
 
@@ -113,6 +140,16 @@ def euler_rate_matrix(euler):
     r"""Return :math:`T(\xi)` with :math:`\dot\xi = T(\xi)\omega` (body rates), shape (3, 3).
 
     Singular at :math:`\theta = \pm\pi/2` (gimbal lock), as every Euler-angle chart is.
+
+    Parameters
+    ----------
+    euler : array, shape (3,)
+        :math:`\xi = (\phi, \theta, \psi)`, roll, pitch, yaw, rad.
+
+    Returns
+    -------
+    array, shape (3, 3)
+        T, mapping body rates (rad/s) to Euler-angle rates (rad/s).
     """
     phi, theta = euler[0], euler[1]
     sf, cf = sin_cos(phi)
@@ -128,7 +165,20 @@ def euler_rate_matrix(euler):
 
 
 def euler_rates(euler, omega):
-    r"""Return :math:`\dot\xi = T(\xi)\omega`, shape (3,) (written out: no matrix product on the hot path)."""
+    r"""Return :math:`\dot\xi = T(\xi)\omega`, shape (3,) (written out: no matrix product on the hot path).
+
+    Parameters
+    ----------
+    euler : array, shape (3,)
+        :math:`\xi = (\phi, \theta, \psi)`, roll, pitch, yaw, rad.
+    omega : array, shape (3,)
+        Body angular rates :math:`\omega`, rad/s.
+
+    Returns
+    -------
+    array, shape (3,)
+        :math:`\dot\xi`, rad/s.
+    """
     (cf, ct, _), (sf, st, _) = _trig(euler)
     p, q, r = omega[0], omega[1], omega[2]
     a = sf * q + cf * r
@@ -136,12 +186,36 @@ def euler_rates(euler, omega):
 
 
 def split_state(x):
-    """Return ``(r, v, xi, omega)``, each shape (3,), of a state of shape (12,)."""
+    """Return ``(r, v, xi, omega)``, each shape (3,), of a state of shape (12,).
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        A quadrotor state.
+
+    Returns
+    -------
+    r, v, xi, omega : array, shape (3,)
+        Position (m), velocity (m/s), Euler angles (rad), body rates (rad/s).
+    """
     return x[0:3], x[3:6], x[6:9], x[9:12]
 
 
 def drift(x, p: QuadrotorParams):
-    r"""Return f(x) of eq. (12), shape (12,): :math:`(v, -g e_3, T(\xi)\omega, -J^{-1}(\omega\times J\omega))`."""
+    r"""Return f(x) of eq. (12), shape (12,): :math:`(v, -g e_3, T(\xi)\omega, -J^{-1}(\omega\times J\omega))`.
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    p : QuadrotorParams
+        Mass, inertia and gravity.
+
+    Returns
+    -------
+    array, shape (12,)
+        f(x): m/s, m/s², rad/s, rad/s².
+    """
     _, v, xi, om = split_state(x)
     J = jnp.asarray(p.inertia)
     acc = jnp.array([0.0, 0.0, -1.0]) * p.gravity
@@ -151,7 +225,21 @@ def drift(x, p: QuadrotorParams):
 
 
 def input_matrix(x, p: QuadrotorParams):
-    r"""Return :math:`g_u(x)`, shape (12, 4), for u = (f_z, tau_1, tau_2, tau_3)."""
+    r"""Return :math:`g_u(x)`, shape (12, 4), for u = (f_z, tau_1, tau_2, tau_3).
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    p : QuadrotorParams
+        Mass, inertia and gravity.
+
+    Returns
+    -------
+    array, shape (12, 4)
+        Column 0 maps thrust f_z (N) to :math:`\dot v` (1/kg); columns 1-3 map torques (N m)
+        to :math:`\dot\omega` (1/(kg m²)).
+    """
     xi = x[6:9]
     J = jnp.asarray(p.inertia)
     z = jnp.zeros((3, 3), dtype=x.dtype)
@@ -161,7 +249,20 @@ def input_matrix(x, p: QuadrotorParams):
 
 
 def disturbance_matrix(x, p: QuadrotorParams):
-    r"""Return :math:`g_d(x)`, shape (12, 3): a world-frame force d enters :math:`\dot v` as d / m."""
+    r"""Return :math:`g_d(x)`, shape (12, 3): a world-frame force d enters :math:`\dot v` as d / m.
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    p : QuadrotorParams
+        Mass, inertia and gravity.
+
+    Returns
+    -------
+    array, shape (12, 3)
+        I/m (1/kg) in the velocity rows, zero elsewhere.
+    """
     z = jnp.zeros((3, 3), dtype=x.dtype)
     return jnp.concatenate([z, jnp.eye(3) / p.mass, z, z])
 
@@ -171,6 +272,22 @@ def dynamics(x, u, d, p: QuadrotorParams):
 
     Written out directly (not through the matrices) because it is the simulator's hot path;
     a test checks it against the affine form.
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    u : array, shape (4,)
+        Input :math:`(f_z, \tau)`: thrust, N, and body torques, N m.
+    d : array, shape (3,)
+        Disturbance force, N, world frame.
+    p : QuadrotorParams
+        Mass, inertia and gravity.
+
+    Returns
+    -------
+    array, shape (12,)
+        :math:`\dot x`: m/s, m/s², rad/s, rad/s².
 
     Examples
     --------
@@ -188,12 +305,40 @@ def dynamics(x, u, d, p: QuadrotorParams):
 
 
 def hover_input(p: QuadrotorParams):
-    """Return the input that holds a level hover, (m g, 0, 0, 0), shape (4,)."""
+    """Return the input that holds a level hover, (m g, 0, 0, 0), shape (4,).
+
+    Parameters
+    ----------
+    p : QuadrotorParams
+        Mass and gravity.
+
+    Returns
+    -------
+    array, shape (4,)
+        Thrust m g (N) and zero torques (N m).
+    """
     return jnp.array([p.mass * p.gravity, 0.0, 0.0, 0.0])
 
 
 def make_state(position, velocity=(0.0, 0.0, 0.0), euler=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0)):
-    """Assemble a state of shape (12,) from its four parts."""
+    r"""Assemble a state of shape (12,) from its four parts.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        r, m, world frame.
+    velocity : array_like, shape (3,), optional
+        v, m/s, world frame (default at rest).
+    euler : array_like, shape (3,), optional
+        :math:`\xi = (\phi, \theta, \psi)`, rad (default level).
+    omega : array_like, shape (3,), optional
+        Body rates, rad/s (default zero).
+
+    Returns
+    -------
+    array, shape (12,)
+        The state :math:`(r, v, \xi, \omega)`.
+    """
     return jnp.concatenate(
         [jnp.asarray(position, float), jnp.asarray(velocity, float),
          jnp.asarray(euler, float), jnp.asarray(omega, float)]

@@ -62,6 +62,11 @@ def library_calls():
     polynomial expands every derivative into more operations for XLA to optimise (the leg
     certifier compiled about 2 s longer with it, measured cold). Results differ by at most
     2 ulp.
+
+    Yields
+    ------
+    None
+        Nothing; the switch is reset on leaving the context.
     """
     token = _ARITHMETIC.set(False)
     try:
@@ -72,6 +77,16 @@ def library_calls():
 
 def sin_cos(x):
     r"""Return :math:`(\sin x, \cos x)` of a float array (elementwise), by arithmetic only.
+
+    Parameters
+    ----------
+    x : array_like
+        Angles, rad (float).
+
+    Returns
+    -------
+    sin, cos : array
+        Same shape as x.
 
     Examples
     --------
@@ -114,10 +129,32 @@ def _sin_cos_jvp(primals, tangents):
 
 
 def sin(x):
-    """Return sin x elementwise (see :func:`sin_cos`)."""
+    """Return sin x elementwise (see :func:`sin_cos`).
+
+    Parameters
+    ----------
+    x : array_like
+        Angles, rad (float).
+
+    Returns
+    -------
+    array
+        sin x, same shape as x.
+    """
     return sin_cos(x)[0]
 
 
 def cos(x):
-    """Return cos x elementwise (see :func:`sin_cos`)."""
+    """Return cos x elementwise (see :func:`sin_cos`).
+
+    Parameters
+    ----------
+    x : array_like
+        Angles, rad (float).
+
+    Returns
+    -------
+    array
+        cos x, same shape as x.
+    """
     return sin_cos(x)[1]
