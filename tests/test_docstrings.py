@@ -39,6 +39,7 @@ PACKAGES = (
     "_jax",
     "scenario",
     "systems",
+    "barriers",
 )
 
 # Modules inside PACKAGES that are not checked yet: another branch is rewriting

@@ -50,12 +50,31 @@ class LieDerivatives:
     lgd: object
 
     def drift_term(self):
-        r"""Return :math:`\partial_t h + L_f h`, the input- and disturbance-free part of :math:`\mathcal{L}h`."""
+        r"""Return :math:`\partial_t h + L_f h`, the input- and disturbance-free part of :math:`\mathcal{L}h`.
+
+        Returns
+        -------
+        scalar array
+            Units of h per second.
+        """
         return self.dh_dt + self.lf
 
 
     def derivative(self, u, d):
-        r"""Return :math:`\mathcal{L}h(t, x, u, d)` for an input u (m,) and disturbance d (q,)."""
+        r"""Return :math:`\mathcal{L}h(t, x, u, d)` for an input u (m,) and disturbance d (q,).
+
+        Parameters
+        ----------
+        u : array, shape (m,)
+            Input, in the system's units (the quadrotor: N and N m).
+        d : array, shape (q,)
+            Disturbance, in the system's units (the quadrotor: N).
+
+        Returns
+        -------
+        scalar array
+            :math:`\dot h` along the flow, units of h per second.
+        """
         return self.drift_term() + self.lgu @ u + self.lgd @ d
 
 
@@ -118,6 +137,18 @@ def materialize(t, tree):
     ``jax.lax.optimization_barrier`` does not prevent that). A ``lax.cond`` on a predicate
     XLA cannot decide at compile time (``t`` finite) ends every fusion: its operands are
     computed once. ``t`` must be finite (for non-finite ``t`` the result would be zeros).
+
+    Parameters
+    ----------
+    t : scalar array
+        Any finite traced scalar (the loop's time, s); only its finiteness is read.
+    tree : pytree
+        The arrays to compute once.
+
+    Returns
+    -------
+    pytree
+        ``tree``, with the same values.
     """
     return isolated(t, lambda a: a, tree)
 
@@ -128,6 +159,20 @@ def isolated(t, fn, *args):
     Besides ending fusions, a branch gets its own executor in XLA's CPU runtime, which runs
     its kernels in sequence when every buffer they touch is small (see
     ``simulation.simulate``). ``t`` must be finite (otherwise the result is zeros).
+
+    Parameters
+    ----------
+    t : scalar array
+        Any finite traced scalar (the loop's time, s); only its finiteness is read.
+    fn : callable
+        Pure JAX function of ``args``.
+    *args : pytree
+        Its arguments.
+
+    Returns
+    -------
+    pytree
+        ``fn(*args)``.
     """
     def dead(*a):
         return jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), jax.eval_shape(fn, *a))
@@ -136,7 +181,20 @@ def isolated(t, fn, *args):
 
 
 def drift_derivative(h: Callable, system) -> Callable:
-    r"""Return :math:`(t, x, \theta, p) \mapsto \partial_t h + L_f h` (the Lie derivative with u = 0, d = 0)."""
+    r"""Return :math:`(t, x, \theta, p) \mapsto \partial_t h + L_f h` (the Lie derivative with u = 0, d = 0).
+
+    Parameters
+    ----------
+    h : callable
+        ``h(t, x, theta) -> scalar``, pure JAX.
+    system : object
+        With ``drift``, ``input_matrix``, ``disturbance_matrix`` (see the module docstring).
+
+    Returns
+    -------
+    callable
+        ``lh(t, x, theta, p) -> scalar``, units of h per second.
+    """
 
     def lh(t, x, theta, p):
         t = jnp.asarray(t, dtype=jnp.float64)
@@ -185,6 +243,30 @@ def relative_degree(h: Callable, system, t, x, theta, p, *, max_degree: int = 4,
     the scale of the gradient), else the degree of :math:`\mathcal{L}h` plus one, up to
     ``max_degree``; returns ``max_degree + 1`` when every derivative vanishes (e.g. at a
     degenerate point, footnote 3). For concrete inputs only (it returns a Python int).
+
+    Parameters
+    ----------
+    h : callable
+        ``h(t, x, theta) -> scalar``, pure JAX.
+    system : object
+        With ``drift``, ``input_matrix``, ``disturbance_matrix`` (see the module docstring).
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        State.
+    theta : pytree
+        Parameters of h.
+    p : pytree
+        Parameters of the system.
+    max_degree : int, optional
+        Highest degree tried (default 4).
+    tol : float, optional
+        Relative threshold below which a gradient counts as zero (default 1e-9).
+
+    Returns
+    -------
+    int
+        The relative degree, in 1 .. ``max_degree + 1``.
 
     Examples
     --------

@@ -104,7 +104,13 @@ class BarrierParams:
 
     @classmethod
     def paper(cls) -> BarrierParams:
-        """Table I: ε = 2, β = 0.05, a1 = 0.25, a2 = 2, a3 = −2, γ1 = 1.5, γ2 = 4.5, W = I."""
+        """Table I: ε = 2, β = 0.05, a1 = 0.25, a2 = 2, a3 = −2, γ1 = 1.5, γ2 = 4.5, W = I.
+
+        Returns
+        -------
+        BarrierParams
+            The paper's barrier parameters.
+        """
         return cls(epsilon=2.0, beta=0.05, a1=0.25, a2=2.0, a3=-2.0, gamma1=1.5, gamma2=4.5,
                    norm_weights=(1.0, 1.0, 1.0))
 
@@ -168,7 +174,22 @@ def h0_value(r, euler, r0, b: BarrierParams):
 
 
 def h0(t, x, theta):
-    r"""Return :math:`h_0(t, x)` of eq. (13) for the quadrotor state x (12,), theta = (BarrierParams, Leg)."""
+    r"""Return :math:`h_0(t, x)` of eq. (13) for the quadrotor state x (12,), theta = (BarrierParams, Leg).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (12,)
+        Quadrotor state :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    theta : tuple
+        ``(BarrierParams, Leg or LocalReference)``: the tube's parameters and its centre.
+
+    Returns
+    -------
+    scalar array
+        :math:`h_0`, m² (>= 0 inside the tube).
+    """
     b, leg = theta
     return h0_value(x[0:3], x[6:9], reference(leg, t), b)
 
@@ -272,13 +293,45 @@ def barrier_constraint(t, x, b: BarrierParams, leg: Leg, plant, D: DisturbanceSe
 
 
 def deviation(r, r0, b: BarrierParams):
-    r"""Return :math:`\|r - r_0\|_W`, m."""
+    r"""Return :math:`\|r - r_0\|_W`, m.
+
+    Parameters
+    ----------
+    r : array, shape (3,)
+        Position, m.
+    r0 : array, shape (3,)
+        Barrier centre, m.
+    b : BarrierParams
+        Gives the weights W.
+
+    Returns
+    -------
+    scalar array
+        The weighted distance, m.
+    """
     e, w = r - r0, jnp.asarray(b.norm_weights)
     return jnp.sqrt(w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + w[2] * e[2] * e[2])
 
 
 def h0_numpy(position, euler, reference_, b: BarrierParams) -> np.ndarray:
-    """Return eq. (13) for time-first arrays (N, 3) in NumPy (an independent recomputation)."""
+    r"""Return eq. (13) for time-first arrays (N, 3) in NumPy (an independent recomputation).
+
+    Parameters
+    ----------
+    position : array_like, shape (N, 3)
+        Positions r, m.
+    euler : array_like, shape (N, 3)
+        Euler angles :math:`(\phi, \theta, \psi)`, rad.
+    reference_ : array_like, shape (N, 3)
+        Barrier centres :math:`r_0(t)`, m.
+    b : BarrierParams
+        The barrier's parameters.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        :math:`h_0` at each sample, m².
+    """
     position, euler, reference_ = (np.asarray(a, float) for a in (position, euler, reference_))
     phi, theta, psi = euler[:, 0], euler[:, 1], euler[:, 2]
     axis = np.stack([

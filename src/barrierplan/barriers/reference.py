@@ -80,7 +80,20 @@ class Leg:
 
     @classmethod
     def hold(cls, r, t_start: float = 0.0) -> Leg:
-        """An invariance leg: the centre stays at ``r`` (m)."""
+        """An invariance leg: the centre stays at ``r`` (m).
+
+        Parameters
+        ----------
+        r : array_like, shape (3,)
+            The held position, m.
+        t_start : float, optional
+            Time the leg starts, s (default 0).
+
+        Returns
+        -------
+        Leg
+            A leg of duration 0 from r to r.
+        """
         return cls(r_from=r, r_to=r, t_start=t_start, duration=0.0)
 
     @property
@@ -98,6 +111,17 @@ class LocalReference:
     (eq. 14, with ṙ0) and its Lie derivative (with r̈0) need at the current time. The
     simulator hands this to the barrier at each control update: the piecewise (clipped)
     phase is differentiated once per step instead of inside every autodiff pass.
+
+    Attributes
+    ----------
+    t0 : scalar array
+        Expansion time, s.
+    r0 : array, shape (3,)
+        :math:`r_0(t_0)`, m.
+    v0 : array, shape (3,)
+        :math:`\dot r_0(t_0)`, m/s.
+    a0 : array, shape (3,)
+        :math:`\ddot r_0(t_0)`, m/s².
     """
 
     t0: object
@@ -107,18 +131,55 @@ class LocalReference:
 
     @classmethod
     def of(cls, leg: Leg, t) -> LocalReference:
-        """Expand ``leg`` about time t."""
+        """Expand ``leg`` about time t.
+
+        Parameters
+        ----------
+        leg : Leg
+            The leg.
+        t : float or scalar array
+            Expansion time, s.
+
+        Returns
+        -------
+        LocalReference
+            The Taylor polynomial about t.
+        """
         r0, v0, a0 = reference_derivatives(leg, t)
         return cls(t0=jnp.asarray(t, jnp.float64), r0=r0, v0=v0, a0=a0)
 
     def position(self, t):
-        """Return the polynomial at t, m, shape (3,)."""
+        """Return the polynomial at t, m, shape (3,).
+
+        Parameters
+        ----------
+        t : float or scalar array
+            Time, s.
+
+        Returns
+        -------
+        array, shape (3,)
+            The approximate centre, m.
+        """
         dt = t - self.t0
         return self.r0 + dt * (self.v0 + (0.5 * dt) * self.a0)
 
 
 def phase(leg: Leg, t):
-    r"""Return :math:`t_p(t) \in [0, 1]`, the septic smoothstep of the clipped normalised time."""
+    r"""Return :math:`t_p(t) \in [0, 1]`, the septic smoothstep of the clipped normalised time.
+
+    Parameters
+    ----------
+    leg : Leg
+        The leg.
+    t : float or scalar array
+        Time, s.
+
+    Returns
+    -------
+    scalar array
+        :math:`t_p`, dimensionless (1 for a leg of duration 0).
+    """
     T = jnp.maximum(leg.duration, 1e-12)
     s = jnp.clip((t - leg.t_start) / T, 0.0, 1.0)
     s = jnp.where(leg.duration > 0.0, s, 1.0)
@@ -127,7 +188,20 @@ def phase(leg: Leg, t):
 
 
 def reference(leg: Leg | LocalReference, t):
-    r"""Return the barrier centre :math:`r_0(t)`, m, shape (3,) (C³ in t); also for a :class:`LocalReference`."""
+    """Return the barrier centre :math:`r_0(t)`, m, shape (3,) (C³ in t); also for a :class:`LocalReference`.
+
+    Parameters
+    ----------
+    leg : Leg or LocalReference
+        The leg (or its local expansion).
+    t : float or scalar array
+        Time, s.
+
+    Returns
+    -------
+    array, shape (3,)
+        :math:`r_0(t)`, m.
+    """
     if isinstance(leg, LocalReference):
         return leg.position(t)
     tp = phase(leg, t)
@@ -135,7 +209,20 @@ def reference(leg: Leg | LocalReference, t):
 
 
 def reference_derivatives(leg: Leg | LocalReference, t):
-    r"""Return :math:`(r_0, \dot r_0, \ddot r_0)` at t by forward-mode autodiff, each shape (3,)."""
+    r"""Return :math:`(r_0, \dot r_0, \ddot r_0)` at t by forward-mode autodiff, each shape (3,).
+
+    Parameters
+    ----------
+    leg : Leg or LocalReference
+        The leg (or its local expansion).
+    t : float or scalar array
+        Time, s.
+
+    Returns
+    -------
+    r0, v0, a0 : array, shape (3,)
+        Centre (m), its velocity (m/s) and acceleration (m/s²).
+    """
     t = jnp.asarray(t, dtype=jnp.float64)
 
     def vel(s):

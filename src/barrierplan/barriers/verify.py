@@ -208,6 +208,16 @@ def degenerate_offset(b: BarrierParams) -> float:
 
     Solves :math:`2 s + \kappa a_2 / (1 + (a_2 s + a_3)^2) = 0`,
     :math:`\kappa = \epsilon^2\beta a_1/(\pi/2)`, by bisection.
+
+    Parameters
+    ----------
+    b : BarrierParams
+        Uses ε, β, a1, a2, a3.
+
+    Returns
+    -------
+    float
+        s*, m; NaN when the bracket holds no root.
     """
     kappa = float(b.epsilon) ** 2 * float(b.beta) * float(b.a1) / (math.pi / 2)
 
@@ -230,6 +240,21 @@ def check_implication(b: BarrierParams, *, n_samples: int = 20000, seed: int = 0
     r"""Return max ||r - r0||_W / ε over random (r - r0, ξ) with h0 >= 0 (7a, 9b: must be < 1).
 
     Samples r - r0 uniformly in the box ±1.5 ε / √w and attitudes uniformly in the Euler box.
+
+    Parameters
+    ----------
+    b : BarrierParams
+        The barrier's parameters.
+    n_samples : int, optional
+        Number of random (offset, attitude) samples (default 20000).
+    seed : int, optional
+        Seed of the draw (default 0).
+
+    Returns
+    -------
+    float
+        The largest normalised deviation among samples with :math:`h_0 \ge 0` (dimensionless;
+        0 when none has).
     """
     rng = np.random.default_rng(seed)
     w = np.asarray(b.norm_weights, float)
@@ -299,6 +324,7 @@ def certify_leg(loop, r_from, r_to, duration: float,
     --------
     >>> from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings
     >>> from barrierplan.controllers.geometric import TrackerGains
+    >>> from barrierplan.systems.quadrotor import QuadrotorParams
     >>> loop = ClosedLoop(QuadrotorParams.paper(), BarrierParams.paper(),
     ...                   TrackerGains(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36), FilterSettings(),
     ...                   DisturbanceSet(30.0))
