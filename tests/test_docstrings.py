@@ -40,6 +40,7 @@ PACKAGES = (
     "scenario",
     "systems",
     "barriers",
+    "controllers",
 )
 
 # Modules inside PACKAGES that are not checked yet: another branch is rewriting

@@ -100,7 +100,23 @@ class Timing:
         return self.dt * self.control_every
 
     def samples(self, duration: float) -> int:
-        """Logged samples of a flight of ``duration`` s (t = 0, Δ, ..., Δ = dt log_every)."""
+        """Logged samples of a flight of ``duration`` s (t = 0, Δ, ..., Δ = dt log_every).
+
+        Parameters
+        ----------
+        duration : float
+            Flight time, s (finite, >= 0).
+
+        Returns
+        -------
+        int
+            The number of samples, >= 1.
+
+        Raises
+        ------
+        barrierplan.errors.ScenarioError
+            ``duration`` is negative or not finite.
+        """
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration >= 0):
             raise ScenarioError(f"duration must be a finite number >= 0 s, got {duration!r}")
         return int(math.floor(duration / (self.dt * self.log_every) + 1e-9)) + 1

@@ -76,6 +76,11 @@ class TrackerGains:
         ε = 2 m tube) — the paper's observation that the nominal controller alone is not safe
         in strong wind. Attitude loop: :math:`\sqrt{k_R/J} = 20` rad/s,
         :math:`\zeta = k_\Omega / (2\sqrt{k_R J}) = 0.9`.
+
+        Returns
+        -------
+        TrackerGains
+            kx = 10 N/m, kv = 14 N s/m, kR = 4 N m/rad, kOmega = 0.36 N m s/rad, yaw = 0 rad.
         """
         return cls(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36, yaw=0.0)
 

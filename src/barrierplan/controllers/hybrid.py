@@ -41,7 +41,9 @@ _MARGIN = 1e-9
 class HybridSupervisor:
     """Tables of the abstraction and the policy, as the jitted loop needs them.
 
-    Attributes (S states, U inputs, M memory values, L label sets, R regions)
+    Shapes below: S states, U inputs, M memory values, L label sets, R regions.
+
+    Attributes
     ----------
     r_from, r_to : (S, 3) arrays
         The leg of each abstract state, m.
@@ -57,9 +59,12 @@ class HybridSupervisor:
         Which label sets h(ξ) allows in each state (eq. 11); anything else is a fault.
     label_bits : (L,) int array
         Each label set as a bit mask over the propositions.
-    region_lower, region_upper : (R, 3) arrays; region_bits : (R,) int array
-        Boxes and the propositions true inside each, as a bit mask.
+    region_lower, region_upper : (R, 3) arrays
+        Corners of each region's box, m.
+    region_bits : (R,) int array
+        The propositions true inside each region, as a bit mask.
     initial_state, initial_memory : int scalars
+        The abstract state and policy memory the flight starts in.
     """
 
     r_from: jax.Array
@@ -80,6 +85,13 @@ class HybridSupervisor:
     # -- the supervisor interface of simulation.simulate -----------------------------------
 
     def init(self):
+        """Return the initial carry: the initial state's leg entered at t = 0 s, no label set seen yet.
+
+        Returns
+        -------
+        dict
+            The supervisor's carry (a pytree of arrays), passed to :meth:`step`.
+        """
         zero = jnp.asarray(0.0)
         # The first label set is observed at the first step: no bit mask equals -1.
         core = self._enter(self.initial_state, self.initial_memory, zero, jnp.asarray(-1), jnp.asarray(False))
@@ -92,6 +104,24 @@ class HybridSupervisor:
         tests; the table look-ups of a decision or an observation run only when a transition
         completes or the label set changes (a ``lax.cond``; in a batch, when some run has an event:
         see :func:`_on_event_batched`).
+
+        Parameters
+        ----------
+        carry : dict
+            The carry from :meth:`init` or the previous step.
+        t : scalar array
+            Time, s.
+        x : array, shape (3,) or longer
+            The plant's position (m) first; only x[:3] is read.
+
+        Returns
+        -------
+        carry : dict
+            The updated carry.
+        leg : Leg
+            The leg the barrier and the tracker follow now.
+        mode : int32 scalar
+            The abstract state, logged as ``abstract_state``.
         """
         bits = self._bits(x[:3])
         leg, nxt, fault = carry["leg"], carry["nxt"], carry["fault"]

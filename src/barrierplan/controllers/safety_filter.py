@@ -122,7 +122,20 @@ class InputBounds:
 
     @classmethod
     def thrust_torque(cls, thrust_min: float, thrust_max: float, torque_max) -> InputBounds:
-        """Thrust in [thrust_min, thrust_max] N and |tau_i| <= torque_max N m."""
+        """Thrust in [thrust_min, thrust_max] N and |tau_i| <= torque_max N m.
+
+        Parameters
+        ----------
+        thrust_min, thrust_max : float
+            Bounds on the collective thrust f_z, N.
+        torque_max : float or array_like, shape (3,)
+            Bound on each body torque's magnitude, N m.
+
+        Returns
+        -------
+        InputBounds
+            Box bounds on u = (f_z, tau), shape (4,) each.
+        """
         tm = jnp.broadcast_to(jnp.asarray(torque_max, float), (3,))
         import numpy as np
 
@@ -133,7 +146,18 @@ class InputBounds:
 
 
 def qp_weights(lambda_f):
-    r"""Return the diagonal of W, :math:`(\lambda_f, 1, 1, 1)`."""
+    r"""Return the diagonal of W, :math:`(\lambda_f, 1, 1, 1)`.
+
+    Parameters
+    ----------
+    lambda_f : float
+        Weight of thrust against torque changes in the QP's objective (> 0, dimensionless).
+
+    Returns
+    -------
+    array, shape (4,)
+        The QP's diagonal weights on (f_z, tau).
+    """
     return jnp.array([1.0, 0.0, 0.0, 0.0]) * (lambda_f - 1.0) + 1.0
 
 
