@@ -41,6 +41,7 @@ PACKAGES = (
     "systems",
     "barriers",
     "controllers",
+    "simulation",
 )
 
 # Modules inside PACKAGES that are not checked yet: another branch is rewriting

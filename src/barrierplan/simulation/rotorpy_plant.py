@@ -162,16 +162,37 @@ def fly_rotorpy(loop, supervisor, wind, x0, duration: float, *,
     angles from its quaternion); RotorPy integrates each control period with its motors
     starting at the speeds it had. Rotor speeds start at hover.
 
+    Parameters
+    ----------
+    loop : ClosedLoop
+        As for :func:`~barrierplan.simulation.simulate.simulate`; its plant must be a
+        :class:`~barrierplan.controllers.plants.QuadrotorSystem`.
+    supervisor : AbstractSupervisor
+        Gives the leg per control update.
+    wind : WindModel
+        The applied wind, N.
+    x0 : array_like, shape (12,)
+        Initial state :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    duration : float
+        Flight time, s.
+    motor_time_constant : float, optional
+        First-order motor lag of RotorPy's rotors, s (default 0.005).
+    aero : bool, optional
+        True adds RotorPy's parasitic and rotor drag (default False, as in eq. (12)).
+    progress : callable, optional
+        Called as ``progress(t, duration)`` (both s) at logged samples.
+
     Returns
     -------
     trace : Trace
+        The logged flight.
     info : dict
         RotorPy's version and parameters, the wall time and the seconds per control step.
 
     Raises
     ------
     barrierplan.errors.Error
-        RotorPy is not installed.
+        RotorPy is not installed, or the loop's plant is not a quadrotor.
     """
     Multirotor = _require_rotorpy()
     import rotorpy

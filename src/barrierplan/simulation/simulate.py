@@ -50,6 +50,24 @@ class AbstractSupervisor:
         position, :meth:`System.position <barrierplan.systems.protocol.System.position>`:
         the labels h_X of Section II-C are a function of it; a full state also works for
         the built-in supervisors, which read its first three entries.)
+
+        Parameters
+        ----------
+        carry : pytree
+            The carry from :meth:`init` or the previous step.
+        t : scalar array
+            Time, s.
+        x : array, shape (3,) or longer
+            The plant's position, m (its first three entries are read).
+
+        Returns
+        -------
+        carry : pytree
+            The updated carry.
+        leg : Leg
+            The leg to follow now.
+        mode : int32 scalar
+            Logged as ``abstract_state``.
         """
         raise NotImplementedError
 
@@ -80,9 +98,36 @@ class ScheduleSupervisor(AbstractSupervisor):
     hold: Leg
 
     def init(self):
+        """Return the initial carry (unused: the schedule depends on t only).
+
+        Returns
+        -------
+        int32 scalar
+            0.
+        """
         return jnp.int32(0)
 
     def step(self, carry, t, x):
+        """Return the leg scheduled at t: leg k while it runs, the hold leg after the last one.
+
+        Parameters
+        ----------
+        carry : pytree
+            The carry from :meth:`init` or the previous step.
+        t : scalar array
+            Time, s.
+        x : array, shape (3,) or longer
+            The plant's position, m (its first three entries are read).
+
+        Returns
+        -------
+        carry : int32 scalar
+            Unchanged.
+        leg : Leg
+            The current leg.
+        mode : int32 scalar
+            k for leg k, K once holding.
+        """
         starts = jnp.asarray(self.legs.t_start)
         K = starts.shape[0]
         k = jnp.clip(jnp.sum(t >= starts) - 1, 0, K - 1)
@@ -98,6 +143,27 @@ class ScheduleSupervisor(AbstractSupervisor):
         """Legs between consecutive waypoints, each of the shortest duration within the limits (:func:`leg_duration`).
 
         One waypoint gives a single invariance leg.
+
+        Parameters
+        ----------
+        waypoints : array_like, shape (N, 3)
+            Waypoints, m (N >= 1).
+        max_speed : float
+            Speed limit of each leg's centre, m/s.
+        max_acceleration : float
+            Acceleration limit of each leg's centre, m/s².
+        t_start : float, optional
+            Time the first leg starts, s (default 0).
+
+        Returns
+        -------
+        ScheduleSupervisor
+            The legs, then a hold at the last waypoint.
+
+        Raises
+        ------
+        barrierplan.errors.ScenarioError
+            The waypoints are not finite (x, y, z) triples.
         """
         w = np.asarray(waypoints, dtype=float)
         if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] < 1 or not np.isfinite(w).all():
@@ -433,5 +499,16 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
 
 
 def stack(trees):
-    """Stack a list of pytrees with the same structure along a new leading axis (for batches)."""
+    """Stack a list of pytrees with the same structure along a new leading axis (for batches).
+
+    Parameters
+    ----------
+    trees : sequence of pytree
+        Pytrees of one structure and equal leaf shapes.
+
+    Returns
+    -------
+    pytree
+        The same structure, each leaf of shape (len(trees), ...).
+    """
     return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *trees)

@@ -101,27 +101,82 @@ class Trace:
         return self.t.shape[-1]
 
     def select(self, i: int) -> Trace:
-        """Return run ``i`` of a batched trace."""
+        """Return run ``i`` of a batched trace.
+
+        Parameters
+        ----------
+        i : int
+            Index of the run in the batch.
+
+        Returns
+        -------
+        Trace
+            That run's arrays, without the batch axis.
+
+        Raises
+        ------
+        barrierplan.errors.ScenarioError
+            The trace is not batched.
+        """
         if not self.is_batched:
             raise ScenarioError("Trace.select: this trace is not batched")
         return Trace(**{k: getattr(self, k)[i] for k in FIELDS})
 
     def deviation(self, weights=(1.0, 1.0, 1.0)) -> np.ndarray:
-        """Return ||r - r0||_W per sample, m."""
+        """Return ||r - r0||_W per sample, m.
+
+        Parameters
+        ----------
+        weights : array_like, shape (3,), optional
+            W, the norm's weights (default 1, 1, 1: the Euclidean norm).
+
+        Returns
+        -------
+        numpy.ndarray
+            Distance from the barrier centre, m, shape (N,) (or (B, N) for a batch).
+        """
         e = self.position - self.reference
         return np.sqrt((np.asarray(weights, float) * e * e).sum(axis=-1))
 
     def barrier_active_fraction(self) -> float:
-        """Return the fraction of samples where the filter changed the nominal input (status != INACTIVE)."""
+        """Return the fraction of samples where the filter changed the nominal input (status != INACTIVE).
+
+        Returns
+        -------
+        float
+            In [0, 1].
+        """
         return float(np.mean(self.filter_status != 0))
 
     def to_npz(self, path: str | os.PathLike) -> None:
-        """Write every array to ``path`` (an .npz, uncompressed)."""
+        """Write every array to ``path`` (an .npz, uncompressed).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+        """
         np.savez(path, **{k: getattr(self, k) for k in FIELDS})
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike) -> Trace:
-        """Read a trace written by :meth:`to_npz`; missing arrays raise ScenarioError."""
+        """Read a trace written by :meth:`to_npz`; missing arrays raise ScenarioError.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            An .npz file written by :meth:`to_npz`.
+
+        Returns
+        -------
+        Trace
+            The trace it holds.
+
+        Raises
+        ------
+        barrierplan.errors.ScenarioError
+            An array of the trace is missing.
+        """
         with np.load(path) as data:
             missing = [k for k in FIELDS if k not in data.files]
             if missing:
