@@ -60,7 +60,18 @@ def _conjuncts(f):
 
 
 def recurrence_targets(formula) -> tuple[str, ...]:
-    """Propositions p with a top-level conjunct ``G F p`` (the surveillance targets)."""
+    """Propositions p with a top-level conjunct ``G F p`` (the surveillance targets).
+
+    Parameters
+    ----------
+    formula : barrierplan.ltl formula
+        The mission, parsed.
+
+    Returns
+    -------
+    tuple of str
+        The targets, in the formula's order, without repeats.
+    """
     out = []
     for c in _conjuncts(formula):
         if isinstance(c, ltl.Globally) and isinstance(c.operand, ltl.Finally):
@@ -71,7 +82,18 @@ def recurrence_targets(formula) -> tuple[str, ...]:
 
 
 def mission_targets(formula) -> tuple[str, ...]:
-    """The propositions whose visits are counted: the GF targets, else every non-forbidden one."""
+    """The propositions whose visits are counted: the GF targets, else every non-forbidden one.
+
+    Parameters
+    ----------
+    formula : barrierplan.ltl formula
+        The mission, parsed.
+
+    Returns
+    -------
+    tuple of str
+        The propositions.
+    """
     gf = recurrence_targets(formula)
     if gf:
         return gf
@@ -103,6 +125,21 @@ def hover_state(position, plant=None) -> np.ndarray:
 
 
 def leg_duration(sc: Scenario, r_from, r_to) -> float:
+    """Return the shortest leg duration from ``r_from`` to ``r_to`` within the scenario's reference limits.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+        Gives ``reference.max_speed`` (m/s) and ``reference.max_acceleration`` (m/s²).
+    r_from, r_to : array_like, shape (3,)
+        The leg's ends, m.
+
+    Returns
+    -------
+    float
+        T_ij, s (:func:`barrierplan.barriers.reference.leg_duration` of their distance).
+    """
     from barrierplan.barriers.reference import leg_duration as _duration
 
     d = float(np.linalg.norm(np.asarray(r_to, float) - np.asarray(r_from, float)))
@@ -121,7 +158,23 @@ def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, wind
 
 
 def parse_waypoints(text: str) -> np.ndarray:
-    """Parse ``"x,y,z;x,y,z;..."`` into an (K, 3) array, with a clear error on bad input."""
+    """Parse ``"x,y,z;x,y,z;..."`` into an (K, 3) array, with a clear error on bad input.
+
+    Parameters
+    ----------
+    text : str
+        The ``--waypoints`` argument, metres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (K, 3)
+        The waypoints, m.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        The text is empty, a waypoint lacks 3 numbers, or one is not numeric or finite.
+    """
     rows = [r for r in (text or "").split(";") if r.strip()]
     if not rows:
         raise ScenarioError('--waypoints is empty: give "x,y,z;x,y,z;..." (metres)')
@@ -141,6 +194,20 @@ def parse_waypoints(text: str) -> np.ndarray:
 
 
 def check_waypoints(sc: Scenario, waypoints: np.ndarray) -> None:
+    """Refuse waypoints outside the scenario's workspace box.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    waypoints : numpy.ndarray, shape (K, 3)
+        The route, m.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A waypoint lies outside the workspace (the message names it and the box).
+    """
     lo, hi = np.asarray(sc.workspace.lower), np.asarray(sc.workspace.upper)
     for k, w in enumerate(waypoints):
         if np.any(w < lo) or np.any(w > hi):
@@ -153,7 +220,27 @@ def check_waypoints(sc: Scenario, waypoints: np.ndarray) -> None:
 
 @dataclass
 class CommandResult:
-    """What a command produced: the exit status, the summary and what to write."""
+    """What a command produced: the exit status, the summary and what to write.
+
+    Attributes
+    ----------
+    exit_code : int
+        The CLI's exit status (0 ok, 1 unrealizable, 2 a check failed).
+    summary : dict
+        The content of summary.json (docs/formats.md).
+    trace : Trace or None
+        The flight, written as trace.npz.
+    nominal_trace : Trace or None
+        The comparison flight of the nominal tracker alone.
+    abstraction : dict or None
+        The abstraction, written as abstraction.json.
+    policy : dict or None
+        The policy, written as policy.json.
+    waypoints : numpy.ndarray or None
+        The route's or the abstraction's waypoints, m, shape (K, 3).
+    extra : dict
+        Other inputs of the writers: ``scenario`` (as flown), ``plan_map``.
+    """
 
     exit_code: int
     summary: dict
@@ -167,7 +254,29 @@ class CommandResult:
 
 def fly(sc: Scenario, waypoints: np.ndarray, *, duration: float | None = None,
         use_barrier: bool = True) -> CommandResult:
-    """Fly a given route without planning (``barrierplan fly``)."""
+    """Fly a given route without planning (``barrierplan fly``).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    waypoints : numpy.ndarray, shape (K, 3)
+        The route, m; the flight starts at the first waypoint.
+    duration : float, optional
+        Flight time, s (default: the route's time + 10 s).
+    use_barrier : bool, optional
+        False: the nominal tracker alone (default True).
+
+    Returns
+    -------
+    CommandResult
+        Exit code 0, the summary of the flight and its trace.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        A waypoint is outside the workspace or the duration is not a positive number.
+    """
     from barrierplan.simulation.simulate import ScheduleSupervisor
 
     timings: dict[str, float] = {}
@@ -213,7 +322,20 @@ def _entries(mask: np.ndarray) -> int:
 
 
 def observed_labels(sc: Scenario, position: np.ndarray) -> list[frozenset[str]]:
-    """h_X(x(t)) at every trace sample, from the scenario's regions (not the controller's)."""
+    """h_X(x(t)) at every trace sample, from the scenario's regions (not the controller's).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    position : numpy.ndarray, shape (N, 3)
+        The trace's positions, m.
+
+    Returns
+    -------
+    list of frozenset of str
+        The propositions true at each sample.
+    """
     masks = [(r.contains_points(position), r.labels) for r in sc.body_regions]
     out = []
     for k in range(len(position)):
@@ -230,7 +352,23 @@ def _stutter_free(letters):
 
 
 def flight_metrics(sc: Scenario, trace, formula) -> dict:
-    """Every number of summary.json that comes from the raw trace."""
+    """Every number of summary.json that comes from the raw trace.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    trace : Trace
+        The flight.
+    formula : barrierplan.ltl formula or None
+        The mission (None: no target visits are counted).
+
+    Returns
+    -------
+    dict
+        min h0 (m²), max deviation (m), obstacle samples and clearances (m), target visits,
+        filter activity, max disturbance (N), ... (docs/formats.md).
+    """
     pos = np.asarray(trace.position)
     ref = np.asarray(trace.reference)
     w = np.asarray(sc.barrier.norm_weights)
@@ -292,11 +430,30 @@ def _json_default(o):
 
 
 def write_json(path: Path, value) -> None:
+    """Write ``value`` as indented JSON (NumPy values converted; NaN refused).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file to write.
+    value : object
+        JSON-able data; NumPy scalars and arrays and sets are converted.
+    """
     path.write_text(json.dumps(value, indent=2, default=_json_default, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def write_outputs(out: Path, sc: Scenario, outcome: CommandResult) -> None:
-    """Write summary.json, trace.npz, scenario.toml, figures and (for run) the rest."""
+    """Write summary.json, trace.npz, scenario.toml, figures and (for run) the rest.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output directory (created if missing).
+    sc : Scenario
+        The scenario as given (``outcome.extra["scenario"]`` wins when present).
+    outcome : CommandResult
+        What the command produced.
+    """
     from barrierplan.report import figures, html
 
     out.mkdir(parents=True, exist_ok=True)
@@ -336,6 +493,16 @@ def leg_certifier(sc: Scenario):
 
     The barrier of eq. (13) is translation invariant, so the verdict depends only on the leg's
     length and duration; the control layer caches it on that key.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    callable
+        ``certify(r_from, r_to, duration) -> bool``: ends in m, duration in s.
     """
     from barrierplan.barriers.verify import certify_leg
 
@@ -350,6 +517,21 @@ def leg_certifier(sc: Scenario):
 
 @dataclass
 class PlanningResult:
+    """What :func:`plan` produced.
+
+    Attributes
+    ----------
+    formula : barrierplan.ltl formula
+        The parsed mission.
+    result : barrierplan.abstraction.planner.PlanResult
+        The planner's result: abstraction, synthesis result, stats, diagnosis.
+    policy : dict or None
+        The policy (``Policy.to_dict``), None when unrealizable.
+    system : dict
+        The abstraction as a transition-system dict.
+    timings : dict
+        Seconds per stage.
+    """
     formula: object
     result: object  # abstraction.planner.PlanResult
     policy: dict | None
@@ -358,7 +540,18 @@ class PlanningResult:
 
 
 def plan(sc: Scenario) -> PlanningResult:
-    """Decide, sample, certify lazily, abstract (Section III-C) and synthesize (Section II-E)."""
+    """Decide, sample, certify lazily, abstract (Section III-C) and synthesize (Section II-E).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    PlanningResult
+        The abstraction and, when realizable, the policy.
+    """
     from barrierplan.abstraction.planner import LegModel, PlannerConfig, planning_problem
     from barrierplan.abstraction.planner import plan as plan_abstraction
     from barrierplan.abstraction.regions import Box
@@ -387,7 +580,19 @@ def plan(sc: Scenario) -> PlanningResult:
 
 
 def planner_summary(result) -> dict:
-    """The planner's sizes, budgets and timings for summary.json."""
+    """The planner's sizes, budgets and timings for summary.json.
+
+    Parameters
+    ----------
+    result : barrierplan.abstraction.planner.PlanResult
+        The planner's result (``PlanningResult.result``).
+
+    Returns
+    -------
+    dict
+        Counts (rounds, waypoints, edges, states, ...), connection radius (m), voxel size (m),
+        times (s) and the needed propositions.
+    """
     st = result.stats
     out = {k: getattr(st, k) for k in (
         "rounds", "waypoints", "edges", "states", "inputs", "transitions", "rejected_legs",
@@ -399,7 +604,19 @@ def planner_summary(result) -> dict:
 
 
 def plan_map(result) -> dict:
-    """What the report draws to show why a plan failed: roadmap, components, free space."""
+    """What the report draws to show why a plan failed: roadmap, components, free space.
+
+    Parameters
+    ----------
+    result : barrierplan.abstraction.planner.PlanResult
+        The planner's result (``PlanningResult.result``).
+
+    Returns
+    -------
+    dict
+        Waypoints (m), edges, components, voxel grid origin and size (m), and top-view masks
+        of reachable, blocked and free columns.
+    """
     rm = result.roadmap
     space = rm.space
     start_comp = int(space.component_at(rm.waypoints[:1])[0])
@@ -414,7 +631,22 @@ def plan_map(result) -> dict:
 
 
 def verify_policy(system: dict, formula, policy: dict):
-    """Model-check the closed loop of the policy on the abstraction, independently of the solver."""
+    """Model-check the closed loop of the policy on the abstraction, independently of the solver.
+
+    Parameters
+    ----------
+    system : dict
+        The abstraction as a transition-system dict.
+    formula : barrierplan.ltl formula
+        The mission.
+    policy : dict
+        The policy (``Policy.to_dict``).
+
+    Returns
+    -------
+    barrierplan.discrete.verify.VerificationResult
+        ``ok`` and, when not, the reason.
+    """
     from barrierplan.discrete.policy import Policy
     from barrierplan.discrete.transition_system import TransitionSystem
     from barrierplan.discrete.verify import verify
@@ -424,6 +656,22 @@ def verify_policy(system: dict, formula, policy: dict):
 
 
 def hybrid_supervisor(sc: Scenario, planned: PlanningResult):
+    """Build the hybrid controller's supervisor from a realizable plan (Theorem 1).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    planned : PlanningResult
+        The output of :func:`plan` (realizable: it has a policy).
+
+    Returns
+    -------
+    supervisor : HybridSupervisor
+        The tables the jitted loop reads.
+    index : dict
+        ``states``, ``memory``, ``label_sets``, ``propositions``: the names behind the indices.
+    """
     from barrierplan.controllers.hybrid import build_supervisor
 
     ab = planned.result.abstraction
@@ -465,6 +713,29 @@ def replay_memory(policy: dict, states: list[str], abstract_state, letters, poin
     The trace's abstract states say when decisions happened; the memory is recomputed from
     the labels observed from the raw positions, so a controller bug that fed the policy other
     labels would show up as a mismatch (a missing table entry raises).
+
+    Parameters
+    ----------
+    policy : dict
+        The policy (``Policy.to_dict``).
+    states : list of str
+        The abstract states' names, by index.
+    abstract_state : array_like of int, shape (N,)
+        The trace's logged abstract state per sample.
+    letters : list of frozenset of str
+        The label set observed at each sample (:func:`observed_labels`).
+    points : array_like of int
+        Sample indices of the decision points.
+
+    Returns
+    -------
+    list of (int, str)
+        Sample index and the memory after each decision.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        The policy has no entry for a decision or an observation.
     """
     decide = {(m, s): (u, m2) for m, s, u, m2 in policy["decide"]}
     observe = {(m, frozenset(ls)): m2 for m, ls, m2 in policy["observe"]}
@@ -490,12 +761,37 @@ def replay_memory(policy: dict, states: list[str], abstract_state, letters, poin
 
 
 def spec_on_trace(formula, letters, abstract_state, policy, states, *, t, durations, dt) -> dict:
-    """Check the mission on the labels observed along the flight (Section II-C).
+    r"""Check the mission on the labels observed along the flight (Section II-C).
 
     The finite trace is closed into a lasso at the policy's cycle: the last decision point whose
     (abstract state, memory) repeats an earlier one; the loop is the labels observed between
-    the two. The verdict is the exact lasso semantics of LTL\\X, and the finite prefix must not
+    the two. The verdict is the exact lasso semantics of LTL\X, and the finite prefix must not
     already violate the mission (monitor).
+
+    Parameters
+    ----------
+    formula : barrierplan.ltl formula
+        The mission.
+    letters : list of frozenset of str
+        The label set observed at each sample.
+    abstract_state : array_like of int, shape (N,)
+        The logged abstract state per sample.
+    policy : dict
+        The policy (``Policy.to_dict``).
+    states : list of str
+        The abstract states' names, by index.
+    t : array_like, shape (N,)
+        The samples' times, s.
+    durations : array_like
+        T of each abstract state, s.
+    dt : float
+        The control period, s.
+
+    Returns
+    -------
+    dict
+        ``holds``, ``monitor``, ``verdict`` (a :class:`MissionVerdict` value), ``detail``, and
+        when a cycle closed ``cycle_samples`` and ``cycle_states``.
     """
     pts = replay_memory(policy, states, abstract_state, letters,
                         _decision_points(abstract_state, t, durations, dt))
@@ -534,6 +830,16 @@ def cycle_time(planned: PlanningResult) -> float:
     Follows the policy on the abstraction, taking each state's first label set and first
     successor, until a decision point repeats; the durations of the states passed add up to
     the estimate. An estimate for the message of a too-short flight, not a bound.
+
+    Parameters
+    ----------
+    planned : PlanningResult
+        The output of :func:`plan` (realizable: it has a policy).
+
+    Returns
+    -------
+    float
+        The estimated cycle time, s.
     """
     policy, system = planned.policy, planned.system
     decide = {(m, s): (u, m2) for m, s, u, m2 in policy["decide"]}
@@ -559,6 +865,24 @@ def mission_on_trace(sc: Scenario, planned: PlanningResult, trace, states) -> tu
 
     A flight on which the hybrid controller faulted has no meaningful policy cycle: the
     verdict is then False with the fault count as its reason.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    planned : PlanningResult
+        The output of :func:`plan` (realizable: it has a policy).
+    trace : Trace
+        The flight.
+    states : list of str
+        The abstract states' names, by index (``index["states"]`` of :func:`hybrid_supervisor`).
+
+    Returns
+    -------
+    spec : dict
+        As :func:`spec_on_trace` returns it.
+    faults : int
+        Samples where the controller faulted.
     """
     faults = int(np.sum(np.asarray(trace.abstract_state) < 0))
     if faults:
