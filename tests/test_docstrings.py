@@ -26,8 +26,7 @@ import textwrap
 import pytest
 
 # Modules and packages (relative to ``barrierplan``) whose public names are checked. Packages
-# other helpers own this session (ltl, systems, barriers, controllers, simulation, cli,
-# pipeline, evidence) are added here as they are documented.
+# other helpers own this session (ltl, cli) are added here as they are documented.
 PACKAGES = (
     "abstraction",
     "discrete",
@@ -42,6 +41,8 @@ PACKAGES = (
     "barriers",
     "controllers",
     "simulation",
+    "pipeline",
+    "evidence",
 )
 
 # Modules inside PACKAGES that are not checked yet: another branch is rewriting

@@ -70,7 +70,28 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
                log_every: int | None = None, max_events: int = 4096):
     """The campaign :class:`~barrierplan.simulation.campaign.CampaignSetup` of a planned scenario.
 
-    Returns ``(flight, index)``, index as from :func:`barrierplan.pipeline.hybrid_supervisor`.
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    planned : barrierplan.pipeline.PlanningResult
+        The realizable plan (:func:`barrierplan.pipeline.plan`).
+    duration : float, optional
+        Flight time, s (default: the scenario's).
+    dt : float, optional
+        Integration step, s (default: the scenario's); the control and log periods are kept
+        in seconds by scaling their step counts.
+    log_every : int, optional
+        Integration steps per logged sample (default: the scenario's, scaled with dt).
+    max_events : int, optional
+        Capacity of each run's observed-label word (default 4096 changes).
+
+    Returns
+    -------
+    flight : CampaignSetup
+        The loop, supervisor, regions and duration every run of the campaign shares.
+    index : dict
+        As from :func:`barrierplan.pipeline.hybrid_supervisor`.
     """
     from barrierplan.controllers.closed_loop import Timing
     from barrierplan.simulation.campaign import CampaignSetup, RegionTable
@@ -94,7 +115,19 @@ def flight_for(sc: Scenario, planned, *, duration: float | None = None, dt: floa
 
 
 def wind_specs(profiles: list[dict]) -> tuple:
-    """Scenario :class:`~barrierplan.scenario.WindConfig` values from campaign profile tables."""
+    """Scenario :class:`~barrierplan.scenario.WindConfig` values from campaign profile tables.
+
+    Parameters
+    ----------
+    profiles : list of dict
+        The campaign's wind-profile tables (keys as in a scenario's ``[[disturbance.wind]]``;
+        forces in N, times in s).
+
+    Returns
+    -------
+    tuple of WindConfig
+        One per table, in order.
+    """
     out = []
     for p in profiles:
         kw = dict(p)
@@ -105,7 +138,21 @@ def wind_specs(profiles: list[dict]) -> tuple:
 
 
 def with_wind(sc: Scenario, profiles: list[dict]) -> Scenario:
-    """The scenario with its applied wind replaced by ``profiles`` (D unchanged)."""
+    """The scenario with its applied wind replaced by ``profiles`` (D unchanged).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    profiles : list of dict
+        The campaign's wind-profile tables (keys as in a scenario's ``[[disturbance.wind]]``;
+        forces in N, times in s).
+
+    Returns
+    -------
+    Scenario
+        A copy; ``disturbance.bound`` (N) is kept.
+    """
     return replace(sc, disturbance=replace(sc.disturbance, wind=wind_specs(profiles)))
 
 
@@ -113,7 +160,26 @@ def with_wind(sc: Scenario, profiles: list[dict]) -> Scenario:
 
 
 def mission_verdicts(columns: dict, flight, planned, index) -> list[dict]:
-    """Per run: the mission on its observed-label word (``holds``, ``monitor``, ``detail``)."""
+    """Per run: the mission on its observed-label word (``holds``, ``monitor``, ``detail``).
+
+    Parameters
+    ----------
+    columns : dict
+        The campaign's per-run columns (``run``, ``n_events``, ``ev_sample``, ``faults``, the
+        observed-label word, ...), arrays with one row per run.
+    flight : CampaignSetup
+        The campaign's shared setup (timing and regions).
+    planned : barrierplan.pipeline.PlanningResult
+        The plan flown (formula, policy, state durations in s).
+    index : dict
+        As from :func:`barrierplan.pipeline.hybrid_supervisor` (``states`` is read).
+
+    Returns
+    -------
+    list of dict
+        One verdict per run, as :func:`barrierplan.pipeline.spec_on_trace` returns it, or
+        ``overflow``/``faulted`` with the reason.
+    """
     from barrierplan.simulation.campaign import expanded_word
 
     out = []
@@ -157,6 +223,24 @@ def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = 
       controller, not a numerical error: a finding about the controller, never excused.
 
     ``min_h0_dt`` reuses the campaign's value at dt (the same flight; saves a compilation).
+
+    Parameters
+    ----------
+    flight : CampaignSetup
+        The campaign's shared setup.
+    run_spec : RunDraw
+        The run to re-fly (its wind draw and index).
+    t_min : float
+        Time of the run's min h0, s; the re-flights end 5 s after it.
+    min_h0_dt : float, optional
+        The run's min h0 at dt, m² (None: flown again).
+
+    Returns
+    -------
+    dict
+        ``min_h0_dt``, ``min_h0_dt_half``, ``min_h0_control_period_half`` (m²), ``error_bound``
+        and ``richardson_limit`` (m²), ``sampled_data_effect`` (m²), the horizon, dt and control
+        period (s).
     """
     from barrierplan.simulation.campaign import fly_chunk
 
@@ -190,6 +274,19 @@ def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = 
 
 @dataclass(frozen=True)
 class CampaignResult:
+    """What :func:`campaign` produced.
+
+    Attributes
+    ----------
+    exit_code : int
+        0 when every counted check held and every run finished, else 2.
+    summary : dict
+        The content of campaign.json.
+    out : pathlib.Path
+        The output directory.
+    messages : tuple of str
+        Lines for stderr: an incomplete campaign, failed checks.
+    """
     exit_code: int
     summary: dict
     out: Path
@@ -585,6 +682,24 @@ def run_on_rotorpy(sc: Scenario, planned, duration: float | None = None, *,
     Returns a dict with ``summary`` (the fields of summary.json that apply, plus ``plant`` and
     ``model_differences``) and ``trace`` (a :class:`~barrierplan.simulation.trace.Trace`).
     For ``barrierplan run --plant rotorpy``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    planned : barrierplan.pipeline.PlanningResult
+        The realizable plan (:func:`barrierplan.pipeline.plan`).
+    duration : float, optional
+        Flight time, s (default: the scenario's).
+    motor_time_constant : float, optional
+        RotorPy's first-order motor lag, s (default 0.005).
+    aero : bool, optional
+        True adds RotorPy's parasitic and rotor drag (default False, as in eq. (12)).
+
+    Returns
+    -------
+    dict
+        ``summary`` and ``trace``, as above.
 
     Raises
     ------
