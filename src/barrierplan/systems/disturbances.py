@@ -79,12 +79,12 @@ class DisturbanceSet:
         Parameters
         ----------
         lgd : array_like, shape (3,)
-            :math:`L_{g_d}h`, the barrier's gradient along the disturbance input, 1/(N s).
+            :math:`L_{g_d}h`, the barrier's gradient along the disturbance input (units of h per N s).
 
         Returns
         -------
         scalar array
-            The worst disturbance contribution to :math:`\dot h`, 1/s (<= 0).
+            The worst disturbance contribution to :math:`\dot h` (units of h per s; <= 0).
         """
         return -self.bound * jnp.sum(jnp.abs(jnp.asarray(lgd)))
 
@@ -153,7 +153,7 @@ class ConstantWind:
             t : float or array
                 Time t, s.
             lgd_h1 : array, shape (3,), optional
-                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+                The barrier's disturbance gradient :math:`L_{g_d}h_1`; unused by this profile.
 
             Returns
             -------
@@ -250,7 +250,7 @@ class Gust:
             t : float or array
                 Time t, s.
             lgd_h1 : array, shape (3,), optional
-                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+                The barrier's disturbance gradient :math:`L_{g_d}h_1`; unused by this profile.
 
             Returns
             -------
@@ -303,7 +303,7 @@ class SinusoidWind:
             t : float or array
                 Time t, s.
             lgd_h1 : array, shape (3,), optional
-                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+                The barrier's disturbance gradient :math:`L_{g_d}h_1`; unused by this profile.
 
             Returns
             -------
@@ -380,7 +380,7 @@ class Turbulence:
             t : float or array
                 Time t, s.
             lgd_h1 : array, shape (3,), optional
-                The barrier's disturbance gradient :math:`L_{g_d}h_1` (1/N); unused by this profile.
+                The barrier's disturbance gradient :math:`L_{g_d}h_1`; unused by this profile.
 
             Returns
             -------
