@@ -230,6 +230,10 @@ def test_the_walk_finds_the_public_names():
                      "barrierplan.errors.ScenarioError"):
         assert expected in names
     assert len(names) > 100
+    # LATER names real modules (a rename would leave it excusing nothing) and they are skipped.
+    for name in LATER:
+        importlib.import_module(name)
+        assert not any(q.startswith(name + ".") for q in names)
 
 
 @pytest.mark.parametrize("qualname,obj,owner", _OBJECTS, ids=[q for q, _, _ in _OBJECTS])
