@@ -26,8 +26,7 @@ import textwrap
 import pytest
 
 # Modules and packages (relative to ``barrierplan``) whose public names are checked. Packages
-# other helpers own this session (ltl, systems, barriers, controllers, simulation, cli,
-# pipeline, evidence) are added here as they are documented.
+# not listed yet (cli) are added as they are documented.
 PACKAGES = (
     "abstraction",
     "discrete",
@@ -37,8 +36,19 @@ PACKAGES = (
     "_validate",
     "_pytree",
     "_jax",
-    "scenario", "ltl",
+    "scenario",
+    "systems",
+    "barriers",
+    "controllers",
+    "simulation",
+    "pipeline",
+    "evidence",
+    "ltl",
 )
+
+# Modules inside PACKAGES that are not checked yet: another branch is rewriting
+# them, so documenting them here would only produce merge conflicts.
+LATER = {"barrierplan.simulation.campaign", "barrierplan.simulation.falsify"}
 
 #: Public names excused from the check (none: every listed package is documented).
 ALLOWLIST: frozenset = frozenset()
@@ -56,6 +66,8 @@ def _modules():
         yield module
         if hasattr(module, "__path__"):
             for info in pkgutil.walk_packages(module.__path__, prefix=f"{module.__name__}."):
+                if info.name in LATER:
+                    continue
                 if not any(part.startswith("_") for part in info.name.split(".")[2:]):
                     yield importlib.import_module(info.name)
 
@@ -173,7 +185,8 @@ def _problems(qualname: str, obj, owner) -> list[str]:
                 problems.append(f"fields not in Attributes/Parameters: {missing}")
             return problems
         init = obj.__dict__.get("__init__")
-        if inspect.isfunction(init):
+        # Only an __init__ written in the class: typing.Protocol installs its own.
+        if inspect.isfunction(init) and init.__qualname__.startswith(obj.__qualname__ + "."):
             init_doc = _sections(inspect.cleandoc(init.__doc__ or ""))[1]
             for s in _PARAM_SECTIONS:
                 documented |= _entry_names(init_doc.get(s, []))
@@ -218,6 +231,10 @@ def test_the_walk_finds_the_public_names():
                      "barrierplan.errors.ScenarioError"):
         assert expected in names
     assert len(names) > 100
+    # LATER names real modules (a rename would leave it excusing nothing) and they are skipped.
+    for name in LATER:
+        importlib.import_module(name)
+        assert not any(q.startswith(name + ".") for q in names)
 
 
 @pytest.mark.parametrize("qualname,obj,owner", _OBJECTS, ids=[q for q, _, _ in _OBJECTS])
