@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -62,3 +63,46 @@ def test_fly_into_a_former_run_folder_leaves_no_stale_files(unrealizable, tmp_pa
     r = run_cli("fly", "--waypoints", "5,5,5;9,5,5", "--duration", "5", "--out", tmp_path / "q", "--quiet")
     assert r.returncode == 0 and r.stdout == "", r.stdout + r.stderr
     assert (tmp_path / "q" / "summary.json").exists()
+
+
+STAGE = re.compile(r"^barrierplan: \[ *\d+\.\d s\] ")
+
+
+def _stages(text: str) -> list[str]:
+    return [STAGE.sub("", ln) for ln in text.splitlines() if STAGE.match(ln)]
+
+
+def test_fly_says_its_stages_on_stderr_and_json_stays_pure(tmp_path):
+    r = run_cli("fly", "--waypoints", "5,5,5;9,5,5", "--duration", "5", "--out", tmp_path / "f")
+    assert r.returncode == 0, r.stderr
+    assert _stages(r.stderr) == [
+        "flying 2 waypoints for 5 s (compiling the loop first), then checking the flight",
+        "writing the outputs and the report"], r.stderr
+    assert not _stages(r.stdout) and r.stdout.startswith("flew 5.0 s")
+    elapsed = [float(STAGE.match(ln).group(0).split("[")[1].split("s]")[0])
+               for ln in r.stderr.splitlines() if STAGE.match(ln)]
+    assert elapsed == sorted(elapsed) and elapsed[-1] > elapsed[0]  # the flight took time
+    r = run_cli("fly", "--waypoints", "5,5,5;9,5,5", "--duration", "5", "--out", tmp_path / "j", "--json",
+                "--no-barrier")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["use_barrier"] is False  # stdout is the JSON alone
+    assert not _stages(r.stderr), r.stderr
+
+
+@pytest.mark.slow
+def test_campaign_says_its_stages_on_stderr(tmp_path):
+    small = ROOT / "tests" / "campaign" / "data" / "small.toml"
+    r = run_cli("campaign", small, "--runs", "2", "--chunk", "2", "--duration", "3", "--wind", "random",
+                "--checks", "safety", "--workers", "1", "--out", tmp_path / "c")
+    assert r.returncode == 0, r.stderr
+    stages = _stages(r.stderr)
+    assert stages[0] == "planning: deciding, sampling, certifying legs, synthesizing", r.stderr
+    assert stages[1] == "flying 2 of 2 runs of 3 s, wind random (compiling the loop first)", r.stderr
+    assert stages[-1] == "checking the runs, falsifying, writing campaign.json and the report", r.stderr
+    assert "campaign: 2/2 runs flown" in stages[-2], r.stderr  # the run count, between the stages
+    assert not _stages(r.stdout) and r.stdout.startswith("2/2 runs of 3 s")
+    # without the run count, the stages remain
+    r = run_cli("campaign", small, "--runs", "2", "--chunk", "2", "--duration", "3", "--wind", "random",
+                "--checks", "safety", "--workers", "1", "--out", tmp_path / "c", "--resume", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert [s.split(" ")[0] for s in _stages(r.stderr)] == ["planning:", "flying", "checking"], r.stderr

@@ -13,6 +13,7 @@ from barrierplan.errors import Error
 EXTRAS = {
     "rotorpy": 'pip install "barrierplan[rotorpy]"',
     "campaign": 'pip install "barrierplan[campaign]"',
+    "report": 'pip install "barrierplan[report]"',
 }
 
 
@@ -38,6 +39,13 @@ def require(modules: tuple[str, ...], extra: str, what: str) -> None:
 
 def warn(message: str) -> None:
     print(f"barrierplan: warning: {message}", file=sys.stderr)
+
+
+def announce_report_fallback() -> None:
+    """Say, before any work, that report.html will lack its interactive view (no Plotly)."""
+    if not installed("plotly"):
+        warn("plotly is not installed: report.html shows the static figures only, without the "
+             f"interactive view ({EXTRAS['report']} for it)")
 
 
 def add_output_options(p, *, default: str, machine: bool = False) -> None:
@@ -93,6 +101,22 @@ def check_mission(sc, *, flies_controller: bool) -> None:
         warn(message)
     if flies_controller:
         scenario_mod.check_flyable(sc)
+
+
+def stages(*, silent: bool = False):
+    """The stage lines of ``run``, ``fly`` and ``campaign``: ``say(stage)`` prints
+    ``barrierplan: [  12.3 s] stage`` on stderr, the time elapsed since this call (nothing
+    when ``silent``: --quiet, --json). stdout stays for the answer and the summary."""
+    import time
+
+    t0 = time.perf_counter()
+
+    def say(stage: str) -> None:
+        if not silent:
+            print(f"barrierplan: [{time.perf_counter() - t0:6.1f} s] {stage}", file=sys.stderr,
+                  flush=True)
+
+    return say
 
 
 def print_summary(out) -> None:

@@ -9,11 +9,13 @@ from pathlib import Path
 from ._common import (
     EXTRAS,
     add_output_options,
+    announce_report_fallback,
     check_duration,
     check_mission,
     installed,
     load_scenario,
     require,
+    stages,
     warn,
 )
 
@@ -92,12 +94,16 @@ def _handle(args) -> int:
                              what=f"traces per chunk (--chunk {args.chunk} runs are flown at once)",
                              fix="lower --chunk, ")
     _check_campaign_extras(args, out)
+    announce_report_fallback()
     check_mission(sc, flies_controller=True)
     out = outputs.prepare(out, "campaign", force=args.force, resume=args.resume)
 
     from barrierplan import evidence
 
     bar = None if args.no_progress else evidence._progress_bar(sys.stderr)
+    say = stages()
+    say("planning: deciding, sampling, certifying legs, synthesizing")
+    bar = _with_stages(say, bar, args, sc)
     from barrierplan.simulation.campaign import Execution
 
     config = evidence.CampaignConfig(
@@ -126,6 +132,26 @@ def _handle(args) -> int:
     for m in res.messages:
         print(f"barrierplan: {m}", file=sys.stderr)
     return res.exit_code
+
+
+def _with_stages(say, bar, args, sc):
+    """The run-count progress ``bar`` (or none), announcing the stages it separates: flying
+    starts at its first call (planning is done), the checks at its last."""
+    seen: dict = {}
+
+    def progress(done: int, total: int) -> None:
+        if not seen:
+            seen["flying"] = True
+            say(f"flying {total - done} of {total} runs of "
+                f"{sc.duration if args.duration is None else args.duration:g} s, wind {args.wind} "
+                "(compiling the loop first)")
+        if bar is not None:
+            bar(done, total)
+        if done >= total and "checks" not in seen:
+            seen["checks"] = True
+            say("checking the runs, falsifying, writing campaign.json and the report")
+
+    return progress
 
 
 def _check_campaign_extras(args, out: Path) -> None:

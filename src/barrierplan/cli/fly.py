@@ -5,7 +5,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import add_output_options, check_duration, load_scenario, print_summary
+from ._common import (
+    add_output_options,
+    announce_report_fallback,
+    check_duration,
+    load_scenario,
+    print_summary,
+    stages,
+)
 
 
 def register(sub) -> None:
@@ -43,8 +50,15 @@ def _handle(args) -> int:
 
     waypoints = pipeline.parse_waypoints(args.waypoints)
     pipeline.check_waypoints(sc, waypoints)
+    announce_report_fallback()
     out = outputs.prepare(out, "fly", force=args.force)
+    say = stages(silent=args.quiet or args.json)
+    length = f"{args.duration:g} s" if args.duration is not None else "the route's time plus 10 s"
+    say(f"flying {len(waypoints)} waypoints for {length}"
+        f"{' without the barrier' if args.no_barrier else ''} (compiling the loop first), "
+        "then checking the flight")
     outcome = pipeline.fly(sc, waypoints, duration=args.duration, use_barrier=not args.no_barrier)
+    say("writing the outputs and the report")
     pipeline.write_outputs(out, sc, outcome)
     s = outcome.summary
     if args.json:

@@ -8,11 +8,13 @@ from pathlib import Path
 from ._common import (
     EXTRAS,
     add_output_options,
+    announce_report_fallback,
     check_duration,
     check_mission,
     load_scenario,
     print_summary,
     require,
+    stages,
 )
 
 
@@ -43,20 +45,6 @@ def register(sub) -> None:
     p.set_defaults(handler=_handle)
 
 
-def _stages(args):
-    """Stage lines with the elapsed time on stderr (none with --quiet or --json)."""
-    import time
-
-    t0 = time.perf_counter()
-
-    def say(stage: str) -> None:
-        if not (args.quiet or args.json):
-            print(f"barrierplan: [{time.perf_counter() - t0:6.1f} s] {stage}", file=sys.stderr,
-                  flush=True)
-
-    return say
-
-
 def _handle(args) -> int:
     from barrierplan import outputs
     from barrierplan.errors import ScenarioError
@@ -76,6 +64,7 @@ def _handle(args) -> int:
     compare = args.plant == "jax" and not args.no_barrier
     outputs.check_trace_size(sc, args.duration, traces=2 if compare else 1,
                              what="traces (the flight and the no-barrier comparison)" if compare else "trace")
+    announce_report_fallback()
     check_mission(sc, flies_controller=True)
     out = outputs.prepare(out, "run", force=args.force)
 
@@ -83,7 +72,7 @@ def _handle(args) -> int:
 
     if args.plant == "rotorpy":
         return _run_rotorpy(sc, args, out)
-    progress = _stages(args)
+    progress = stages(silent=args.quiet or args.json)
     outcome = pipeline.run(sc, duration=args.duration, seed=args.seed,
                            use_barrier=not args.no_barrier, progress=progress)
     progress("writing the outputs and the report")
@@ -131,6 +120,8 @@ def _run_rotorpy(sc, args, out: Path) -> int:
         sc = replace(sc, seed=args.seed)
     if args.duration is not None:
         sc = replace(sc, duration=float(args.duration))
+    say = stages(silent=args.quiet or args.json)
+    say("planning: deciding, sampling, certifying legs, synthesizing")
     planned = pipeline.plan(sc)
     ab = planned.result.abstraction
     if not planned.result.realizable:
@@ -149,6 +140,7 @@ def _run_rotorpy(sc, args, out: Path) -> int:
             if not args.quiet:
                 print(planned.result.diagnosis.message)
         return 1
+    say(f"flying {sc.duration:g} s on RotorPy's Multirotor, then checking the flight")
     res = evidence.run_on_rotorpy(sc, planned)
     summary = {"command": "run", "realizable": True, "specification": sc.specification,
                "waypoints": ab.waypoints.tolist(), "abstract_states": int(ab.n_states),
@@ -156,6 +148,7 @@ def _run_rotorpy(sc, args, out: Path) -> int:
     outcome = pipeline.CommandResult(exit_code=0 if summary["safe"] and summary["spec_holds_on_trace"] else 2,
                                summary=summary, trace=res["trace"], abstraction=planned.system,
                                policy=planned.policy, waypoints=ab.waypoints)
+    say("writing the outputs and the report")
     pipeline.write_outputs(out, sc, outcome)
     if args.json:
         print_summary(out)
