@@ -94,6 +94,12 @@ def test_unrealizable_example_is_an_answer_with_a_diagnosis(tmp_path):
     assert r.stdout.splitlines()[0] == "UNREALIZABLE"
     assert "t2" in r.stdout
     assert r.stdout.splitlines()[1].startswith("geometry: ")
+    # run's stage lines, with the elapsed time, on stderr only
+    stages = [ln for ln in r.stderr.splitlines() if re.match(r"barrierplan: \[ *\d+\.\d s\] ", ln)]
+    assert [ln.split("] ", 1)[1] for ln in stages] == [
+        "planning: deciding, sampling, certifying legs, synthesizing",
+        "writing the outputs and the report"], r.stderr
+    assert "barrierplan: [" not in r.stdout
     s = json.loads((tmp_path / "summary.json").read_text())
     d = s["diagnosis"]
     assert s["realizable"] is False and d["kind"] == "geometry" and d["regions"] == ["t2"]

@@ -1,9 +1,11 @@
 """End to end: --json and --quiet, a scenario piped on stdin, a folder reused by another command."""
 
+import io
 import json
 import os
 import re
 import shlex
+import signal
 import subprocess
 import sys
 
@@ -106,3 +108,45 @@ def test_campaign_says_its_stages_on_stderr(tmp_path):
                 "--checks", "safety", "--workers", "1", "--out", tmp_path / "c", "--resume", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert [s.split(" ")[0] for s in _stages(r.stderr)] == ["planning:", "flying", "checking"], r.stderr
+
+
+def test_ctrl_c_during_planning_is_one_line_and_exit_130(tmp_path):
+    # a real SIGINT, as a terminal's Ctrl-C sends it, once run has said it is planning
+    env = dict(os.environ, MPLBACKEND="Agg")
+    p = subprocess.Popen([sys.executable, "-m", "barrierplan", "run", "--out", str(tmp_path / "r")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
+    try:
+        first = p.stderr.readline()
+        assert "planning" in first, first
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, first + err
+    assert "barrierplan: interrupted" in err and "Traceback" not in err, err
+    assert "REALIZABLE" not in out
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_campaign_draws_its_bar_only_on_a_terminal():
+    pytest.importorskip("tqdm")
+    from barrierplan import evidence
+
+    log = io.StringIO()
+    show = evidence._progress_bar(log)
+    for done in range(0, 21):
+        show(done, 20)
+    lines = log.getvalue().splitlines()
+    # on a log: plain lines, one per tenth of the runs and the last, no carriage returns
+    assert "\r" not in log.getvalue() and lines[-1].endswith("campaign: 20/20 runs flown")
+    assert len(lines) == 11 and all(STAGE.match(ln) for ln in lines), lines
+    tty = _Terminal()
+    show = evidence._progress_bar(tty)
+    for done in range(0, 21):
+        show(done, 20)
+    assert "\r" in tty.getvalue() and "runs flown" not in tty.getvalue()  # tqdm's bar
