@@ -7,7 +7,7 @@ STAMP   := $(VENV)/.installed
 export JAX_ENABLE_X64 := 1
 export MPLBACKEND := Agg
 
-.PHONY: setup demo test test-fast lint bench clean
+.PHONY: setup demo test test-fast lint bench floors clean
 
 setup: $(STAMP)
 
@@ -34,6 +34,11 @@ lint: setup
 
 bench: setup
 	for f in benchmarks/bench_*.py; do $(BIN)/python $$f || exit 1; done
+
+# the lowest versions pyproject.toml admits, installed into a scratch venv and smoke-tested
+# (needs PyPI; not part of `make test`)
+floors:
+	bash tools/check_floors.sh
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

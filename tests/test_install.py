@@ -9,6 +9,7 @@ requirements.lock (as constraints) from the machine's package index and its cach
 
 from __future__ import annotations
 
+import html
 import json
 import os
 import shutil
@@ -51,7 +52,7 @@ class Venv:
         self.env = env
 
     def pip_install(self, *what: str) -> None:
-        cmd = [str(self.bin / "python"), "-m", "pip", "install", "-q", "-c", str(ROOT / "requirements.lock"),
+        cmd = [str(self.bin / "python"), "-m", "pip", "install", "-q", "--no-compile", "-c", str(ROOT / "requirements.lock"),
                *what]
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=self.env)
         assert r.returncode == 0, r.stdout + r.stderr
@@ -110,7 +111,7 @@ def test_without_extras_every_command_works_and_names_what_is_missing(venv):
     stages = _lines(r.stderr, "barrierplan: [")
     assert any("planning" in s for s in stages) and any("flying 6 s" in s for s in stages), r.stderr
     page = (w / "small" / "report.html").read_text(encoding="utf-8")
-    assert REPORT_HINT in page  # the page says how to get its interactive view
+    assert "id=bp-static-note" in page and html.escape(REPORT_HINT) in page  # how to get the interactive one
     s = json.loads((w / "small" / "summary.json").read_text())
     assert s["realizable"] and s["min_h0"] >= 0 and s["obstacle_samples"] == 0
 
@@ -148,4 +149,4 @@ def test_with_the_extras_the_fallbacks_are_gone(venv):
     r = venv.run("barrierplan example unrealizable | barrierplan run - --out unreal-extras", w)
     assert r.returncode == 1 and "warning" not in r.stderr, r.stderr
     page = (w / "unreal-extras" / "report.html").read_text(encoding="utf-8")
-    assert REPORT_HINT not in page and "Plotly" in page
+    assert "id=bp-static-note" not in page and "Plotly" in page

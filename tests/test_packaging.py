@@ -80,3 +80,34 @@ def test_tomli_w_floor_has_the_indent_argument():
     floor = tuple(int(x) for x in req.split(">=")[1].split("."))
     assert floor >= (1, 1), req
     assert "indent" in inspect.signature(tomli_w.dumps).parameters
+
+
+# The lowest releases tools/check_floors.sh found to work, and why no lower one does
+# (README, Development). A floor below one of these installs a release the CLI fails with.
+CHECKED_FLOORS = {
+    "jax": ((0, 4, 36), "register_dataclass infers the fields (controllers/hybrid.py)"),
+    "jaxlib": ((0, 4, 36), "jax's own"),
+    "scipy": ((1, 15), "csgraph.dijkstra takes int64 indices (discrete/policy.py)"),
+    "matplotlib": ((3, 8, 4), "the first 3.8 built for numpy 2"),
+    "numpy": ((2, 0), "numpy 2's API"),
+    "pyarrow": ((16,), "the first built for numpy 2 (14 fails to import)"),
+    "cma": ((3, 4), "3.3 calls np.array(copy=False), an error in numpy 2"),
+}
+
+
+def _floors() -> dict[str, tuple[int, ...]]:
+    p = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    reqs = p["dependencies"] + [r for extra in p["optional-dependencies"].values() for r in extra]
+    out = {}
+    for r in reqs:
+        name, _, floor = r.partition(">=")
+        out[name.split("[")[0].strip()] = tuple(int(x) for x in floor.split(",")[0].split("."))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(CHECKED_FLOORS))
+def test_floors_are_not_below_the_checked_ones(name):
+    floor = _floors()[name]
+    least, why = CHECKED_FLOORS[name]
+    assert floor >= least, f"{name}>={'.'.join(map(str, floor))} admits a release that fails: {why}"
+
