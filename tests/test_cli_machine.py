@@ -100,7 +100,7 @@ def test_campaign_says_its_stages_on_stderr(tmp_path):
     stages = _stages(r.stderr)
     assert stages[0] == "planning: deciding, sampling, certifying legs, synthesizing", r.stderr
     assert stages[1] == "flying 2 of 2 runs of 3 s, wind random (compiling the loop first)", r.stderr
-    assert stages[-1] == "checking the runs, falsifying, writing campaign.json and the report", r.stderr
+    assert stages[-1] == "checking the runs, writing campaign.json and the report", r.stderr  # no falsification
     assert "campaign: 2/2 runs flown" in stages[-2], r.stderr  # the run count, between the stages
     assert not _stages(r.stdout) and r.stdout.startswith("2/2 runs of 3 s")
     # without the run count, the stages remain

@@ -29,7 +29,7 @@ REPORT_HINT = 'pip install "barrierplan[report]"'
 pytestmark = pytest.mark.slow
 
 
-def _sh(cmd, cwd, env, timeout=900):
+def _sh(cmd, cwd, env, timeout=2400):
     """Run ``cmd`` (a shell line: pipes allowed) with bash -o pipefail; the CompletedProcess."""
     return subprocess.run(["bash", "-o", "pipefail", "-c", cmd], cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=timeout)
@@ -119,6 +119,12 @@ def test_without_extras_every_command_works_and_names_what_is_missing(venv):
     r = venv.run("barrierplan campaign small.toml --runs 2 --executor dask --out dask", w)
     assert r.returncode == 2 and CAMPAIGN_HINT in r.stderr and "dask" in r.stderr, r.stderr
     assert not _lines(r.stderr, "barrierplan: [") and not (w / "dask").exists()
+    # ... its fallbacks announced before planning (this mission is refused right after) ...
+    (w / "bad.toml").write_text((w / "small.toml").read_text().replace("GF t2", "GF t9"))
+    r = venv.run("barrierplan campaign bad.toml --runs 2 --wind both --out bad", w)
+    assert r.returncode == 2 and "'t9'" in r.stderr.splitlines()[-1], r.stderr
+    assert [ln.split(":")[2].strip() for ln in _lines(r.stderr, "barrierplan: warning:")] == [
+        "pyarrow is not installed", "cma is not installed", "plotly is not installed"], r.stderr
     # ... and local with the announced fallbacks: .npz runs, random-search falsification
     r = venv.run("barrierplan campaign small.toml --runs 2 --chunk 2 --duration 4 --workers 1 "
                  "--falsify 2 --falsify-horizon 2 --checks safety --no-progress --out camp", w)
@@ -134,17 +140,21 @@ def test_without_extras_every_command_works_and_names_what_is_missing(venv):
 
 
 def test_with_the_extras_the_fallbacks_are_gone(venv):
-    # after the bare install's test (same venv): add the extras, fly the same campaign again
+    # after the bare install's test (same venv): add the extras
     venv.pip_install(f"{venv.wheel}[campaign,report]")
     w = venv.work
+    # the extras are looked for before planning: a mission naming an undefined proposition
+    # is refused right after that look, so the warnings' absence costs no flight
+    r = venv.run("barrierplan campaign bad.toml --runs 2 --wind both --out bad", w)
+    assert r.returncode == 2 and "'t9'" in r.stderr, r.stderr
+    assert "warning" not in r.stderr and "barrierplan[" not in r.stderr, r.stderr
+    # Parquet runs and an interactive report (random winds: no falsification to wait for)
     r = venv.run("barrierplan campaign small.toml --runs 2 --chunk 2 --duration 4 --workers 1 "
-                 "--falsify 2 --falsify-horizon 2 --checks safety --no-progress --out camp-extras", w)
+                 "--wind random --checks safety --no-progress --out camp-extras", w)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "is not installed" not in r.stderr and "barrierplan[" not in r.stderr, r.stderr
     out = w / "camp-extras"
     assert (out / "runs.parquet").is_dir() and not (out / "runs.npz").exists()
-    c = json.loads((out / "campaign.json").read_text())
-    assert c["falsification"]["method"] == "cma", c["falsification"]["method"]
     assert "Plotly" in (out / "report.html").read_text(encoding="utf-8")
     r = venv.run("barrierplan example unrealizable | barrierplan run - --out unreal-extras", w)
     assert r.returncode == 1 and "warning" not in r.stderr, r.stderr

@@ -149,7 +149,9 @@ def _with_stages(say, bar, args, sc):
             bar(done, total)
         if done >= total and "checks" not in seen:
             seen["checks"] = True
-            say("checking the runs, falsifying, writing campaign.json and the report")
+            falsify = args.wind in ("worst-case", "both") and args.falsify != 0
+            say(f"checking the runs{', falsifying' if falsify else ''}, writing campaign.json and "
+                "the report")
 
     return progress
 
