@@ -135,7 +135,7 @@ def test_without_extras_every_command_works_and_names_what_is_missing(venv):
     assert warnings.count(CAMPAIGN_HINT) == 2 and REPORT_HINT in warnings
     assert (w / "camp" / "runs.npz").is_dir() and not (w / "camp" / "runs.parquet").exists()
     c = json.loads((w / "camp" / "campaign.json").read_text())
-    assert c["runs"] == 2 and c["falsification"]["method"] == "random", c["falsification"]["method"]
+    assert c["runs"] == 2 and c["falsification"]["method"].startswith("random search"), c["falsification"]
     assert "2/2 runs of 4 s" in r.stdout
 
 

@@ -285,3 +285,25 @@ def test_campaign_says_which_fallback_it_uses(monkeypatch, capsys, tmp_path):
     _write(d, ["runs.parquet/chunk-00000.parquet", "manifest.json"], command="campaign")
     assert main(["campaign", "--runs", "2", "--out", str(d), "--resume"]) == 2
     assert "needs pyarrow" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,target", [
+    (["run"], "run"),
+    (["fly", "--waypoints", "5,5,5;9,5,5", "--duration", "5"], "fly"),
+    (["campaign", "--runs", "2"], None),
+])
+def test_a_missing_plotly_is_said_before_any_work(monkeypatch, capsys, tmp_path, argv, target):
+    from barrierplan import evidence, pipeline
+    from barrierplan.errors import ScenarioError
+
+    def stop(*a, **k):
+        raise ScenarioError("stopped by the test")
+
+    monkeypatch.setattr(pipeline if target else evidence, target or "campaign", stop)
+    monkeypatch.setitem(sys.modules, "plotly", None)
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    warning = ('barrierplan: warning: plotly is not installed: report.html shows the static figures '
+               'only, without the interactive view (pip install "barrierplan[report]" for it)\n')
+    assert err.index(warning) < err.index("stopped by the test"), err
+    assert err.count(warning) == 1

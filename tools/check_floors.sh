@@ -55,7 +55,7 @@ SMALL="$ROOT/tests/campaign/data/small.toml"
 "$BP" campaign "$SMALL" --runs 2 --duration 3 --chunk 2 --executor dask --wind random \
   --checks safety --no-progress --out out/dask
 test -d out/campaign/runs.parquet && test -s out/campaign/report.html && test -s out/run/report.html
-grep -q '"method": "cma"' out/campaign/campaign.json
+grep -q '"method": "cma-es' out/campaign/campaign.json
 test -d out/dask/runs.parquet
 set +x
 echo "check_floors: OK with the floors above"
