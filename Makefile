@@ -7,7 +7,7 @@ STAMP   := $(VENV)/.installed
 export JAX_ENABLE_X64 := 1
 export MPLBACKEND := Agg
 
-.PHONY: setup demo test test-fast lint bench peers clean
+.PHONY: setup demo test test-fast lint bench peers floors clean
 
 setup: $(STAMP)
 
@@ -33,7 +33,7 @@ lint: setup
 	$(BIN)/ruff check src tests benchmarks examples
 
 # The crazyflow peer lives in a venv of its own, so that its jax never replaces ours.
-CRAZYFLOW_VENV ?= /work/peers/crazyflow
+CRAZYFLOW_VENV ?= .peers/crazyflow
 CRAZYFLOW_PY   := $(CRAZYFLOW_VENV)/bin/python
 export CRAZYFLOW_PYTHON := $(CRAZYFLOW_PY)
 
@@ -46,6 +46,11 @@ bench: setup
 peers:
 	test -x $(CRAZYFLOW_PY) || $(PY) -m venv $(CRAZYFLOW_VENV)
 	$(CRAZYFLOW_PY) -m pip install -q crazyflow==0.4.0
+
+# the lowest versions pyproject.toml admits, installed into a scratch venv and smoke-tested
+# (needs PyPI; not part of `make test`)
+floors:
+	bash tools/check_floors.sh
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

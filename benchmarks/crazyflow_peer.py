@@ -5,8 +5,8 @@ that crazyflow's jax (and its float32 default) never meets barrierplan's. The ch
 one JSON line per world count: CPU and wall seconds per ``sim.step`` (a ``lax.scan`` of
 steps, compiled first), drone-steps per CPU-second and per wall second.
 
-Create the venv with ``make peers`` (or ``python3 -m venv /work/peers/crazyflow &&
-/work/peers/crazyflow/bin/pip install crazyflow==0.4.0``); ``CRAZYFLOW_PYTHON`` overrides
+Create the venv with ``make peers`` (or ``python3 -m venv <checkout>/.peers/crazyflow &&
+<checkout>/.peers/crazyflow/bin/pip install crazyflow==0.4.0``); ``CRAZYFLOW_PYTHON`` overrides
 where its Python is.
 """
 
@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import json
 import os
+import pathlib
 import subprocess
 import sys
 import tempfile
 
 #: Default location of the crazyflow venv's interpreter (``make peers`` creates it).
-DEFAULT_PYTHON = "/work/peers/crazyflow/bin/python"
+DEFAULT_PYTHON = str(pathlib.Path(__file__).resolve().parent.parent / ".peers" / "crazyflow" / "bin" / "python")
 
 #: Simulated steps per timed call; the child takes the median of REPEATS calls.
 STEPS, REPEATS = 2000, 5
@@ -53,8 +54,8 @@ def crazyflow_step_times(worlds=(1, 1000), steps: int = STEPS, timeout: float = 
     py = crazyflow_python()
     if not os.path.exists(py):
         return None, (f"crazyflow's venv not found ({py}); create it with `make peers` "
-                      "(python3 -m venv /work/peers/crazyflow && "
-                      "/work/peers/crazyflow/bin/pip install crazyflow==0.4.0)")
+                      "(python3 -m venv <checkout>/.peers/crazyflow && "
+                      "<checkout>/.peers/crazyflow/bin/pip install crazyflow==0.4.0)")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("JAX_", "XLA_", "PYTHONPATH"))}
     cmd = [py, os.path.abspath(__file__), "--child", str(steps)] + [str(w) for w in worlds]
     try:
