@@ -218,3 +218,14 @@ def test_progress_on_a_log_is_lines_not_a_carriage_return_bar():
         show(done, 100)
     text = log.getvalue()
     assert "\r" not in text and text.count("\n") == 11 and "100/100 runs flown" in text
+
+
+def test_a_dask_shutdown_that_times_out_is_a_warning_not_an_error():
+    # At a load of 20 a LocalCluster flew every chunk, then timed out closing: the campaign
+    # is complete on disk, so the shutdown must not become "internal error: TimeoutError".
+    class Slow:
+        def close(self):
+            raise TimeoutError("timed out after 10 s")
+
+    with pytest.warns(UserWarning, match="did not close cleanly.*chunks are stored"):
+        C._close_quietly(Slow())

@@ -1231,10 +1231,24 @@ def _fly_dask(ex: Execution, work: _Work, record) -> None:
                     f.cancel()
                 break
     finally:
-        if own is not None:
-            own.close()
-        if cluster is not None:
-            cluster.close()
+        for part in (own, cluster):
+            if part is not None:
+                _close_quietly(part)
+
+
+def _close_quietly(part) -> None:
+    """Close a Dask client or cluster of ours; a shutdown that times out is said, not raised.
+
+    Every finished chunk is on disk before this runs, so a cluster slow to stop (workers
+    busy on a loaded machine) must not turn a completed campaign into an internal error.
+    """
+    try:
+        part.close()
+    except (TimeoutError, OSError) as exc:
+        import warnings
+
+        warnings.warn(f"the Dask {type(part).__name__} did not close cleanly ({exc or type(exc).__name__}); "
+                      "the finished chunks are stored, its workers are left to exit", stacklevel=2)
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
