@@ -327,6 +327,18 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
             ids[q] = len(order)
             order.append(q)
     edges: list[dict] = []
+
+    def number(q) -> int:
+        """The breadth-first number of state q (a new one is queued)."""
+        t = ids.get(q)
+        if t is None:
+            t = ids[q] = len(order)
+            order.append(q)
+            if len(order) > max_states:
+                raise SpecError(f"the automaton has more than {max_states} states; simplify "
+                                "the formula or restrict the letters")
+        return t
+
     # a symbolic automaton gives each edge's letters at once (its label's minterms)
     sym_of = getattr(aut, "symbolic_edges", None)
     k = 0
@@ -340,15 +352,7 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
                 on = _letters_of(e.label, aut.aps, alphabet, letters is None)
                 if not on:
                     continue
-                t = ids.get(e.target)
-                if t is None:
-                    t = ids[e.target] = len(order)
-                    order.append(e.target)
-                    if len(order) > max_states:
-                        raise SpecError(
-                            f"the automaton has more than {max_states} states; simplify "
-                            "the formula or restrict the letters"
-                        )
+                t = number(e.target)
                 ev = MANAGER.evaluate
                 for x in on:
                     rows[x].append(Edge(t, frozenset(i for i, m in enumerate(e.marks) if ev(m, x))))
@@ -357,16 +361,7 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
         for letter in alphabet:
             out = []
             for e in aut.successors(q, letter):
-                t = ids.get(e.target)
-                if t is None:
-                    t = ids[e.target] = len(order)
-                    order.append(e.target)
-                    if len(order) > max_states:
-                        raise SpecError(
-                            f"the automaton has more than {max_states} states; simplify the "
-                            "formula or restrict the letters"
-                        )
-                out.append(Edge(t, e.marks))
+                out.append(Edge(number(e.target), e.marks))
             row[letter] = tuple(sorted(set(out)))
         edges.append(row)
     names = None
