@@ -53,6 +53,28 @@ def theta_to_wind(theta, bound: float, horizon: float, turbulence_seed: int = 0)
     8 gust length (2–40 s); 9 gust rise (0.1 s to half the length, at most 5 s); 10–11 gust
     direction; 12–13 sinusoid direction; 14 sinusoid period (0.5–30 s, log); 15 phase;
     16–17 constant direction. Values outside [0, 1] are clipped.
+
+    Parameters
+    ----------
+    theta : array_like of float, shape (18,)
+        The search vector, dimensionless; entries outside [0, 1] are clipped.
+    bound : float
+        The disturbance bound :math:`d_{max}` of D, N; the amplitudes sum to at most
+        :math:`\theta_0 d_{max}`.
+    horizon : float
+        The flight's duration, s: the gust starts between 0 and ``horizon - 1``.
+    turbulence_seed : int
+        Seed of the turbulence component (not searched: theta is continuous).
+
+    Returns
+    -------
+    WindDraw
+        The wind, inside D by construction.
+
+    Raises
+    ------
+    CampaignError
+        ``theta`` does not have 18 entries.
     """
     th = np.clip(np.asarray(theta, float).reshape(-1), 0.0, 1.0)
     if th.shape != (DIM,):
@@ -88,15 +110,17 @@ class FalsificationResult:
     wind : WindDraw
         The worst wind found; ``wind.profiles()`` are its scenario tables.
     theta : tuple of float
+        The search vector in [0, 1]^18 that gives ``wind`` (see :func:`theta_to_wind`).
     min_h0, t_min_h0 : float
-        Its min h0 over the flight and when, s.
+        Its min h0 over the flight (eq. 13, m^2) and when it occurred, s from the start.
     min_clearance : float
         Its clearance to obstacles, m.
     evaluations : int
         Flights flown.
     history : tuple of float
-        The best min h0 after each generation.
+        The best min h0 after each generation (non-increasing).
     wall_s : float
+        Wall-clock time of the search, s.
     """
 
     method: str
@@ -110,6 +134,15 @@ class FalsificationResult:
     wall_s: float
 
     def to_dict(self) -> dict:
+        """The result as JSON-ready plain values (the falsification report's record).
+
+        Returns
+        -------
+        dict
+            ``method``, ``min_h0``, ``t_min_h0`` (s), ``min_clearance_m`` (m),
+            ``evaluations``, ``history``, ``wall_s`` (s), ``wind`` (the scenario's
+            ``[[disturbance.wind]]`` tables, see :meth:`WindDraw.profiles`) and ``theta``.
+        """
         return {"method": self.method, "min_h0": self.min_h0, "t_min_h0": self.t_min_h0,
                 "min_clearance_m": self.min_clearance, "evaluations": self.evaluations,
                 "history": list(self.history), "wall_s": self.wall_s,
@@ -159,6 +192,9 @@ def falsify(flight: CampaignSetup, *, budget: int = 64, popsize: int = 8, seed: 
         CMA-ES (needs ``pip install cma``) or random search with local refinement.
     sigma0 : float
         Initial step size in theta units (CMA-ES; the refinement's first step).
+    turbulence_seed : int
+        Seed of every candidate's turbulence component (fixed for the whole search, so the
+        objective is a deterministic function of theta).
 
     Returns
     -------
