@@ -46,9 +46,10 @@ PACKAGES = (
     "ltl",
 )
 
-# Modules inside PACKAGES that are not checked yet: another branch is rewriting
-# them, so documenting them here would only produce merge conflicts.
-LATER = {"barrierplan.simulation.campaign", "barrierplan.simulation.falsify"}
+# Modules inside PACKAGES that are not checked yet (none now: the campaign's rewrite is merged
+# and documented). Name a module here while another branch rewrites it, so documenting it would
+# only produce merge conflicts; the walk test checks each name is importable and skipped.
+LATER: set[str] = set()
 
 #: Public names excused from the check (none: every listed package is documented).
 ALLOWLIST: frozenset = frozenset()

@@ -83,11 +83,14 @@ class RegionTable:
         Region names, R of them (at most 62: their membership is a bit mask).
     labels : tuple of tuple of str
         The propositions true inside each region.
-    A : array (R, F, 3); b : array (R, F)
-        Half-spaces, padded with rows ``0 r <= 1``.
+    A : array (R, F, 3)
+        Half-space normals (dimensionless, any scale), padded with rows ``0 r <= 1``.
+    b : array (R, F)
+        Half-space offsets (m times the normal's scale; m for unit normals), padded with ones.
     lower, upper : arrays (R, 3)
-        The box of a box region (NaN for a polytope).
+        The box of a box region, m (NaN for a polytope).
     is_box : array (R,) bool
+        Whether each region is a box (clearance is then exact Euclidean distance).
     """
 
     names: tuple
@@ -100,7 +103,24 @@ class RegionTable:
 
     @classmethod
     def from_regions(cls, regions) -> RegionTable:
-        """Build from objects with ``name``, ``kind`` ("box" / "polytope"), ``labels`` and the shape's fields."""
+        """Build from objects with ``name``, ``kind`` ("box" / "polytope"), ``labels`` and the shape's fields.
+
+        Parameters
+        ----------
+        regions : iterable
+            The scenario's regions: a box has ``lower`` and ``upper`` (3,), m; a polytope has
+            ``A`` (F, 3) and ``b`` (F,) with :math:`A r \\le b`, r in m. A missing ``kind`` means box.
+
+        Returns
+        -------
+        RegionTable
+            The regions in the given order, padded to the largest face count F.
+
+        Raises
+        ------
+        ScenarioError
+            More than 62 regions, or an unknown ``kind``.
+        """
         regions = list(regions)
         if len(regions) > 62:
             raise ScenarioError(f"{len(regions)} regions: a campaign supports at most 62")
@@ -139,13 +159,31 @@ class RegionTable:
         return tuple(sorted({p for labs in self.labels for p in labs}))
 
     def prop_matrix(self) -> np.ndarray:
-        """(R, P) bool: region r carries proposition p (order of :attr:`propositions`)."""
+        """Which region carries which proposition.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (R, P)
+            Entry (r, p) is True when region r carries proposition p (p in the order of
+            :attr:`propositions`).
+        """
         props = self.propositions
         return np.array([[p in labs for p in props] for labs in self.labels], bool).reshape(
             len(self.labels), len(props))
 
     def labels_of_bits(self, bits: int) -> frozenset[str]:
-        """The label set :math:`h_\\mathcal{X}(x)` of a region-membership bit mask."""
+        """The label set :math:`h_\\mathcal{X}(x)` of a region-membership bit mask.
+
+        Parameters
+        ----------
+        bits : int
+            Bit i set when the position is inside region i (order of :attr:`names`).
+
+        Returns
+        -------
+        frozenset of str
+            The union of the labels of the regions whose bit is set (empty outside every region).
+        """
         return frozenset(p for i, labs in enumerate(self.labels) if bits >> i & 1 for p in labs)
 
 
@@ -166,6 +204,33 @@ class WindDraw:
 
     Every run of a campaign has this same structure, so the runs stack into one batch.
     ``peak`` (the sum of the amplitudes) bounds every component of the summed force.
+
+    Attributes
+    ----------
+    turbulence_amplitude : float
+        Bound on each component of the turbulence (a seeded sum of random-phase sinusoids), N.
+    turbulence_correlation_time : float
+        Its correlation time, s.
+    turbulence_seed : int
+        Seed of its noise.
+    gust_amplitude : float
+        Peak force of the gust, N.
+    gust_start, gust_end : float
+        When the gust starts and ends, s from the start of the flight.
+    gust_rise : float
+        Duration of its C² rise (and of its fall before ``gust_end``), s.
+    gust_direction, sinusoid_direction, constant_direction : tuple of float
+        Unit directions (3,) of the gust, the sinusoid and the constant wind.
+    sinusoid_amplitude : float
+        Amplitude of the sinusoidal wind, N.
+    sinusoid_period : float
+        Its period, s.
+    sinusoid_phase : float
+        Its phase, rad.
+    constant_amplitude : float
+        Magnitude of the constant wind, N.
+    worst_case_amplitude : float
+        Amplitude of the adversary :math:`-a\,\mathrm{sign}(L_{g_d}h_{1,i})`, N.
     """
 
     turbulence_amplitude: float = 0.0
@@ -191,7 +256,18 @@ class WindDraw:
                 + self.constant_amplitude + self.worst_case_amplitude)
 
     def model(self, bound: float) -> dist.WindModel:
-        """The wind as a :class:`~barrierplan.systems.disturbances.WindModel` with d_max = ``bound``."""
+        """The wind as a :class:`~barrierplan.systems.disturbances.WindModel` with d_max = ``bound``.
+
+        Parameters
+        ----------
+        bound : float
+            :math:`d_{max}` of D, N: the model clips each component of the summed force to it.
+
+        Returns
+        -------
+        WindModel
+            The five profiles (inactive ones with amplitude 0), so every run has one structure.
+        """
         return dist.WindModel(profiles=(
             dist.Turbulence(amplitude=self.turbulence_amplitude,
                             correlation_time=self.turbulence_correlation_time,
@@ -205,7 +281,13 @@ class WindDraw:
         ), bound=bound)
 
     def profiles(self) -> list[dict]:
-        """The active profiles as scenario ``[[disturbance.wind]]`` tables (replayable by ``run``)."""
+        """The active profiles as scenario ``[[disturbance.wind]]`` tables (replayable by ``run``).
+
+        Returns
+        -------
+        list of dict
+            One table per profile with a positive amplitude (N; times in s, phase in rad).
+        """
         out = []
         if self.turbulence_amplitude > 0:
             out.append({"kind": "turbulence", "amplitude": self.turbulence_amplitude,
@@ -227,7 +309,14 @@ class WindDraw:
         return out
 
     def to_row(self) -> dict:
-        """Flat columns ``wind_<field>`` (directions as three columns)."""
+        """Flat columns ``wind_<field>`` (directions as three columns).
+
+        Returns
+        -------
+        dict
+            ``wind_<field>`` to float (``wind_turbulence_seed`` an int), a direction as
+            ``wind_<field>_x``, ``_y`` and ``_z``: one row of the run store.
+        """
         out = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
@@ -242,7 +331,17 @@ class WindDraw:
 
     @classmethod
     def from_row(cls, row: dict) -> WindDraw:
-        """Inverse of :meth:`to_row`."""
+        """Inverse of :meth:`to_row`.
+
+        Parameters
+        ----------
+        row : dict
+            The ``wind_*`` columns of one run (other keys are ignored).
+
+        Returns
+        -------
+        WindDraw
+        """
         kw = {}
         for f in dataclasses.fields(cls):
             if f.name.endswith("direction"):
@@ -268,6 +367,20 @@ def draw_random_wind(rng: np.random.Generator, bound: float, duration: float) ->
     Dirichlet(0.5) draw (mostly one or two dominant profiles); directions are uniform on the
     sphere (vertical pushes included); the gust starts anywhere in the flight and lasts 2–40 s;
     sinusoid periods are 0.5–30 s; turbulence correlation times 0.2–5 s.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The run's own generator (drawn from ``SeedSequence([seed, i])``).
+    bound : float
+        :math:`d_{max}` of D, N.
+    duration : float
+        The flight's duration, s (the gust starts in [0, duration - 1]).
+
+    Returns
+    -------
+    WindDraw
+        A wind whose amplitudes sum to at most ``bound`` (worst case off).
     """
     total = bound * rng.uniform(0.3, 1.0)
     share = rng.dirichlet(np.full(4, 0.5)) * total
@@ -311,6 +424,7 @@ class CampaignSetup:
     duration : float
         Flight time, s.
     regions : RegionTable
+        The scenario's regions (membership, labels, clearance).
     obstacles : tuple of bool
         Which regions count as obstacles (hits and clearance).
     use_barrier : bool
@@ -356,7 +470,13 @@ class CampaignSetup:
         return self.samples_per_run * self.loop.timing.log_every
 
     def initial_leg(self):
-        """The supervisor's leg at t = 0 from hover at its start (defines the initial barrier set)."""
+        """The supervisor's leg at t = 0 from hover at its start (defines the initial barrier set).
+
+        Returns
+        -------
+        Leg
+            The supervisor's leg (reference segment and its barrier parameters) at t = 0, s.
+        """
         carry = self.supervisor.init()
         _, leg, _ = self.supervisor.step(carry, jnp.asarray(0.0), jnp.zeros(12))
         r0 = np.asarray(reference(leg, 0.0))
@@ -367,14 +487,32 @@ class CampaignSetup:
         return leg
 
     def barrier_values(self, x0) -> tuple[float, float]:
-        """(h0, h1) at t = 0 in state x0 for the initial leg."""
+        """(h0, h1) at t = 0 in state x0 for the initial leg.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (12,)
+            State: position (m), velocity (m/s), roll/pitch/yaw (rad), body rates (rad/s).
+
+        Returns
+        -------
+        tuple of float
+            h0 (eq. 13, m^2) and h1 (eq. 14); x0 is in the initial set when both are >= 0.
+        """
         leg = self.initial_leg()
         h0, h1 = _initial_barriers(jnp.asarray(x0, float), reference(leg, 0.0), leg,
                                    self.loop.barrier, self.loop.plant)
         return float(h0), float(h1)
 
     def fingerprint(self) -> str:
-        """A hash of every array and number of the flight (a resume must fly the same thing)."""
+        """A hash of every array and number of the flight (a resume must fly the same thing).
+
+        Returns
+        -------
+        str
+            16 hex digits of a SHA-256 over the supervisor, model, barrier, tracker, input
+            bounds, D, timing, filter gains, regions and options.
+        """
         h = hashlib.sha256()
         loop = self.loop
         leaves = jax.tree_util.tree_leaves((self.supervisor, loop.plant, loop.barrier, loop.tracker,
@@ -391,14 +529,32 @@ class CampaignSetup:
         return h.hexdigest()[:16]
 
     def host(self) -> CampaignSetup:
-        """A copy whose arrays are NumPy (cheap to pickle to Dask workers)."""
+        """A copy whose arrays are NumPy (cheap to pickle to Dask workers).
+
+        Returns
+        -------
+        CampaignSetup
+            The same flight, with the supervisor's arrays converted to NumPy.
+        """
         to_np = lambda t: jax.tree_util.tree_map(np.asarray, t)  # noqa: E731
         return dataclasses.replace(self, supervisor=to_np(self.supervisor))
 
 
 @dataclass(frozen=True)
 class RunDraw:
-    """One drawn run: its index, family, initial state (12,) and wind."""
+    """One drawn run: its index, family, initial state (12,) and wind.
+
+    Attributes
+    ----------
+    index : int
+        Run index i (its seed is ``SeedSequence([seed, i])``).
+    family : {"random", "worst_case"}
+        The wind family it was drawn from.
+    x0 : tuple of float
+        Initial state (12,): position (m), velocity (m/s), roll/pitch/yaw (rad), rates (rad/s).
+    wind : WindDraw
+        Its wind.
+    """
 
     index: int
     family: str
@@ -473,12 +629,37 @@ class DrawPlan:
 
     @property
     def n_chunks(self) -> int:
+        """Number of chunks, ceil(runs / chunk)."""
         return -(-self.runs // self.chunk)
 
     def chunk_runs(self, k: int) -> range:
+        """The run indices of chunk ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index, 0 to ``n_chunks - 1``.
+
+        Returns
+        -------
+        range
+            Runs ``k * chunk`` up to (not including) ``min((k + 1) * chunk, runs)``.
+        """
         return range(k * self.chunk, min((k + 1) * self.chunk, self.runs))
 
     def family(self, i: int) -> str:
+        """The wind family of run ``i``.
+
+        Parameters
+        ----------
+        i : int
+            Run index.
+
+        Returns
+        -------
+        str
+            ``random`` or ``worst_case`` (with ``both``: even runs random, odd ones worst case).
+        """
         match self.wind:
             case "random":
                 return "random"
@@ -498,7 +679,29 @@ def _initial_barriers(x, r0, leg, barrier, quad):
 
 
 def draw_run(spec: DrawPlan, flight: CampaignSetup, i: int, *, _leg=None) -> RunDraw:
-    """Draw run ``i`` (its own seed; independent of every other run)."""
+    """Draw run ``i`` (its own seed; independent of every other run).
+
+    Parameters
+    ----------
+    spec : DrawPlan
+        Seed, wind choice and initial-state spread.
+    flight : CampaignSetup
+        The flight (its initial leg, epsilon of the barrier, m, and d_max, N).
+    i : int
+        Run index.
+    _leg : Leg, optional
+        The initial leg, when the caller already computed it (private: saves a supervisor step).
+
+    Returns
+    -------
+    RunDraw
+        An initial state with h0 >= 0 and h1 >= 0 and a wind of ``spec.family(i)``.
+
+    Raises
+    ------
+    CampaignError
+        No initial state inside the initial set was found in 1000 draws.
+    """
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, i]))
     family = spec.family(i)
     leg = flight.initial_leg() if _leg is None else _leg
@@ -529,7 +732,22 @@ def draw_run(spec: DrawPlan, flight: CampaignSetup, i: int, *, _leg=None) -> Run
 
 
 def draw_runs(spec: DrawPlan, flight: CampaignSetup, indices: Sequence[int]) -> list[RunDraw]:
-    """Draw several runs (see :func:`draw_run`)."""
+    """Draw several runs (see :func:`draw_run`).
+
+    Parameters
+    ----------
+    spec : DrawPlan
+        Seed, wind choice and initial-state spread.
+    flight : CampaignSetup
+        The flight.
+    indices : sequence of int
+        Run indices to draw.
+
+    Returns
+    -------
+    list of RunDraw
+        One draw per index, in order; each the same as :func:`draw_run` alone would give.
+    """
     leg = flight.initial_leg()
     return [draw_run(spec, flight, int(i), _leg=leg) for i in indices]
 
@@ -571,14 +789,18 @@ class RunReducer:
 
     Parameters
     ----------
-    A : array (R, F, 3); b : array (R, F)
-        The regions' half-spaces (:class:`RegionTable`).
+    A : array (R, F, 3)
+        The regions' half-space normals (:class:`RegionTable`).
+    b : array (R, F)
+        Their offsets, m.
     lower, upper : arrays (R, 3)
         Box bounds, m (0 for a polytope: unused there).
     is_box : array (R,) bool
+        Whether each region is a box.
     props : array (R, P) bool
         Region r carries proposition p.
     obstacles : array (R,) bool
+        Which regions are obstacles (hits and clearance).
     weights : array (3,)
         The barrier's norm weights W of :math:`\|r - r_0\|_W`.
     max_events : int
@@ -825,6 +1047,18 @@ class RunStore:
     """Finished chunks under ``DIR``: ``runs.parquet/chunk-NNNNN.parquet`` or ``runs.npz/chunk-NNNNN.npz``.
 
     Files are written to a temporary name and renamed, so a file that exists is complete.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The campaign folder DIR.
+    fmt : {"parquet", "npz"}, optional
+        Storage format; default: the one already in DIR, else parquet when pyarrow is installed.
+
+    Raises
+    ------
+    CampaignError
+        An unknown format, or parquet without pyarrow.
     """
 
     def __init__(self, out: str | os.PathLike, fmt: str | None = None):
@@ -840,9 +1074,28 @@ class RunStore:
         self.dir = self.out / f"runs.{fmt}"
 
     def path(self, k: int) -> Path:
+        """The file of chunk ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+
+        Returns
+        -------
+        pathlib.Path
+            ``DIR/runs.<fmt>/chunk-NNNNN.<fmt>`` (it may not exist yet).
+        """
         return self.dir / f"chunk-{k:05d}.{self.fmt}"
 
     def done(self) -> set[int]:
+        """The chunks whose file exists (complete, since files are renamed into place).
+
+        Returns
+        -------
+        set of int
+            Chunk indices; empty when DIR has no store yet.
+        """
         if not self.dir.is_dir():
             return set()
         out = set()
@@ -854,6 +1107,20 @@ class RunStore:
         return out
 
     def write(self, k: int, cols: dict) -> Path:
+        """Write chunk ``k`` atomically (temporary file, then rename).
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+        cols : dict
+            Its columns as :func:`fly_chunk` returns them (1-D or fixed-width 2-D arrays).
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         self.dir.mkdir(parents=True, exist_ok=True)
         final = self.path(k)
         tmp = final.with_name(final.name + ".tmp")
@@ -878,7 +1145,13 @@ class RunStore:
         return final
 
     def read(self) -> dict:
-        """Every finished run's columns, sorted by run index."""
+        """Every finished run's columns, sorted by run index.
+
+        Returns
+        -------
+        dict
+            Column name to array with one row per finished run (empty when no chunk is done).
+        """
         parts = []
         for k in sorted(self.done()):
             p = self.path(k)
@@ -912,7 +1185,29 @@ class RunStore:
 
 @dataclass(frozen=True)
 class ChunksResult:
-    """What :func:`run_campaign` did: the columns of every finished run and the timings."""
+    """What :func:`run_campaign` did: the columns of every finished run and the timings.
+
+    Attributes
+    ----------
+    columns : dict
+        Every finished run's columns (:meth:`RunStore.read`), including resumed chunks.
+    chunks_flown : int
+        Chunks flown in this call.
+    chunks_resumed : int
+        Chunks kept from an earlier run of the campaign.
+    wall_s : float
+        Wall-clock time of the call, s.
+    fly_s : float
+        Sum of the chunks' flight times (draw + fly), s; exceeds ``wall_s`` with parallel workers.
+    executor : str
+        ``local`` or ``dask``.
+    complete : bool
+        Every chunk of the campaign is finished (False after a stop or a time limit).
+    finished_at : tuple of (float, int)
+        Per chunk flown, in finishing order: (seconds since the call started, runs in the chunk).
+    chunk_times : tuple of (int, int, float)
+        Per chunk flown, in the same order: (worker process id, runs, its flight time in s).
+    """
 
     columns: dict
     chunks_flown: int
@@ -969,11 +1264,16 @@ class Execution:
         ``local`` flies chunks in this machine's processes (``workers`` of them); ``dask`` submits one task
         per chunk to ``client``, or to ``dask.distributed.Client(scheduler)``, or (neither
         given) to a LocalCluster with one single-threaded worker process per core.
+    scheduler : str, optional
+        ``dask`` only: the scheduler's address (e.g. ``tcp://host:8786``).
+    client : dask.distributed.Client, optional
+        ``dask`` only: an existing client to submit to (wins over ``scheduler``).
     resume : bool
         Keep the finished chunks of an earlier, interrupted run of the same campaign (the
         manifest must match) and fly only the missing ones. Without it, a folder holding
         finished chunks is an error (never silently overwritten).
     progress : callable(done_runs, total_runs), optional
+        Called after each finished chunk with the runs finished so far and the total.
     stop_after : int, optional
         Stop after this many chunks were flown in this call (simulates an interruption).
     fmt : {"parquet", "npz"}, optional
@@ -1238,7 +1538,26 @@ def _fly_dask(ex: Execution, work: _Work, record) -> None:
 
 
 def observed_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[frozenset], np.ndarray, np.ndarray]:
-    """Run ``i``'s observed-label word: (label sets, abstract states, sample indices) at each change."""
+    """Run ``i``'s observed-label word: (label sets, abstract states, sample indices) at each change.
+
+    Parameters
+    ----------
+    columns : dict
+        A campaign's columns (:func:`fly_chunk`, :meth:`RunStore.read`).
+    i : int
+        Row index (not the run index).
+    regions : RegionTable
+        The campaign's regions (to turn membership bits into label sets).
+
+    Returns
+    -------
+    labels : list of frozenset of str
+        The label set from each change on.
+    modes : numpy.ndarray of int
+        The abstract state from each change on.
+    samples : numpy.ndarray of int
+        The logged sample index of each change (times ``dt * log_every`` gives s).
+    """
     n = int(columns["n_events"][i])
     m = min(n, columns["ev_sample"].shape[1])
     bits = columns["ev_bits"][i][:m]
@@ -1251,6 +1570,22 @@ def expanded_word(columns: dict, i: int, regions: RegionTable) -> tuple[list[fro
 
     The word holds every change of (label set, abstract state), so between two changes both
     are constant: this is exactly the per-sample sequence the full trace would give.
+
+    Parameters
+    ----------
+    columns : dict
+        A campaign's columns (:func:`fly_chunk`, :meth:`RunStore.read`).
+    i : int
+        Row index (not the run index).
+    regions : RegionTable
+        The campaign's regions.
+
+    Returns
+    -------
+    labels : list of frozenset of str
+        The label set at each logged sample (``samples`` of them).
+    modes : numpy.ndarray of int32
+        The abstract state at each logged sample.
     """
     word, modes, samples = observed_word(columns, i, regions)
     n = int(columns["samples"][i])
