@@ -25,8 +25,8 @@ import textwrap
 
 import pytest
 
-# Modules and packages (relative to ``barrierplan``) whose public names are checked. Packages
-# not listed yet (cli) are added as they are documented.
+# Modules and packages (relative to ``barrierplan``) whose public names are checked: every
+# package of the library (a new one is added here as it is documented).
 PACKAGES = (
     "abstraction",
     "discrete",
@@ -44,6 +44,7 @@ PACKAGES = (
     "pipeline",
     "evidence",
     "ltl",
+    "cli",
 )
 
 # Modules inside PACKAGES that are not checked yet (none now: the campaign's rewrite is merged

@@ -29,6 +29,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``barrierplan`` argument parser with every subcommand registered.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its parsed namespace carries ``handler``, the chosen subcommand's function.
+    """
     parser = _Parser(
         prog="barrierplan",
         description="Turn an LTL\\X mission into a barrier-certified controller and fly it.",
@@ -42,6 +49,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line: parse ``argv``, call the subcommand, turn errors into one line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: the subcommand's own, 2 after a :class:`barrierplan.errors.Error`
+        (or an internal error, re-raised instead when ``BARRIERPLAN_DEBUG`` is set), 130 after
+        an interrupt, 0 when the output pipe closed early.
+    """
     for stream in (sys.stdout, sys.stderr):
         # names from JSON may hold lone surrogates ("\udcff"): print them escaped, not crash
         if isinstance(stream, io.TextIOWrapper):

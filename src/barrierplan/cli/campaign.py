@@ -19,6 +19,14 @@ from ._common import (
 
 
 def register(sub) -> None:
+    """Add the ``campaign`` subcommand to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser(
         "campaign",
         help="fly N runs of the synthesized controller under drawn and worst-case winds (local or Dask)",

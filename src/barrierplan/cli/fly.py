@@ -9,6 +9,14 @@ from ._common import add_output_options, check_duration, load_scenario, print_su
 
 
 def register(sub) -> None:
+    """Add the ``fly`` subcommand to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser(
         "fly",
         help="fly a route of waypoints (one reach barrier per leg, then hold the last one)",

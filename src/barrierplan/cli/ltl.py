@@ -22,6 +22,14 @@ from ._inputs import batch_lines, decode, formula_argument, load_json, read_byte
 
 
 def register(sub) -> None:
+    """Add the ``ltl`` subcommand (actions check, translate, info) to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser("ltl", help="LTL\\X formulas: check words, translate, describe")
     lsub = p.add_subparsers(dest="ltl_command", metavar="ACTION", parser_class=type(p))
     lsub.required = True

@@ -17,6 +17,14 @@ from ._common import (
 
 
 def register(sub) -> None:
+    """Add the ``run`` subcommand to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser(
         "run",
         help="plan + synthesize + fly a mission (default: the paper's Section IV scenario)",

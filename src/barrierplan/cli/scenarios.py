@@ -18,6 +18,14 @@ from ._common import load_scenario, warn
 
 
 def register(sub) -> None:
+    """Add the ``scenario`` subcommand (actions schema, check, example) to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser("scenario", help="the scenario format: its JSON Schema, or check a scenario file",
                        description="Print the JSON Schema of scenario files, or check one.")
     actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
@@ -67,7 +75,13 @@ def _check(args) -> int:
 
 
 def examples() -> dict:
-    """The bundled examples: name -> importlib.resources Traversable."""
+    """The bundled examples: name -> importlib.resources Traversable.
+
+    Returns
+    -------
+    dict of str to importlib.resources.abc.Traversable
+        Each ``barrierplan/examples/<name>.toml`` scenario file, keyed by ``<name>``.
+    """
     from importlib.resources import files
 
     folder = files("barrierplan").joinpath("examples")

@@ -24,6 +24,14 @@ from ._inputs import batch_lines, decode, formula_argument, load_json, read_byte
 
 
 def register(sub) -> None:
+    """Add the ``synth`` subcommand to the top-level parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`barrierplan.cli.build_parser`; the new parser's ``handler``
+        default is what :func:`barrierplan.cli.main` calls.
+    """
     p = sub.add_parser(
         "synth",
         help="synthesize a policy for an LTL\\X mission on a transition system (JSON)",
