@@ -25,8 +25,8 @@ import textwrap
 
 import pytest
 
-# Modules and packages (relative to ``barrierplan``) whose public names are checked (every
-# package of the library; a new one is added here as it is documented).
+# Modules and packages (relative to ``barrierplan``) whose public names are checked: every
+# package of the library (a new one is added here as it is documented).
 PACKAGES = (
     "abstraction",
     "discrete",
@@ -47,9 +47,10 @@ PACKAGES = (
     "cli",
 )
 
-# Modules inside PACKAGES that are not checked yet: another branch is rewriting
-# them, so documenting them here would only produce merge conflicts.
-LATER = {"barrierplan.simulation.campaign", "barrierplan.simulation.falsify"}
+# Modules inside PACKAGES that are not checked yet (none now: the campaign's rewrite is merged
+# and documented). Name a module here while another branch rewrites it, so documenting it would
+# only produce merge conflicts; the walk test checks each name is importable and skipped.
+LATER: set[str] = set()
 
 #: Public names excused from the check (none: every listed package is documented).
 ALLOWLIST: frozenset = frozenset()
@@ -305,3 +306,12 @@ def test_the_reader_catches_what_it_should():
     assert _problems("r", no_returns, None) == ["returns a value but has no Returns section"]
     assert _problems("g", grouped, None) == []
     assert _problems("b", Box, None) == ["fields not in Attributes/Parameters: ['upper']"]
+
+
+def test_every_module_of_the_library_is_walked():
+    # A new top-level module or package must join PACKAGES (__init__ only re-exports names
+    # defined elsewhere; __main__ is the `python -m` shim).
+    import barrierplan
+
+    top = {info.name for info in pkgutil.iter_modules(barrierplan.__path__)} - {"__main__", "examples"}
+    assert top == set(PACKAGES), f"add to PACKAGES: {sorted(top - set(PACKAGES))}"
