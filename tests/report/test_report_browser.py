@@ -339,6 +339,12 @@ def test_unrealizable_page(browser, outputs):
     check_scene(browser, outputs["unreal"], "unreal")
     assert "geometry" in browser.find_element(By.ID, "diagnosis").text
     assert "t2" in browser.find_element(By.CSS_SELECTOR, "p.diagnosis").text
+    # the diagnosis (one long line) wraps inside the page instead of running off its edge: in
+    # a <pre> it was 3,400 px wide in a 1,200 px column
+    wide, column, right, page = browser.execute_script(
+        "var p = document.querySelector('#diagnosis + *'); var r = p.getBoundingClientRect();"
+        " return [p.scrollWidth, p.clientWidth, r.right, document.documentElement.clientWidth]")
+    assert wide <= column + 1 and right <= page + 1, (wide, column, right, page)
     assert browser.execute_script(
         "var i = document.querySelector('#fig-plan img'); return i && i.complete && i.naturalWidth") > 500
     assert not browser.find_elements(By.ID, "bp-slider")

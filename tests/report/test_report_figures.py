@@ -205,3 +205,17 @@ def test_waypoint_scatter_is_a_collection(capture, tmp_path):
     """Guard for the label test: waypoints and the start are collections on the top view."""
     _, _, top = _trajectory(capture, tmp_path, waypoints=np.array([[5.0, 12, 5], [33.0, 23, 5]]))
     assert any(isinstance(c, PathCollection) for c in top.collections)
+
+
+def test_filter_onset_torque_spikes_do_not_set_the_inputs_scale(capture, tmp_path):
+    # Three samples of a 40 N m torque spike where the filter switches on must not squash the
+    # ±0.03 N m that the rest of the flight shows onto a flat line.
+    tr = synthetic_trace()
+    tr.u[[500, 501, 502], 1] = 40.0
+    figures.plot_inputs(tmp_path / "i.png", tr, paper_scenario())
+    fig = capture[-1]
+    lo, hi = fig.axes[1].get_ylim()
+    assert hi < 1.0 and lo > -1.0, (lo, hi)
+    # the ordinary samples still fill a visible part of the panel
+    body = np.delete(tr.u[:, 1], [500, 501, 502])
+    assert (body.max() - body.min()) / (hi - lo) > 0.3
