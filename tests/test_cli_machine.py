@@ -108,6 +108,15 @@ def test_campaign_says_its_stages_on_stderr(tmp_path):
                 "--checks", "safety", "--workers", "1", "--out", tmp_path / "c", "--resume", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert [s.split(" ")[0] for s in _stages(r.stderr)] == ["planning:", "flying", "checking"], r.stderr
+    # --json: campaign.json alone on stdout, no stage lines; --quiet: nothing on stdout
+    r = run_cli("campaign", small, "--runs", "2", "--chunk", "2", "--duration", "3", "--wind", "random",
+                "--checks", "safety", "--workers", "1", "--out", tmp_path / "c", "--resume", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == json.loads((tmp_path / "c" / "campaign.json").read_text())
+    assert not _stages(r.stderr), r.stderr
+    r = run_cli("campaign", small, "--runs", "2", "--chunk", "2", "--duration", "3", "--wind", "random",
+                "--checks", "safety", "--workers", "1", "--out", tmp_path / "c", "--resume", "--quiet")
+    assert r.returncode == 0 and r.stdout == "" and not _stages(r.stderr), (r.stdout, r.stderr)
 
 
 def test_ctrl_c_during_planning_is_one_line_and_exit_130(tmp_path):

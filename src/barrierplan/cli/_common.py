@@ -48,8 +48,23 @@ def announce_report_fallback() -> None:
              f"interactive view ({EXTRAS['report']} for it)")
 
 
-def add_output_options(p, *, default: str, machine: bool = False) -> None:
-    """--out and --force (and, with ``machine``, --json / --quiet)."""
+def add_output_options(p, *, default: str, machine: bool = False, summary: str = "summary",
+                       quiet: str = "the REALIZABLE/UNREALIZABLE line") -> None:
+    """--out and --force (and, with ``machine``, --json / --quiet).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    default : str
+        The default output folder, as the help shows it.
+    machine : bool
+        Add --json and --quiet.
+    summary : str
+        What --json prints (the name of the summary file, without .json).
+    quiet : str
+        What --quiet still prints on stdout.
+    """
     p.add_argument("--out", metavar="DIR", help=f"output folder (default: {default}; created if "
                    "missing; a non-empty folder barrierplan did not write is refused)")
     p.add_argument("--force", action="store_true",
@@ -58,10 +73,10 @@ def add_output_options(p, *, default: str, machine: bool = False) -> None:
     if machine:
         g = p.add_mutually_exclusive_group()
         g.add_argument("--json", action="store_true",
-                       help="print the summary JSON on stdout instead of the human-readable lines")
+                       help=f"print {summary}.json on stdout instead of the human-readable lines")
         g.add_argument("--quiet", "-q", action="store_true",
-                       help="print nothing on stdout but the REALIZABLE/UNREALIZABLE line (errors and "
-                       "warnings still go to stderr)")
+                       help=f"print nothing on stdout but {quiet} and no stage lines on stderr "
+                       "(errors and warnings still go to stderr)")
 
 
 def load_scenario(arg):
@@ -119,8 +134,16 @@ def stages(*, silent: bool = False):
     return say
 
 
-def print_summary(out) -> None:
-    """The summary.json a command has just written, on stdout (``--json``)."""
+def print_summary(out, name: str = "summary.json") -> None:
+    """The summary a command has just written (``out/name``), on stdout (``--json``).
+
+    Parameters
+    ----------
+    out : path-like
+        The command's output folder.
+    name : str
+        The summary file's name in it.
+    """
     from pathlib import Path
 
-    sys.stdout.write(Path(out, "summary.json").read_text(encoding="utf-8"))
+    sys.stdout.write(Path(out, name).read_text(encoding="utf-8"))

@@ -14,6 +14,7 @@ from ._common import (
     check_mission,
     installed,
     load_scenario,
+    print_summary,
     require,
     stages,
     warn,
@@ -46,7 +47,8 @@ def register(sub) -> None:
     p.add_argument("scenario", nargs="?",
                    help="scenario TOML ('-': read it from stdin; default: the built-in paper scenario)")
     p.add_argument("--runs", type=int, required=True, metavar="N", help="number of Monte-Carlo runs")
-    add_output_options(p, default="out/<name>-campaign")
+    add_output_options(p, default="out/<name>-campaign", machine=True, summary="campaign",
+                       quiet="nothing (the exit status is the verdict)")
     p.add_argument("--wind", choices=("random", "worst-case", "both"), default="both",
                    help="wind family (both: even runs random, odd runs worst case; default both)")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
@@ -113,8 +115,9 @@ def _handle(args) -> int:
 
     from barrierplan import evidence
 
-    bar = None if args.no_progress else evidence._progress_bar(sys.stderr)
-    say = stages()
+    silent = args.quiet or args.json
+    bar = None if args.no_progress or silent else evidence._progress_bar(sys.stderr)
+    say = stages(silent=silent)
     say("planning: deciding, sampling, certifying legs, synthesizing")
     bar = _with_stages(say, bar, args, sc)
     from barrierplan.simulation.campaign import Execution
@@ -126,7 +129,17 @@ def _handle(args) -> int:
                           progress=bar, time_limit=args.time_limit,
                           workers=args.workers or os.cpu_count() or 1)
     res = evidence.campaign(sc, config, out, execution)
-    s = res.summary
+    for m in res.messages:
+        print(f"barrierplan: {m}", file=sys.stderr)
+    if args.json and (out / "campaign.json").is_file():
+        print_summary(out, "campaign.json")
+    elif not silent:
+        _print_result(res.summary, out)
+    return res.exit_code
+
+
+def _print_result(s: dict, out: Path) -> None:
+    """The campaign's human-readable lines on stdout."""
     t = s.get("timing", {})
     rate = t.get("closed_loop_steps_per_s")
     line = f"{s['runs']}/{s['runs_requested']} runs of {s['duration_s']:g} s"
@@ -142,9 +155,6 @@ def _handle(args) -> int:
         f = s["falsification"]
         print(f"falsification ({f['method']}, {f['evaluations']} flights): worst min h0 {f['min_h0']:.4g}"
               + (f"; replayed -> {f['replay']['out']}" if "replay" in f else ""))
-    for m in res.messages:
-        print(f"barrierplan: {m}", file=sys.stderr)
-    return res.exit_code
 
 
 def _with_stages(say, bar, args, sc):
