@@ -61,6 +61,22 @@ from .translate import translate
 __all__ = ["determinize", "is_deterministic_tgba", "minimize"]
 
 
+class _Numbering:
+    """States numbered in the order they are first reached: ``sid(x)`` is x's number, and a
+    new x is appended to ``order`` (the breadth-first worklist of the constructions below)."""
+
+    def __init__(self):
+        self.ids: dict = {}
+        self.order: list = []
+
+    def __call__(self, x) -> int:
+        i = self.ids.get(x)
+        if i is None:
+            i = self.ids[x] = len(self.order)
+            self.order.append(x)
+        return i
+
+
 def is_deterministic_tgba(aut: ExplicitAutomaton) -> bool:
     """At most one edge per (state, letter) and one initial state (completeness not needed).
 
@@ -105,15 +121,8 @@ def _complete(aut: ExplicitAutomaton) -> ExplicitAutomaton:
 def _degeneralize(aut: ExplicitAutomaton):
     """Transition-based Büchi automaton: ``succ[q][letter] = [(q', accepting)]``, initial list."""
     k = aut.acceptance.count
-    ids: dict[tuple[int, int], int] = {}
-    order: list[tuple[int, int]] = []
-
-    def sid(x):
-        i = ids.get(x)
-        if i is None:
-            i = ids[x] = len(order)
-            order.append(x)
-        return i
+    sid = _Numbering()
+    order = sid.order
 
     init = [sid((q, 0)) for q in aut.initial]
     succ: list[dict] = []
@@ -490,15 +499,8 @@ def _complement_to_cobuchi(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     original run is rejected; ``k`` copies of the states, often fewer after minimization.
     """
     k = aut.acceptance.count
-    ids: dict[tuple[int, int], int] = {}
-    order: list[tuple[int, int]] = []
-
-    def sid(x):
-        i = ids.get(x)
-        if i is None:
-            i = ids[x] = len(order)
-            order.append(x)
-        return i
+    sid = _Numbering()
+    order = sid.order
 
     start = sid((aut.initial[0], 0))
     edges: list[dict] = []
@@ -542,15 +544,8 @@ def _to_buchi(aut: ExplicitAutomaton) -> ExplicitAutomaton:
             for row in aut.edges
         ]
         return ExplicitAutomaton(aut.aps, aut.initial, buchi, edges, aut.letters, aut.names)
-    ids: dict[tuple[int, int], int] = {}
-    order: list[tuple[int, int]] = []
-
-    def sid(x):
-        i = ids.get(x)
-        if i is None:
-            i = ids[x] = len(order)
-            order.append(x)
-        return i
+    sid = _Numbering()
+    order = sid.order
 
     start = sid((aut.initial[0], 0))
     edges = []
