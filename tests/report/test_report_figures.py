@@ -27,7 +27,7 @@ matplotlib.use("Agg")
 def capture(monkeypatch):
     """Figures passed to savefig, kept open (the plotting functions close them)."""
     seen: list[Figure] = []
-    real = Figure.savefig
+    real, close = Figure.savefig, figures.plt.close
 
     def savefig(self, *a, **k):
         seen.append(self)
@@ -37,7 +37,7 @@ def capture(monkeypatch):
     monkeypatch.setattr(figures.plt, "close", lambda *a, **k: None)
     yield seen
     for f in seen:
-        matplotlib.pyplot.close(f)
+        close(f)  # the real one: pyplot.close is still patched until monkeypatch undoes it
 
 
 def _trajectory(capture, tmp_path, sc=None, **kw):
