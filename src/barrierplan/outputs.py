@@ -273,7 +273,10 @@ def trace_samples(duration: float, dt: float, log_every: int) -> int:
     int
         ⌊duration / (dt · log_every)⌋ + 1.
     """
-    return int(math.floor(duration / (dt * log_every) + 1e-9)) + 1
+    from barrierplan.controllers.closed_loop import Timing
+
+    # one rule for the sample count: the loop's own clock (what the simulator will log)
+    return Timing(dt=dt, log_every=log_every).samples(duration)
 
 
 def trace_bytes(duration: float, dt: float, log_every: int) -> int:

@@ -296,6 +296,33 @@ class ExplicitAutomaton(AbstractAutomaton):
         return got
 
 
+class _Numbering:
+    """States numbered in the order they are first reached: ``number(q)`` is q's number, and
+    a new q is appended to ``order`` (the breadth-first worklist of every construction that
+    renumbers an automaton's states).
+
+    ``max_states`` (None: no limit) refuses, with ``hint`` as the fix, a state past it.
+    """
+
+    def __init__(self, initial=(), max_states: int | None = None, hint: str = "simplify the formula"):
+        self.ids: dict = {}
+        self.order: list = []
+        self.max_states, self.hint = max_states, hint
+        for q in initial:
+            self(q)
+
+    def __call__(self, q) -> int:
+        i = self.ids.get(q)
+        if i is None:
+            i = self.ids[q] = len(self.order)
+            self.order.append(q)
+            if self.max_states is not None and len(self.order) > self.max_states:
+                from barrierplan.errors import SpecError
+
+                raise SpecError(f"the automaton has more than {self.max_states} states; {self.hint}")
+        return i
+
+
 def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> ExplicitAutomaton:
     """Explore the states of ``aut`` reachable over ``letters`` (default: all of 2^aps).
 
@@ -313,31 +340,15 @@ def explore(aut: AbstractAutomaton, letters=None, max_states: int = 200_000) -> 
     max_states : int
         Give up (``SpecError``) beyond this many states.
     """
-    from barrierplan.errors import SpecError
 
     apset = frozenset(aut.aps)
     if letters is None:
         alphabet = all_letters(aut.aps)
     else:
         alphabet = tuple(dict.fromkeys(frozenset(x) & apset for x in letters))
-    ids: dict[int, int] = {}
-    order: list[int] = []
-    for q in aut.initial:
-        if q not in ids:
-            ids[q] = len(order)
-            order.append(q)
+    number = _Numbering(aut.initial, max_states, "simplify the formula or restrict the letters")
+    ids, order = number.ids, number.order
     edges: list[dict] = []
-
-    def number(q) -> int:
-        """The breadth-first number of state q (a new one is queued)."""
-        t = ids.get(q)
-        if t is None:
-            t = ids[q] = len(order)
-            order.append(q)
-            if len(order) > max_states:
-                raise SpecError(f"the automaton has more than {max_states} states; simplify "
-                                "the formula or restrict the letters")
-        return t
 
     # a symbolic automaton gives each edge's letters at once (its label's minterms)
     sym_of = getattr(aut, "symbolic_edges", None)
@@ -532,12 +543,8 @@ def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> Symbo
     sym_of = getattr(aut, "symbolic_edges", None)
     if sym_of is None:
         raise SpecError(f"{type(aut).__name__} has no symbolic edges; use explore() with letters")
-    ids: dict[int, int] = {}
-    order: list[int] = []
-    for q in aut.initial:
-        if q not in ids:
-            ids[q] = len(order)
-            order.append(q)
+    number = _Numbering(aut.initial, max_states)
+    ids, order = number.ids, number.order
     edges: list[tuple] = []
     k = 0
     while k < len(order):
@@ -545,15 +552,7 @@ def explore_symbolic(aut: AbstractAutomaton, max_states: int = 200_000) -> Symbo
         k += 1
         row = []
         for e in sym_of(q):
-            t = ids.get(e.target)
-            if t is None:
-                t = ids[e.target] = len(order)
-                order.append(e.target)
-                if len(order) > max_states:
-                    raise SpecError(
-                        f"the automaton has more than {max_states} states; simplify the formula"
-                    )
-            row.append(e._replace(target=t))
+            row.append(e._replace(target=number(e.target)))
         edges.append(tuple(row))
     label = getattr(aut, "state_label", None)
     names = [label(q) for q in order] if label is not None else None

@@ -43,6 +43,7 @@ from .automata import (
     ExplicitAutomaton,
     SymbolicAutomaton,
     SymbolicEdge,
+    _Numbering,
     all_letters,
     explore,
     explore_symbolic,
@@ -59,22 +60,6 @@ from .syntax import And, Finally, Formula, Globally, Or, negate, to_string
 from .translate import translate
 
 __all__ = ["determinize", "is_deterministic_tgba", "minimize"]
-
-
-class _Numbering:
-    """States numbered in the order they are first reached: ``sid(x)`` is x's number, and a
-    new x is appended to ``order`` (the breadth-first worklist of the constructions below)."""
-
-    def __init__(self):
-        self.ids: dict = {}
-        self.order: list = []
-
-    def __call__(self, x) -> int:
-        i = self.ids.get(x)
-        if i is None:
-            i = self.ids[x] = len(self.order)
-            self.order.append(x)
-        return i
 
 
 def is_deterministic_tgba(aut: ExplicitAutomaton) -> bool:
