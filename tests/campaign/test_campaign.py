@@ -142,7 +142,7 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     first, _ = local_run
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         res = C.run_campaign(fl, spec(), tmp_path, C.Execution(executor="dask", client=client))
         assert res.complete and res.chunks_flown == 3 and res.executor == "dask"
         assert len(set(client.run(os.getpid).values())) == 2  # two worker processes
@@ -229,3 +229,25 @@ def test_a_dask_shutdown_that_times_out_is_a_warning_not_an_error():
 
     with pytest.warns(UserWarning, match="did not close cleanly.*chunks are stored"):
         C._close_quietly(Slow())
+
+
+def test_a_chunk_is_flown_in_sub_batches_with_its_event_columns_cut_to_the_longest_word(fl, monkeypatch):
+    """Memory must not grow with --chunk: the event columns are as wide as the longest word, not max_events."""
+    runs = C.draw_runs(spec(), fl, range(CHUNK))
+    whole = C.fly_chunk(fl, runs, pad_to=CHUNK)
+    assert whole["ev_sample"].shape[1] == max(1, whole["n_events"].max()) < fl.max_events
+    monkeypatch.setattr(C, "SUB_BATCH", 2)  # CHUNK runs in calls of 2, each cut to its own longest word
+    split = C.fly_chunk(fl, runs, pad_to=CHUNK)
+    assert_same_columns(whole, split)
+
+
+@pytest.mark.slow
+def test_two_campaign_clusters_at_once_start_without_a_warning():
+    """Our LocalCluster takes a free port for its dashboard: a second one beside it says nothing."""
+    pytest.importorskip("dask.distributed")
+    import warnings
+
+    with C.dask_local_cluster(1), warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with C.dask_local_cluster(1) as second:
+            assert second.scheduler_address

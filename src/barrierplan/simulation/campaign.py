@@ -979,10 +979,15 @@ def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None
     runs = list(runs)
     if not runs:
         raise CampaignError("fly_chunk: no runs")
-    x0, winds = _batch(flight, runs, pad_to)
-    out = _sim.simulate_batch_reduced(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
-                                      RunReducer.of(flight), use_barrier=bool(flight.use_barrier))
-    out = {k: v[: len(runs)] for k, v in out.items()}
+    size = min(max(len(runs), pad_to or 0), SUB_BATCH)
+    parts = []
+    for start in range(0, len(runs), size):
+        part = runs[start:start + size]
+        x0, winds = _batch(flight, part, size)
+        out = _sim.simulate_batch_reduced(flight.loop, flight.supervisor, winds, x0, float(flight.duration),
+                                          RunReducer.of(flight), use_barrier=bool(flight.use_barrier))
+        parts.append(_trim_events({k: v[: len(part)] for k, v in out.items()}))
+    out = _concatenate(parts)
     cols: dict = {
         "run": np.array([r.index for r in runs], np.int64),
         "family": np.array([r.family for r in runs]),
@@ -996,6 +1001,40 @@ def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None
     cols["wind_peak"] = np.array([r.wind.peak for r in runs], float)
     cols.update(out)
     return cols
+
+
+#: Runs per call of the compiled loop inside a chunk (a multiple of its vmapped batch). The
+#: loop returns each run's label-event columns at their full capacity (``max_events`` slots,
+#: 98 kB a run); cutting them after every call to the longest word flown keeps a chunk's
+#: memory from growing with ``--chunk`` (1,024 runs held 84 MB per copy of those columns).
+SUB_BATCH = 4 * _sim.BATCH_CHUNK
+
+#: The label-event columns: one slot per change of (label set, mode), -1 beyond ``n_events``.
+EVENT_COLUMNS = ("ev_sample", "ev_bits", "ev_mode")
+
+
+def _trim_events(cols: dict) -> dict:
+    """``cols`` with the event columns cut to the longest word among its runs (at least 1 slot).
+
+    A run whose word overflowed keeps the full capacity, so ``n_events > width`` still tells
+    an overflow (the evidence reads it that way).
+    """
+    width = max(1, min(int(np.max(cols["n_events"])), cols["ev_sample"].shape[1]))
+    return {k: (v[:, :width] if k in EVENT_COLUMNS else v) for k, v in cols.items()}
+
+
+def _concatenate(parts: list) -> dict:
+    """The rows of column dicts one after the other; event columns padded with -1 to the widest."""
+    if len(parts) == 1:
+        return parts[0]
+    width = max((p[k].shape[1] for p in parts for k in EVENT_COLUMNS if k in p), default=0)
+
+    def widen(k, v):
+        if k not in EVENT_COLUMNS or v.shape[1] == width:
+            return v
+        return np.concatenate([v, np.full((len(v), width - v.shape[1]), -1, v.dtype)], axis=1)
+
+    return {k: np.concatenate([widen(k, p[k]) for p in parts]) for k in parts[0]}
 
 
 def _batch(flight: CampaignSetup, runs: list, pad_to: int | None):
@@ -1173,7 +1212,7 @@ class RunStore:
                     parts.append({k2: data[k2] for k2 in data.files})
         if not parts:
             return {}
-        cols = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        cols = _concatenate(parts)
         if cols["family"].dtype == object:
             cols["family"] = cols["family"].astype(str)
         order = np.argsort(cols["run"], kind="stable")
@@ -1501,8 +1540,11 @@ def dask_local_cluster(n_workers: int | None = None):
 
     from dask.distributed import LocalCluster
 
+    # ":0", a free port: with None the dashboard still takes 8787, and while another campaign's
+    # cluster holds it distributed warns on stderr that it moved ("Hosting the HTTP server on
+    # port ... instead")
     return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
-                        processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                        processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
 
 
 def _fly_dask(ex: Execution, work: _Work, record) -> None:
