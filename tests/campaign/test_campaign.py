@@ -143,9 +143,17 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
     first, _ = local_run
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
-        res = C.run_campaign(fl, spec(), tmp_path, C.Execution(executor="dask", client=client))
+        held = []  # the chunk futures the client still holds each time a chunk is recorded
+
+        def progress(done, total):
+            held.append([k for k in client.futures if str(k).startswith("chunk-")])
+
+        res = C.run_campaign(fl, spec(), tmp_path, C.Execution(executor="dask", client=client,
+                                                                progress=progress))
         assert res.complete and res.chunks_flown == 3 and res.executor == "dask"
         assert len(set(client.run(os.getpid).values())) == 2  # two worker processes
+        # a stored chunk is released: its result does not stay in a worker's memory
+        assert [len(h) for h in held[-3:]] == [2, 1, 0], held
     assert_same_columns(first.columns, res.columns)
 
 

@@ -1565,11 +1565,16 @@ def _fly_dask(ex: Execution, work: _Work, record) -> None:
             cluster = dask_local_cluster()
             client = own = Client(cluster)
         fl = client.scatter(work.host, broadcast=True)
-        futures = [client.submit(_chunk_task, fl, work.spec, k, key=f"chunk-{work.tag}-{k}", pure=False)
-                   for k in work.todo]
-        for fut in as_completed(futures):
-            if record(*fut.result()):
-                for f in futures:
+        pending = {k: client.submit(_chunk_task, fl, work.spec, k, key=f"chunk-{work.tag}-{k}", pure=False)
+                   for k in work.todo}
+        for fut in as_completed(list(pending.values())):
+            result = fut.result()
+            # A future we hold keeps its result in the worker's memory: release each chunk once
+            # it is stored, or a worker holds every chunk it flew (10,000 runs: 1.4 GB each).
+            pending.pop(result[0]).release()
+            fut.release()
+            if record(*result):
+                for f in pending.values():
                     f.cancel()
                 break
     finally:
