@@ -45,3 +45,41 @@ def test_equivalent_states_merge():
     f = parse("G p3 xor (p1 M p2 -> p0 U p2)")
     ex = prune(explore(translate(f)))
     assert reduce_by_simulation(ex).num_states < ex.num_states
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bitset_simulation_is_the_bdd_and_the_explicit_relation(seed, monkeypatch):
+    # the symbolic simulation runs on letter bit sets for few propositions; the relation must
+    # be the one the BDD refinement and the letter-by-letter (explicit) refinement compute
+    from barrierplan.ltl import simulation
+    from barrierplan.ltl.automata import explore_symbolic
+
+    rng = random.Random(4400 + seed)
+    nontrivial = 0
+    for _ in range(40):
+        props = [f"p{i}" for i in range(rng.randint(1, 4))]
+        f = random_formula(rng, props, rng.randint(2, 9))
+        sym = prune(explore_symbolic(translate(f)))
+        fast = simulation.simulation_relation(sym)
+        explicit = simulation.simulation_relation(explore(sym))
+        monkeypatch.setattr(simulation, "MAX_BITSET_APS", -1)
+        slow = simulation.simulation_relation(sym)
+        monkeypatch.undo()
+        assert fast == slow == explicit, to_string(f)
+        nontrivial += any(len(s) > 1 for s in fast)
+    assert nontrivial >= 5  # some pairs survive, so the edge test itself is exercised
+
+
+def test_truth_tables_agree_with_evaluation():
+    from barrierplan.ltl.automata import all_letters
+    from barrierplan.ltl.bdd import MANAGER
+
+    aps = ("a", "b", "c")
+    m = MANAGER
+    u = m.disj(m.conj(m.literal("a"), m.literal("c", False)), m.literal("b"))
+    table = m.truth_tables(aps)(u)
+    assert [bool(table >> i & 1) for i in range(8)] == [
+        m.evaluate(u, x) for x in all_letters(aps)
+    ]
+    with pytest.raises(ValueError, match="not in"):
+        m.truth_tables(("a",))(u)

@@ -263,6 +263,53 @@ class Manager:
             u = hi[u] if names[var[u]] in letter else lo[u]
         return u == TRUE
 
+    def truth_tables(self, aps):
+        """A function mapping a label to its bit set over the 2^len(aps) letters: bit ``m``
+        is letter ``m`` (bit ``i`` of ``m`` set iff ``aps[i]`` is true), as in
+        :func:`~barrierplan.ltl.automata.all_letters`.
+
+        Letters become machine words: a conjunction is ``&``, an inclusion one ``&`` and a
+        comparison, which is what a refinement over many label pairs needs (simulation).
+        The function memoizes the nodes it has seen.
+
+        Parameters
+        ----------
+        aps : sequence of str
+            The propositions the labels may depend on (each bit of a letter's index is one).
+
+        Returns
+        -------
+        callable
+            ``table(u) -> int`` (non-negative, below ``2 ** (2 ** len(aps))``); a label
+            depending on another proposition raises ``ValueError``.
+        """
+        n = 1 << len(aps)
+        full = (1 << n) - 1
+        memo = {FALSE: 0, TRUE: full}
+        masks: dict[int, tuple[int, int]] = {}
+        for j, a in enumerate(aps):
+            # letters whose bit j is set: runs of 2^j ones every 2^(j+1) positions
+            block = ((1 << (1 << j)) - 1) << (1 << j)
+            m = 0
+            for start in range(0, n, 1 << (j + 1)):
+                m |= block << start
+            v = self._index.get(a)
+            if v is not None:
+                masks[v] = (m, full & ~m)
+        var, lo, hi = self._var, self._lo, self._hi
+
+        def rec(x: int) -> int:
+            got = memo.get(x)
+            if got is not None:
+                return got
+            mh = masks.get(var[x])
+            if mh is None:
+                raise ValueError(f"label depends on {self.names[var[x]]!r}, not in {tuple(aps)}")
+            got = memo[x] = (rec(hi[x]) & mh[0]) | (rec(lo[x]) & mh[1])
+            return got
+
+        return rec
+
     def support(self, u: int) -> frozenset[str]:
         """The proposition names ``u`` depends on.
 

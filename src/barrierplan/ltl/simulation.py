@@ -41,9 +41,80 @@ def _marks_within(e, f) -> int:
     return out
 
 
+#: Most propositions for which the symbolic simulation runs on letter bit sets (2^|AP| bits
+#: per label) instead of BDD operations.
+MAX_BITSET_APS = 12
+
+
+def _bitset_simulation(aut: SymbolicAutomaton) -> list[set[int]]:
+    """`_symbolic_simulation` with labels and marks as bit sets over the 2^|AP| letters.
+
+    The same greatest fixpoint (the refinement removes exactly the pairs the BDD version
+    removes, by the same test on the same letters), but each test is a few integer
+    operations instead of a dozen BDD ones: gh-r n = 5 (244 states, 10 marks) goes from
+    1.4 s to a small fraction of it. Two necessary conditions refute most pairs before any
+    edge is compared: r must have an edge on every letter q has one on, and every mark q
+    can carry on a letter, r must carry on that letter too.
+    """
+    tt = MANAGER.truth_tables(aut.aps)
+    n = aut.num_states
+    full = (1 << (1 << len(aut.aps))) - 1
+    edges = []
+    for row in aut.edges:
+        out = []
+        for e in row:
+            marks = tuple(tt(m) for m in e.marks)
+            # the letters where e carries mark i but f does not are e.M_i & ~f.M_i
+            out.append((tt(e.label), e.target, tuple((i, m) for i, m in enumerate(marks) if m), marks))
+        edges.append(out)
+    k = aut.acceptance.count
+    dom = [0] * n
+    reach = [[0] * k for _ in range(n)]
+    for q, row in enumerate(edges):
+        for lab, _, _, marks in row:
+            dom[q] |= lab
+            for i in range(k):
+                reach[q][i] |= marks[i]
+
+    def may_simulate(q, r):
+        if dom[q] & ~dom[r]:
+            return False
+        return all(not (a & ~b) for a, b in zip(reach[q], reach[r], strict=True))
+
+    sim = [{r for r in range(n) if r == q or may_simulate(q, r)} for q in range(n)]
+
+    def covers(r, e) -> bool:
+        lab, target, em, _ = e
+        covered = 0
+        within = sim[target]
+        for flab, ft, _, fmarks in edges[r]:
+            if ft not in within:
+                continue
+            w = flab & lab
+            for i, m in em:
+                w &= ~m | fmarks[i]
+            covered |= w
+        return not (lab & ~covered & full)
+
+    changed = True
+    while changed:
+        changed = False
+        for q in range(n):
+            for r in list(sim[q]):
+                if r != q and not all(covers(r, e) for e in edges[q]):
+                    sim[q].discard(r)
+                    changed = True
+    return sim
+
+
 def _symbolic_simulation(aut: SymbolicAutomaton) -> list[set[int]]:
     """Direct simulation of a symbolic automaton: r simulates q iff every letter of every
     edge of q is, with no fewer marks, a letter of an edge of r into a simulating state."""
+    if len(aut.aps) <= MAX_BITSET_APS:
+        try:
+            return _bitset_simulation(aut)
+        except ValueError:
+            pass  # a label over a proposition outside aps: the BDD refinement below
     mgr = MANAGER
     n = aut.num_states
     edges = aut.edges
