@@ -31,6 +31,7 @@ import numpy as np
 
 from barrierplan.errors import SolverError
 from barrierplan.ltl.automata import AbstractAutomaton, AcceptanceKind
+from barrierplan.ltl.emerson_lei import ZielonkaParity
 
 from .transition_system import TransitionSystem
 
@@ -180,6 +181,8 @@ def step_closure(
     tuple of (int, int)
         Sorted outcomes ``(q', acc)``.
     """
+    if automaton.acceptance.kind is AcceptanceKind.EMERSON_LEI:
+        raise SolverError("step_closure reads parity or generalized Büchi; wrap an Emerson–Lei automaton in ltl.emerson_lei.ZielonkaParity (build_game does)")
     parity = automaton.acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN
 
     def step(state, acc):
@@ -233,7 +236,8 @@ class ProductGame:
     ----------
     system : TransitionSystem
     automaton : AbstractAutomaton
-        Deterministic; its missing edges lead to ``sink``.
+        Deterministic, parity or generalized Büchi; its missing edges lead to ``sink``
+        (for an Emerson–Lei automaton given to ``build_game``, its ``ZielonkaParity``).
     parity : bool
         ``True`` for parity acceptance (``edge_acc`` is a priority), else generalized Büchi
         (``edge_acc`` is a bitmask over ``n_marks`` marks).
@@ -443,7 +447,9 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
     ----------
     system : TransitionSystem
     automaton : AbstractAutomaton
-        Deterministic (one edge per state and letter at most; missing edges reject).
+        Deterministic (one edge per state and letter at most; missing edges reject);
+        generalized Büchi, parity, or Emerson–Lei (played as the parity automaton of its
+        Zielonka tree, :class:`~barrierplan.ltl.emerson_lei.ZielonkaParity`).
 
     Returns
     -------
@@ -458,6 +464,10 @@ def build_game(system: TransitionSystem, automaton: AbstractAutomaton) -> Produc
         raise SolverError(
             f"the game needs a deterministic automaton with one initial state, got {len(automaton.initial)}"
         )
+    if automaton.acceptance.kind is AcceptanceKind.EMERSON_LEI:
+        # the game reads parity: the automaton times its condition's Zielonka tree
+        # (minimal memory for the condition; see ltl.emerson_lei), explored lazily below
+        automaton = ZielonkaParity(automaton)
     kind = automaton.acceptance.kind
     match kind:
         case AcceptanceKind.PARITY_MIN_EVEN:

@@ -12,6 +12,10 @@ Acceptance (transition-based, as in HOA v1):
   accepting; rejection then comes only from missing edges, i.e. the run blocks).
 - ``PARITY_MIN_EVEN`` with ``count = k``: every edge carries exactly one mark, its priority in
   ``0..k-1``; a run is accepting iff the least priority seen infinitely often is even.
+- ``EMERSON_LEI`` with ``count = k`` and a ``condition`` (:mod:`~barrierplan.ltl.emerson_lei`):
+  edges carry any marks in ``0..k-1``; a run is accepting iff the set of marks it sees
+  infinitely often satisfies the condition (a Boolean formula over ``Inf(i)``/``Fin(i)``,
+  HOA's ``Acceptance:``), e.g. a conjunction of Streett pairs.
 """
 
 from __future__ import annotations
@@ -30,11 +34,13 @@ class AcceptanceKind(Enum):
     """How an automaton's acceptance marks are read.
 
     ``GENERALIZED_BUCHI``: a run is accepting when it visits every set infinitely often;
-    ``PARITY_MIN_EVEN``: when the least set visited infinitely often has an even index.
+    ``PARITY_MIN_EVEN``: when the least set visited infinitely often has an even index;
+    ``EMERSON_LEI``: when the sets visited infinitely often satisfy the condition.
     """
 
     GENERALIZED_BUCHI = "generalized_buchi"
     PARITY_MIN_EVEN = "parity_min_even"
+    EMERSON_LEI = "emerson_lei"
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,10 +53,17 @@ class Acceptance:
         How the marks are read.
     count : int
         Number of acceptance sets (marks 0 .. count - 1).
+    condition : emerson_lei.Condition or None
+        The Boolean condition over ``Inf``/``Fin`` of the marks (``EMERSON_LEI`` only).
     """
 
     kind: AcceptanceKind
     count: int
+    condition: object | None = None
+
+    def __post_init__(self):
+        if (self.kind is AcceptanceKind.EMERSON_LEI) != (self.condition is not None):
+            raise ValueError("an Emerson–Lei acceptance needs a condition, the others none")
 
 
 class Edge(NamedTuple):
@@ -643,6 +656,9 @@ def has_accepting_cycle(nodes, edges_of, acceptance: Acceptance) -> bool:
         elif acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
             if _parity_cycle(comp, inner):
                 return True
+        elif acceptance.kind is AcceptanceKind.EMERSON_LEI:
+            if _emerson_lei_cycle(inner, acceptance.condition):
+                return True
         else:
             raise ValueError(f"unknown acceptance {acceptance}")
     return False
@@ -665,6 +681,41 @@ def _parity_cycle(comp, inner) -> bool:
         sub_inner = [(v, t, m) for v in sub for t, m in adj.get(v, ()) if t in ss]
         if sub_inner and _parity_cycle(sub, sub_inner):
             return True
+    return False
+
+
+def _emerson_lei_cycle(inner, condition) -> bool:
+    """A cycle among the edges ``inner`` (one SCC) satisfying an Emerson–Lei condition.
+
+    For each term ``Fin(F) & Inf(I)`` of the condition's disjunctive normal form: drop the
+    edges carrying a mark of F; some SCC of what remains must meet every mark of I (the
+    union of its inner edges' marks; a strongly connected edge set has a cycle through all
+    of its edges). Exact, and linear per term.
+    """
+    from .emerson_lei import dnf
+
+    def bits(m):
+        out = 0
+        for i in m:
+            out |= 1 << i
+        return out
+
+    coded = [(v, t, bits(m)) for v, t, m in inner]
+    for fin, inf in dnf(condition):
+        rest = [(v, t, b) for v, t, b in coded if not b & fin]
+        adj: dict = {}
+        for v, t, b in rest:
+            adj.setdefault(v, []).append((t, b))
+        for sub in _sccs(list(adj), lambda v, adj=adj: [t for t, _ in adj.get(v, ())]):
+            ss = set(sub)
+            seen, cyclic = 0, False
+            for v in sub:
+                for t, b in adj.get(v, ()):
+                    if t in ss:
+                        seen |= b
+                        cyclic = True
+            if cyclic and seen & inf == inf:
+                return True
     return False
 
 

@@ -7,7 +7,10 @@ is: one state, one acceptance set per target), it is completed with a rejecting 
 returned with its generalized Büchi acceptance. Safety and guarantee formulas get a subset
 construction; a recurrence chain ``GF(b1 & F(b2 & ... F bn))`` (a patrol) gets an n-state
 deterministic Büchi automaton (`recurrence_chain`), and a conjunction whose parts are all of
-these kinds gets the product of the parts' automata. Otherwise the TGBA is degeneralized to a
+these kinds gets the product of the parts' automata. Persistence formulas get a co-Büchi
+automaton from their negation's, and any other Boolean combination of such Safra-free parts
+gets their product with an Emerson–Lei condition (:mod:`~barrierplan.ltl.emerson_lei`; a
+conjunction of Streett pairs ``GF a | FG b`` is one state). Otherwise the TGBA is degeneralized to a
 transition-based Büchi automaton and determinized with Safra's construction, using
 Piterman's naming of tree nodes by age so that the result has a min-even parity condition
 directly (N. Piterman, "From nondeterministic Büchi and Streett automata to deterministic
@@ -35,6 +38,7 @@ from collections.abc import Iterable
 
 from barrierplan.errors import SpecError
 
+from . import emerson_lei as el
 from .automata import (
     MAX_ENUMERATED_APS,
     Acceptance,
@@ -616,6 +620,133 @@ def _mixed_union(f: Formula, aps, letters, max_states: int):
     return minimize(ExplicitAutomaton(aps, pair.initial, acc, edges, letters, pair.names))
 
 
+def _condition(acc: Acceptance) -> el.Condition:
+    """An acceptance as an Emerson–Lei condition over its own marks."""
+    if acc.kind is AcceptanceKind.GENERALIZED_BUCHI:
+        return el.buchi_condition(acc.count)
+    if acc.kind is AcceptanceKind.PARITY_MIN_EVEN:
+        return el.parity_condition(acc.count, colored=True)  # one priority per edge here
+    return acc.condition
+
+
+def _safra_free(f: Formula, aps, letters, max_states: int):
+    """A deterministic complete automaton for the simplified ``f`` built without Safra, or
+    None: the generalized Büchi constructions (`_deterministic_buchi`), the co-Büchi one of
+    a persistence formula, the parity one of a recurrence/persistence pair (`_mixed_union`),
+    and any Boolean combination of these (`_boolean_product`)."""
+    d = _deterministic_buchi(f, aps, letters, max_states)
+    if d is not None:
+        return d
+    if f.is_persistence:
+        dual = _deterministic_buchi(simplify(negate(f)), aps, letters, max_states)
+        if dual is not None and dual.acceptance.count > 0:
+            return minimize(_complement_to_cobuchi(dual))
+    mixed = _mixed_union(f, aps, letters, max_states)
+    if mixed is not None:
+        return mixed
+    return _boolean_product(f, aps, letters, max_states)
+
+
+def _boolean_product(f: Formula, aps, letters, max_states: int):
+    """A deterministic Emerson–Lei automaton for a conjunction or disjunction whose parts
+    all have Safra-free deterministic automata (`_safra_free`), or None.
+
+    The synchronous product runs every part's automaton at once and keeps each part's
+    marks (shifted apart); a run is accepted by a part iff the marks it sees infinitely
+    often satisfy that part's condition, so the product accepts the conjunction
+    (disjunction) of the parts' conditions — an Emerson–Lei condition
+    (:mod:`~barrierplan.ltl.emerson_lei`). ``GF a | FG b`` is one state with
+    ``Inf(a) | Fin(¬b)``, a Streett pair; genltl's ``gh-r`` (k such pairs) is one state
+    with k pairs, where Safra's construction needs hundreds of states and seconds.
+    """
+    if not isinstance(f, (And, Or)):
+        return None
+    parts = []
+    for o in f.operands:
+        p = _safra_free(o, aps, letters, max_states)
+        if p is None:
+            return None
+        parts.append(p)
+    conds, off = [], 0
+    for p in parts:
+        conds.append(el.rename(_condition(p.acceptance), {m: off + m for m in range(p.acceptance.count)}))
+        off += p.acceptance.count
+    cond = el.conjunction(conds) if isinstance(f, And) else el.disjunction(conds)
+    product = _product(parts, aps, letters, max_states)
+    return _emerson_lei_automaton(product, cond)
+
+
+def _canonical(cond: el.Condition) -> el.Condition:
+    """The same condition with each disjunction's ``Fin`` atoms first (a Streett pair then
+    reads ``Fin(b) | Inf(a)``, HOA's order)."""
+    if isinstance(cond, (el.Inf, el.Fin)):
+        return cond
+    parts = tuple(_canonical(p) for p in cond.parts)
+    if isinstance(cond, el.AnyOf):
+        parts = tuple(sorted(parts, key=lambda p: not isinstance(p, el.Fin)))
+    return type(cond)(parts)
+
+
+def _first_marks(cond: el.Condition, out: list) -> list:
+    """The marks of ``cond`` in the order its HOA text names them."""
+    if isinstance(cond, (el.Inf, el.Fin)):
+        if cond.mark not in out:
+            out.append(cond.mark)
+    else:
+        for p in cond.parts:
+            _first_marks(p, out)
+    return out
+
+
+def _emerson_lei_automaton(product: ExplicitAutomaton, cond: el.Condition) -> ExplicitAutomaton:
+    """``product`` with acceptance ``cond``: marks the condition ignores dropped, the rest
+    renumbered in the order the condition names them (``Streett k`` when it is k pairs),
+    empty states pruned, completed with a rejecting sink, bisimilar states merged. A
+    condition that is plain generalized Büchi stays so."""
+    cond = _canonical(cond)
+    order = _first_marks(cond, [])
+    renum = {m: i for i, m in enumerate(order)}
+    cond = el.rename(cond, renum)
+    k = len(order)
+    edges = [
+        {
+            x: tuple(Edge(e.target, frozenset(renum[m] for m in e.marks if m in renum)) for e in es)
+            for x, es in row.items()
+        }
+        for row in product.edges
+    ]
+    if cond == el.buchi_condition(k):
+        acc = Acceptance(AcceptanceKind.GENERALIZED_BUCHI, k)
+    else:
+        acc = Acceptance(AcceptanceKind.EMERSON_LEI, k, cond)
+    aut = prune(ExplicitAutomaton(product.aps, product.initial, acc, edges, product.letters, product.names))
+    if acc.kind is AcceptanceKind.EMERSON_LEI:
+        aut = _complete_emerson_lei(aut)
+    else:
+        aut = _complete(aut)
+    return minimize(aut)
+
+
+def _complete_emerson_lei(aut: ExplicitAutomaton) -> ExplicitAutomaton:
+    """Missing edges go to a sink; its loop carries a fresh mark ``s`` and the condition
+    becomes ``cond & Fin(s)`` when a run seeing no mark would otherwise be accepted."""
+    if not any(len(es) == 0 for row in aut.edges for es in row.values()):
+        return aut
+    acc = aut.acceptance
+    marks: frozenset = frozenset()
+    if el.holds(acc.condition, 0):
+        s = acc.count
+        acc = Acceptance(AcceptanceKind.EMERSON_LEI, s + 1, el.conjunction((acc.condition, el.Fin(s))))
+        marks = frozenset({s})
+    sink = aut.num_states
+    edges = [
+        {x: es if es else (Edge(sink, frozenset()),) for x, es in row.items()} for row in aut.edges
+    ]
+    edges.append({x: (Edge(sink, marks),) for x in aut.letters})
+    names = (list(aut.names) + ["false (sink)"]) if aut.names else None
+    return ExplicitAutomaton(aut.aps, aut.initial, acc, edges, aut.letters, names)
+
+
 def minimize(aut: ExplicitAutomaton) -> ExplicitAutomaton:
     """Merge bisimilar states of a deterministic automaton (Moore partition refinement).
 
@@ -731,8 +862,11 @@ def determinize(
         ``SymbolicAutomaton`` only for more than 16 propositions and no ``letters`` when the
         TGBA is already deterministic (otherwise ``SpecError``: the construction reads the
         2^|AP| letters one by one). Acceptance is
-        generalized Büchi when the TGBA of ``f`` is already deterministic, min-even parity
-        otherwise. ``successors`` on a letter outside ``letters`` raises ``SpecError``.
+        generalized Büchi when the TGBA of ``f`` is already deterministic (or a Safra-free
+        construction gives one), Emerson–Lei for other Boolean combinations of Safra-free
+        parts (their product: ``(GF a | FG b) & (GF b | FG c)`` is one state, Streett 2),
+        min-even parity otherwise. ``successors`` on a letter outside ``letters`` raises
+        ``SpecError``.
 
     Examples
     --------
@@ -772,6 +906,8 @@ def determinize(
             direct = _deterministic_buchi(tgba.simplified, aps, alphabet, max_states)
             if direct is None:
                 direct = _mixed_union(tgba.simplified, aps, alphabet, max_states)
+            if direct is None:
+                direct = _boolean_product(tgba.simplified, aps, alphabet, max_states)
             if direct is not None:
                 return direct
     explicit = prune(explore(tgba, None if letters is None else alphabet, max_states=max_states))
@@ -799,6 +935,10 @@ def determinize(
     mixed = _mixed_union(tgba.simplified, aps, alphabet, max_states)
     if mixed is not None:
         return mixed
+    # any other Boolean combination of Safra-free parts: their product, Emerson–Lei
+    combined = _boolean_product(tgba.simplified, aps, alphabet, max_states)
+    if combined is not None:
+        return combined
     # merge simulation-equivalent states and drop dominated edges before Safra
     explicit = reduce_by_simulation(explicit)
     if is_deterministic_tgba(explicit):

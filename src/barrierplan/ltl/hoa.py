@@ -175,7 +175,7 @@ def _grouped_edges(aut: ExplicitAutomaton, q: int):
 
 
 def acceptance_name(aut: AbstractAutomaton) -> str:
-    """The HOA ``acc-name`` of the automaton's acceptance condition.
+    """The HOA ``acc-name`` of the automaton's acceptance condition (``""``: none applies).
 
     Parameters
     ----------
@@ -194,7 +194,24 @@ def acceptance_name(aut: AbstractAutomaton) -> str:
         return f"generalized-Buchi {acc.count}"
     if acc.kind is AcceptanceKind.PARITY_MIN_EVEN:
         return f"parity min even {acc.count}"
+    if acc.kind is AcceptanceKind.EMERSON_LEI:
+        return _emerson_lei_name(acc)
     raise ValueError(f"unknown acceptance {acc}")
+
+
+def _emerson_lei_name(acc) -> str:
+    """HOA's ``Streett k`` when the condition is literally ``(Fin(0) | Inf(1)) & ... &
+    (Fin(2k-2) | Inf(2k-1))``, else ``""``: ``acc-name`` is optional and HOA names no
+    other Emerson–Lei shape we emit, so ``to_hoa`` then leaves the line out."""
+    from .emerson_lei import AllOf, AnyOf, Fin, Inf
+
+    c = acc.condition
+    parts = c.parts if isinstance(c, AllOf) else (c,)
+    pairs = [p.parts for p in parts if isinstance(p, AnyOf) and len(p.parts) == 2]
+    streett = len(pairs) == len(parts) and acc.count == 2 * len(pairs) and all(
+        pair == (Fin(2 * i), Inf(2 * i + 1)) for i, pair in enumerate(pairs)
+    )
+    return f"Streett {len(pairs)}" if streett else ""
 
 
 def acceptance_formula(aut: AbstractAutomaton) -> str:
@@ -225,6 +242,10 @@ def acceptance_formula(aut: AbstractAutomaton) -> str:
                 op = " | " if i % 2 == 0 else " & "
                 cond = f"{atom}{op}({cond})" if " " in cond else f"{atom}{op}{cond}"
         return f"{k} {cond or 't'}"
+    if acc.kind is AcceptanceKind.EMERSON_LEI:
+        from .emerson_lei import to_text
+
+        return f"{k} {to_text(acc.condition)}"
     raise ValueError(f"unknown acceptance {acc}")
 
 
@@ -283,7 +304,8 @@ def to_hoa(aut: AbstractAutomaton, letters=None, name: str | None = None) -> str
     for q in ex.initial:
         lines.append(f"Start: {q}")
     lines.append(f"AP: {n}" + "".join(" " + _hoa_quote(a) for a in ex.aps))
-    lines.append(f"acc-name: {acceptance_name(ex)}")
+    if acceptance_name(ex):
+        lines.append(f"acc-name: {acceptance_name(ex)}")
     lines.append(f"Acceptance: {acceptance_formula(ex)}")
     lines.append("properties: " + " ".join(props))
     lines.append("--BODY--")
@@ -364,7 +386,17 @@ def to_json(aut: AbstractAutomaton, letters=None, name: str | None = None) -> di
         "name": name,
         "aps": names,
         "initial": list(ex.initial),
-        "acceptance": {"kind": ex.acceptance.kind.value, "count": ex.acceptance.count},
+        "acceptance": _json_acceptance(ex.acceptance),
         "deterministic": ex.deterministic and ex.complete,
         "states": states,
     }
+
+
+def _json_acceptance(acc) -> dict:
+    """Kind and count; an Emerson–Lei condition also as its HOA text."""
+    out = {"kind": acc.kind.value, "count": acc.count}
+    if acc.kind is AcceptanceKind.EMERSON_LEI:
+        from .emerson_lei import to_text
+
+        out["condition"] = to_text(acc.condition)
+    return out
