@@ -19,7 +19,14 @@ For each formula, both modes:
   like-for-like comparison; the totals ours vs SPIN are printed over the formulas SPIN
   finished;
 * states: our TGBA against SPIN's never claim (target: never larger), our deterministic
-  automaton (acceptance in brackets).
+  automaton (acceptance in brackets: GBA k, parity k, Streett k, Rabin k or EL k for
+  another Emerson–Lei condition over k marks).
+
+``--games`` adds the synthesis side of an Emerson–Lei automaton: for gh-r n = 1..5 on a
+gridworld (Safra's side for n ≤ 3 only), the product game built from our deterministic automaton (one Streett state,
+played as its Zielonka tree's parity automaton) against the game built from Safra's parity
+automaton for the same mission: automaton states, game vertices and CPU of determinize +
+build + solve (best of ``--repeats``; compare the two as a ratio, same run).
 
 A child that exceeds ``--timeout`` seconds is a FAIL (ours) or a "timeout" (SPIN). Exits 0:
 a benchmark prints misses as FAIL, it does not fail.
@@ -41,8 +48,9 @@ from ltl_spin import NeverClaim, to_spin  # noqa: E402
 from timing import print_load, run_process  # noqa: E402
 
 from barrierplan.ltl import determinize, parse, prune, translate  # noqa: E402
-from barrierplan.ltl.automata import explore_symbolic  # noqa: E402
+from barrierplan.ltl.automata import ExplicitAutomaton, explore, explore_symbolic  # noqa: E402
 from barrierplan.ltl.bdd import MANAGER  # noqa: E402
+from barrierplan.ltl.hoa import acceptance_name  # noqa: E402
 from barrierplan.ltl.simplify import _simp, implies  # noqa: E402
 from barrierplan.ltl.simulation import reduce_by_simulation  # noqa: E402
 
@@ -144,6 +152,8 @@ def _states(hoa: str):
 
 def _acc(aut) -> str:
     k = aut.acceptance
+    if k.kind.name == "EMERSON_LEI":
+        return acceptance_name(aut) or f"EL {k.count}"
     return ("GBA" if k.kind.name.startswith("GEN") else "parity") + f" {k.count}"
 
 
@@ -193,13 +203,91 @@ def _print_row(r):
     )
 
 
+def _grid(width: int, props):
+    """A width × width gridworld: moves N/E/S/W (walls clamp), and a "slip" input that may
+    also stay put (non-deterministic); each cell shows a seeded random subset of ``props``
+    (each with probability 0.4), a third of them one of two such sets (non-deterministic
+    labels)."""
+    import random
+
+    from barrierplan.discrete import TransitionSystem
+
+    cells = [(r, c) for r in range(width) for c in range(width)]
+    name = {rc: f"c{rc[0]}_{rc[1]}" for rc in cells}
+    moves = {"N": (-1, 0), "E": (0, 1), "S": (1, 0), "W": (0, -1)}
+    trans = []
+    for r, c in cells:
+        for u, (dr, dc) in moves.items():
+            t = (min(max(r + dr, 0), width - 1), min(max(c + dc, 0), width - 1))
+            trans.append((name[(r, c)], u, name[t]))
+            trans.append((name[(r, c)], "slip" + u, name[t]))
+            trans.append((name[(r, c)], "slip" + u, name[(r, c)]))
+    rng = random.Random(width * 100 + len(props))
+
+    def some():
+        return [p for p in props if rng.random() < 0.4]
+
+    labels = {name[rc]: [some(), some()] if rng.random() < 1 / 3 else [some()] for rc in cells}
+    inputs = list(moves) + ["slip" + u for u in moves]
+    return TransitionSystem.from_edges([name[rc] for rc in cells], [name[(width // 2, width // 2)]],
+                                       inputs, trans, labels)
+
+
+def _safra_automaton(f, letters):
+    """Safra–Piterman's parity automaton for ``f`` over ``letters`` (what determinize built
+    for gh-r before the Emerson–Lei product)."""
+    from barrierplan.ltl.determinize import _degeneralize, _safra, minimize
+
+    tgba = translate(f)
+    alphabet = tuple(dict.fromkeys(frozenset(x) & frozenset(tgba.aps) for x in letters))
+    ex = reduce_by_simulation(prune(explore(tgba, alphabet)))
+    succ, init, order = _degeneralize(ex)
+    dpa = _safra(succ, init, alphabet, len(order), 200_000)
+    return minimize(ExplicitAutomaton(tgba.aps, dpa.initial, dpa.acceptance, dpa.edges, alphabet, dpa.names))
+
+
+def games(args) -> None:
+    """The ``--games`` table (see the module docstring)."""
+    from barrierplan.discrete import build_game, solve
+
+    print("\n| gh-r n | automaton | aut. states | game automaton states | game vertices "
+          "| CPU ms (det. + build + solve) | winning |")
+    print("|---|---|---:|---:|---:|---:|---|")
+    ours = ("ours", lambda f, lt: determinize(f, letters=lt))
+    for n in range(1, 6):
+        props = [f"p{i}" for i in range(1, n + 2)]
+        text = dict(genltl(n))["gh-r"]
+        ts = _grid(8, props)
+        letters = sorted({L for h in ts.labels for L in h}, key=sorted)
+        # Safra's automaton for n ≥ 4 takes longer than the rest of the benchmark
+        for label, make in (ours, ("Safra", _safra_automaton)) if n <= 3 else (ours,):
+            best = None
+            for _ in range(args.repeats):
+                _cold()
+                c0 = time.process_time()
+                f = parse(text)
+                aut = make(f, letters)
+                game = build_game(ts, aut)
+                sol = solve(game)
+                cpu = time.process_time() - c0
+                best = cpu if best is None else min(best, cpu)
+            print(f"| {n} | {label} ({_acc(aut)}) | {aut.num_states} | {game.n_aut} | {game.n_vertices} "
+                  f"| {best * 1e3:.0f} | {bool(sol.winning_initial.all())} |", flush=True)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--timeout", type=float, default=10.0, help="per child process, s")
     ap.add_argument("--max-n", type=int, default=5, help="largest genltl family size")
     ap.add_argument("--repeats", type=int, default=2, help="in-process runs, best kept")
+    ap.add_argument("--games", action="store_true", help="also the Emerson–Lei vs Safra game table")
+    ap.add_argument("--games-only", action="store_true", help="only the game table")
     args = ap.parse_args()
     print_load("before")
+    if args.games_only:
+        games(args)
+        print_load("after")
+        return 0
     have_spin = shutil.which("spin") is not None
     if not have_spin:
         print("spin is not installed (apt-get install spin): SPIN columns stay empty")
@@ -244,6 +332,8 @@ def main() -> int:
         if not r["pass"]:
             print(f"FAIL {r['kind']}: {r['text']} (TGBA {_ms(r['tgba_cpu'])} ms, "
                   f"det. {_ms(r['det_cpu'])} ms {r['det_acc']})")
+    if args.games:
+        games(args)
     print_load("after")
     return 0
 

@@ -278,3 +278,27 @@ def _strongly_connected_edges(sub) -> bool:
         return seen
 
     return reach(out) == nodes == reach(back)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_fixed_marks_keep_the_condition_on_the_runs_that_can_occur(seed):
+    rng = random.Random(470 + seed)
+    for _ in range(200):
+        k = rng.randint(1, 5)
+        cond = _random_condition(rng, k, 3)
+        seen = rng.randrange(1 << k)
+        always = rng.randrange(1 << k) & seen
+        fixed = el.fix_marks(cond, seen, always)
+        for s in range(1 << k):
+            if s & ~seen or s & always != always:
+                continue  # a mark set such runs cannot see infinitely often
+            assert el.holds(fixed, s) == el.holds(cond, s), (el.to_text(cond), seen, always)
+
+
+def test_unused_marks_fold_away_and_rabin_is_named():
+    # the product of the two r & p parts would carry marks no edge has; they fold to
+    # constants, leaving HOA's Rabin 2 on one state
+    d = determinize(parse("!(GF p0 <-> GF p1)"))
+    assert d.num_states == 1 and d.acceptance.kind is AcceptanceKind.EMERSON_LEI
+    hoa = to_hoa(d)
+    assert "acc-name: Rabin 2\n" in hoa and "Acceptance: 4 (Fin(0) & Inf(1)) | (Fin(2) & Inf(3))\n" in hoa

@@ -701,9 +701,17 @@ def _first_marks(cond: el.Condition, out: list) -> list:
 def _emerson_lei_automaton(product: ExplicitAutomaton, cond: el.Condition) -> ExplicitAutomaton:
     """``product`` with acceptance ``cond``: marks the condition ignores dropped, the rest
     renumbered in the order the condition names them (``Streett k`` when it is k pairs),
-    empty states pruned, completed with a rejecting sink, bisimilar states merged. A
-    condition that is plain generalized Büchi stays so."""
-    cond = _canonical(cond)
+    empty states pruned, completed with a rejecting sink, bisimilar states merged. Marks
+    on no edge or on every edge become constants first; a condition that is then plain
+    generalized Büchi stays so."""
+    seen, always = 0, -1
+    for row in product.edges:
+        for es in row.values():
+            for e in es:
+                bits = sum(1 << m for m in e.marks)
+                seen |= bits
+                always &= bits
+    cond = _canonical(el.fix_marks(cond, seen, always if product.edges else 0))
     order = _first_marks(cond, [])
     renum = {m: i for i, m in enumerate(order)}
     cond = el.rename(cond, renum)

@@ -42,6 +42,7 @@ __all__ = [
     "conjunction",
     "disjunction",
     "dnf",
+    "fix_marks",
     "holds",
     "marks_of",
     "parity_condition",
@@ -223,6 +224,31 @@ def rename(c: Condition, mapping) -> Condition:
     return type(c)(tuple(rename(p, mapping) for p in c.parts))
 
 
+def fix_marks(c: Condition, seen: int, always: int) -> Condition:
+    """``c`` on runs that can only see marks of ``seen`` and see those of ``always`` on
+    every edge: ``Inf`` of an unseen mark is false and ``Fin`` true, the other way round
+    for a mark on every edge; constants folded.
+
+    Parameters
+    ----------
+    c : Condition
+    seen, always : int
+        Bit sets of marks.
+
+    Returns
+    -------
+    Condition
+    """
+    if isinstance(c, (Inf, Fin)):
+        if not seen >> c.mark & 1:
+            return AnyOf(()) if isinstance(c, Inf) else AllOf(())
+        if always >> c.mark & 1:
+            return AllOf(()) if isinstance(c, Inf) else AnyOf(())
+        return c
+    parts = [fix_marks(p, seen, always) for p in c.parts]
+    return conjunction(parts) if isinstance(c, AllOf) else disjunction(parts)
+
+
 def to_text(c: Condition) -> str:
     """The HOA ``Acceptance:`` condition (after the count): ``Inf(0) & (Fin(1) | Inf(2))``.
 
@@ -318,9 +344,11 @@ class ZielonkaTree:
         self._bit = {m: 1 << j for j, m in enumerate(ms)}
         self.full = (1 << len(ms)) - 1
         self._inner = rename(condition, {m: j for j, m in enumerate(ms)})
+        self._accepts: dict[int, bool] = {}
         self.root_accepts = holds(self._inner, self.full)
         self.max_priority = len(ms) + 1
         self._children: dict[int, tuple[int, ...]] = {}
+        self._steps: dict = {}  # (leaf, marks) -> (leaf, priority): games repeat steps
 
     def accepts(self, label: int) -> bool:
         """Whether the set ``label`` (bits over the tree's marks) satisfies the condition.
@@ -333,7 +361,10 @@ class ZielonkaTree:
         -------
         bool
         """
-        return holds(self._inner, label)
+        got = self._accepts.get(label)
+        if got is None:
+            got = self._accepts[label] = holds(self._inner, label)
+        return got
 
     def children(self, label: int) -> tuple[int, ...]:
         """The labels of the children of the node labelled ``label``.
@@ -436,6 +467,13 @@ class ZielonkaTree:
         tuple of (tuple of int, int)
             The next leaf and the edge's priority (min-even).
         """
+        key = (leaf, marks)
+        got = self._steps.get(key)
+        if got is None:
+            got = self._steps[key] = self._step(leaf, marks)
+        return got
+
+    def _step(self, leaf, marks):
         labels = [self.full]
         for c in leaf:
             labels.append(self.children(labels[-1])[c])

@@ -201,8 +201,8 @@ def acceptance_name(aut: AbstractAutomaton) -> str:
 
 def _emerson_lei_name(acc) -> str:
     """HOA's ``Streett k`` when the condition is literally ``(Fin(0) | Inf(1)) & ... &
-    (Fin(2k-2) | Inf(2k-1))``, else ``""``: ``acc-name`` is optional and HOA names no
-    other Emerson–Lei shape we emit, so ``to_hoa`` then leaves the line out."""
+    (Fin(2k-2) | Inf(2k-1))``, ``Rabin k`` for ``(Fin(0) & Inf(1)) | ...``, else ``""``:
+    ``acc-name`` is optional, so ``to_hoa`` then leaves the line out."""
     from .emerson_lei import AllOf, AnyOf, Fin, Inf
 
     c = acc.condition
@@ -211,7 +211,15 @@ def _emerson_lei_name(acc) -> str:
     streett = len(pairs) == len(parts) and acc.count == 2 * len(pairs) and all(
         pair == (Fin(2 * i), Inf(2 * i + 1)) for i, pair in enumerate(pairs)
     )
-    return f"Streett {len(pairs)}" if streett else ""
+    if streett:
+        return f"Streett {len(pairs)}"
+    # Rabin k: (Fin(0) & Inf(1)) | ... | (Fin(2k-2) & Inf(2k-1))
+    parts = c.parts if isinstance(c, AnyOf) else (c,)
+    pairs = [p.parts for p in parts if isinstance(p, AllOf) and len(p.parts) == 2]
+    rabin = len(pairs) == len(parts) and acc.count == 2 * len(pairs) and all(
+        pair == (Fin(2 * i), Inf(2 * i + 1)) for i, pair in enumerate(pairs)
+    )
+    return f"Rabin {len(pairs)}" if rabin else ""
 
 
 def acceptance_formula(aut: AbstractAutomaton) -> str:
