@@ -302,3 +302,20 @@ def test_unused_marks_fold_away_and_rabin_is_named():
     assert d.num_states == 1 and d.acceptance.kind is AcceptanceKind.EMERSON_LEI
     hoa = to_hoa(d)
     assert "acc-name: Rabin 2\n" in hoa and "Acceptance: 4 (Fin(0) & Inf(1)) | (Fin(2) & Inf(3))\n" in hoa
+
+
+def test_cli_prints_the_streett_automaton(capsys):
+    import json
+
+    from barrierplan.cli import main
+
+    f = _gh_r(2)
+    assert main(["ltl", "translate", "--deterministic", f]) == 0
+    hoa = capsys.readouterr().out
+    assert "States: 1\n" in hoa and "acc-name: Streett 2\n" in hoa
+    assert main(["ltl", "translate", "--deterministic", "--format", "json", f]) == 0
+    acc = json.loads(capsys.readouterr().out)["acceptance"]
+    assert acc == {"kind": "emerson_lei", "count": 4, "condition": "(Fin(0) | Inf(1)) & (Fin(2) | Inf(3))"}
+    assert main(["ltl", "info", f]) == 0
+    det = json.loads(capsys.readouterr().out)["deterministic"]
+    assert det["states"] == 1 and det["acceptance"] == "emerson_lei" and det["acceptance_sets"] == 4

@@ -53,28 +53,50 @@ __all__ = [
 
 @dataclass(frozen=True, slots=True)
 class Inf:
-    """``Inf(mark)``: the mark is seen infinitely often."""
+    """``Inf(mark)``: the mark is seen infinitely often.
+
+    Attributes
+    ----------
+    mark : int
+        The acceptance set's index.
+    """
 
     mark: int
 
 
 @dataclass(frozen=True, slots=True)
 class Fin:
-    """``Fin(mark)``: the mark is seen finitely often."""
+    """``Fin(mark)``: the mark is seen finitely often.
+
+    Attributes
+    ----------
+    mark : int
+        The acceptance set's index.
+    """
 
     mark: int
 
 
 @dataclass(frozen=True, slots=True)
 class AllOf:
-    """Conjunction of conditions (``AllOf(())`` is ``t``, every run accepts)."""
+    """Conjunction of conditions (``AllOf(())`` is ``t``, every run accepts).
+
+    Attributes
+    ----------
+    parts : tuple of Condition
+    """
 
     parts: tuple
 
 
 @dataclass(frozen=True, slots=True)
 class AnyOf:
-    """Disjunction of conditions (``AnyOf(())`` is ``f``, no run accepts)."""
+    """Disjunction of conditions (``AnyOf(())`` is ``f``, no run accepts).
+
+    Attributes
+    ----------
+    parts : tuple of Condition
+    """
 
     parts: tuple
 
