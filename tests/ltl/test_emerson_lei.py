@@ -63,11 +63,15 @@ def test_zielonka_tree_children_are_the_maximal_opposite_subsets(seed):
     rng = random.Random(70 + seed)
     for _ in range(60):
         k = rng.randint(1, 5)
-        tree = el.ZielonkaTree(_random_condition(rng, k), range(k))
+        cond = _random_condition(rng, k)
+        tree = el.ZielonkaTree(cond, range(k))
+        search = el.ZielonkaTree(cond, range(k))
+        search._terms = {True: None, False: None}  # the subset search used for huge DNFs
         todo = [tree.full]
         while todo:
             label = todo.pop()
             assert list(tree.children(label)) == _brute_children(tree, label)
+            assert search.children(label) == tree.children(label)
             todo.extend(tree.children(label))
 
 
@@ -116,8 +120,11 @@ def test_dnf_is_the_condition(seed):
         k = rng.randint(1, 6)
         cond = _random_condition(rng, k, 4)
         terms = el.dnf(cond)
+        co = el.dnf(el.dual(cond))
         for s in range(1 << k):
             assert el.holds(cond, s) == any(not (s & f) and s & i == i for f, i in terms)
+            assert el.holds(cond, s) != any(not (s & f) and s & i == i for f, i in co)
+        assert el.dnf(cond, limit=0) is None or len(terms) <= 1
 
 
 def test_parity_and_buchi_conditions_read_as_hoa():

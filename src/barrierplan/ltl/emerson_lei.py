@@ -42,6 +42,7 @@ __all__ = [
     "conjunction",
     "disjunction",
     "dnf",
+    "dual",
     "fix_marks",
     "holds",
     "marks_of",
@@ -292,7 +293,27 @@ def to_text(c: Condition) -> str:
     return sep.join(to_text(p) if isinstance(p, (Inf, Fin)) else f"({to_text(p)})" for p in c.parts)
 
 
-def dnf(c: Condition) -> tuple[tuple[int, int], ...]:
+def dual(c: Condition) -> Condition:
+    """The complement: ``Inf`` and ``Fin`` swapped, conjunction and disjunction swapped (a
+    run satisfies ``dual(c)`` iff it does not satisfy ``c``).
+
+    Parameters
+    ----------
+    c : Condition
+
+    Returns
+    -------
+    Condition
+    """
+    if isinstance(c, Inf):
+        return Fin(c.mark)
+    if isinstance(c, Fin):
+        return Inf(c.mark)
+    parts = [dual(p) for p in c.parts]
+    return disjunction(parts) if isinstance(c, AllOf) else conjunction(parts)
+
+
+def dnf(c: Condition, limit: int | None = None) -> tuple[tuple[int, int], ...] | None:
     """``c`` as a disjunction of ``Fin(F) & Inf(I)`` terms: ``(fin_mask, inf_mask)`` pairs.
 
     A cycle satisfies ``c`` iff for some term it avoids every mark of ``fin_mask`` and
@@ -303,22 +324,31 @@ def dnf(c: Condition) -> tuple[tuple[int, int], ...]:
     Parameters
     ----------
     c : Condition
+    limit : int, optional
+        Give up (return None) when an intermediate list exceeds this many terms.
 
     Returns
     -------
-    tuple of (int, int)
+    tuple of (int, int), or None
     """
     if isinstance(c, Inf):
         return ((0, 1 << c.mark),)
     if isinstance(c, Fin):
         return ((1 << c.mark, 0),)
+    subs = [dnf(p, limit) for p in c.parts]
+    if any(t is None for t in subs):
+        return None
     if isinstance(c, AnyOf):
-        terms = [t for p in c.parts for t in dnf(p)]
+        terms = [t for sub in subs for t in sub]
     else:
         terms = [(0, 0)]
-        for p in c.parts:
-            terms = [(f | g, i | j) for f, i in terms for g, j in dnf(p)]
-        terms = [(f, i) for f, i in terms if not f & i]  # Fin(m) & Inf(m) is unsatisfiable
+        for sub in subs:
+            terms = [(f | g, i | j) for f, i in terms for g, j in sub if not (f | g) & (i | j)]
+            # (Fin(m) & Inf(m) is unsatisfiable: dropped above)
+            if limit is not None and len(terms) > limit:
+                return None
+    if limit is not None and len(terms) > limit:
+        return None
     # a term whose constraints include another's is redundant
     terms = sorted(set(terms), key=lambda t: (bin(t[0]).count("1") + bin(t[1]).count("1"), t))
     kept: list[tuple[int, int]] = []
@@ -367,6 +397,9 @@ class ZielonkaTree:
         self.full = (1 << len(ms)) - 1
         self._inner = rename(condition, {m: j for j, m in enumerate(ms)})
         self._accepts: dict[int, bool] = {}
+        # the DNF of the condition (True) and of its complement (False), when small: the
+        # children of a node are read off them; otherwise a search over subsets
+        self._terms = {True: dnf(self._inner, 1 << 14), False: dnf(dual(self._inner), 1 << 14)}
         self.root_accepts = holds(self._inner, self.full)
         self.max_priority = len(ms) + 1
         self._children: dict[int, tuple[int, ...]] = {}
@@ -404,6 +437,16 @@ class ZielonkaTree:
         if got is not None:
             return got
         want = not self.accepts(label)
+        terms = self._terms[want]
+        if terms is not None:
+            # a set satisfies a term Fin(F) & Inf(I) iff it misses F and contains I, so the
+            # largest subsets of the label with acceptance `want` are the label minus F
+            # over the terms it can satisfy, the maximal ones among those
+            cands = {label & ~f for f, i in terms if i & label & ~f == i}
+            cands.discard(label)
+            found = [t for t in cands if not any(t != u and t & u == t for u in cands)]
+            got = self._children[label] = tuple(sorted(found, reverse=True))
+            return got
         found: list[int] = []
         # downward breadth-first over subsets with label's acceptance: the first subsets
         # of the other kind met on each branch are the candidates, maximal unless a
@@ -426,7 +469,8 @@ class ZielonkaTree:
                             found.append(t)
                     else:
                         nxt.add(t)
-            level = nxt
+            # below a child found already, every subset is smaller than it: not maximal
+            level = {t for t in nxt if not any(t & f == t for f in found)}
         got = self._children[label] = tuple(sorted(found, reverse=True))
         return got
 
