@@ -396,10 +396,12 @@ def _chain_automaton(chain, aps, letters) -> ExplicitAutomaton:
 
 
 def _product(parts, aps, letters, max_states: int) -> ExplicitAutomaton:
-    """Synchronous product of deterministic complete generalized Büchi automata.
+    """Synchronous product of deterministic complete automata, every part's marks kept
+    (shifted apart, in the order of ``parts``).
 
-    A run of the product is accepting iff each component's run is (its acceptance sets are
-    kept, shifted), so it accepts the intersection of the languages.
+    With generalized Büchi parts (the acceptance returned: all marks) a run of the product
+    is accepting iff each component's run is, so it accepts the intersection of the
+    languages; `_boolean_product` replaces the acceptance for other kinds.
     """
     offsets = []
     k = 0
@@ -415,21 +417,24 @@ def _product(parts, aps, letters, max_states: int) -> ExplicitAutomaton:
         qs = order[j]
         j += 1
         row = {}
+        rows = [p.edges[q] for p, q in zip(parts, qs, strict=True)]
+        seen: dict = {}  # the parts' edges on a letter -> the product's (many letters share)
         for x in letters:
-            target = []
-            marks: set = set()
-            for p, q, off in zip(parts, qs, offsets, strict=True):
-                (e,) = p.edges[q][x]
-                target.append(e.target)
-                marks.update(off + m for m in e.marks)
-            t = tuple(target)
-            i = ids.get(t)
-            if i is None:
-                i = ids[t] = len(order)
-                order.append(t)
-                if len(order) > max_states:
-                    raise SpecError(f"the deterministic automaton exceeds {max_states} states")
-            row[x] = (Edge(i, frozenset(marks)),)
+            key = tuple(r[x][0] for r in rows)
+            got = seen.get(key)
+            if got is None:
+                marks: set = set()
+                for e, off in zip(key, offsets, strict=True):
+                    marks.update(off + m for m in e.marks)
+                t = tuple(e.target for e in key)
+                i = ids.get(t)
+                if i is None:
+                    i = ids[t] = len(order)
+                    order.append(t)
+                    if len(order) > max_states:
+                        raise SpecError(f"the deterministic automaton exceeds {max_states} states")
+                got = seen[key] = (Edge(i, frozenset(marks)),)
+            row[x] = got
         edges.append(row)
     names = None
     if all(p.names for p in parts):
