@@ -687,12 +687,16 @@ def _parity_cycle(comp, inner) -> bool:
 def _emerson_lei_cycle(inner, condition) -> bool:
     """A cycle among the edges ``inner`` (one SCC) satisfying an Emerson–Lei condition.
 
-    For each term ``Fin(F) & Inf(I)`` of the condition's disjunctive normal form: drop the
-    edges carrying a mark of F; some SCC of what remains must meet every mark of I (the
-    union of its inner edges' marks; a strongly connected edge set has a cycle through all
-    of its edges). Exact, and linear per term.
+    The cycle through every edge of the SCC sees all their marks M: if M satisfies the
+    condition, done. Otherwise only a cycle seeing fewer marks can help, which matters
+    only for a ``Fin(m)`` of the condition (``Inf`` atoms are monotone): split on one,
+    m seen (the condition with ``Inf(m)`` true and ``Fin(m)`` false, and ``Inf(m)``
+    required, on the same SCC) or m avoided (its edges removed, the condition with
+    ``Inf(m)`` false and ``Fin(m)`` true, on each SCC of the rest). Each split removes a
+    ``Fin`` mark, so the recursion ends; exact (Spot's generic emptiness check is the
+    same idea), and it never expands the condition's normal form.
     """
-    from .emerson_lei import dnf
+    from .emerson_lei import AllOf, AnyOf, Inf, conjunction, fin_marks, fix_marks, holds
 
     def bits(m):
         out = 0
@@ -700,23 +704,34 @@ def _emerson_lei_cycle(inner, condition) -> bool:
             out |= 1 << i
         return out
 
-    coded = [(v, t, bits(m)) for v, t, m in inner]
-    for fin, inf in dnf(condition):
-        rest = [(v, t, b) for v, t, b in coded if not b & fin]
+    def search(edges, cond) -> bool:
+        seen, always = 0, -1
+        for _, _, b in edges:
+            seen |= b
+            always &= b
+        cond = fix_marks(cond, seen, always)
+        if cond == AllOf(()) or holds(cond, seen):
+            return True
+        fins = sorted(fin_marks(cond))
+        if cond == AnyOf(()) or not fins:
+            return False
+        m = fins[0]
+        bit = 1 << m
+        if search(edges, conjunction((Inf(m), fix_marks(cond, seen, bit)))):
+            return True
+        rest = [(v, t, b) for v, t, b in edges if not b & bit]
+        avoid = fix_marks(cond, seen & ~bit, 0)
         adj: dict = {}
         for v, t, b in rest:
             adj.setdefault(v, []).append((t, b))
         for sub in _sccs(list(adj), lambda v, adj=adj: [t for t, _ in adj.get(v, ())]):
             ss = set(sub)
-            seen, cyclic = 0, False
-            for v in sub:
-                for t, b in adj.get(v, ()):
-                    if t in ss:
-                        seen |= b
-                        cyclic = True
-            if cyclic and seen & inf == inf:
+            inner_sub = [(v, t, b) for v in sub for t, b in adj.get(v, ()) if t in ss]
+            if inner_sub and search(inner_sub, avoid):
                 return True
-    return False
+        return False
+
+    return search([(v, t, bits(m)) for v, t, m in inner], condition)
 
 
 def accepts_lasso(aut: AbstractAutomaton, prefix, loop) -> bool:

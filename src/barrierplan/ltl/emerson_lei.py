@@ -43,6 +43,7 @@ __all__ = [
     "disjunction",
     "dnf",
     "dual",
+    "fin_marks",
     "fix_marks",
     "holds",
     "marks_of",
@@ -226,6 +227,24 @@ def marks_of(c: Condition) -> frozenset[int]:
     if isinstance(c, (Inf, Fin)):
         return frozenset({c.mark})
     return frozenset().union(*(marks_of(p) for p in c.parts))
+
+
+def fin_marks(c: Condition) -> frozenset[int]:
+    """The marks ``c`` mentions under ``Fin``.
+
+    Parameters
+    ----------
+    c : Condition
+
+    Returns
+    -------
+    frozenset of int
+    """
+    if isinstance(c, Fin):
+        return frozenset({c.mark})
+    if isinstance(c, Inf):
+        return frozenset()
+    return frozenset().union(*(fin_marks(p) for p in c.parts))
 
 
 def rename(c: Condition, mapping) -> Condition:
