@@ -12,6 +12,10 @@ Acceptance (transition-based, as in HOA v1):
   accepting; rejection then comes only from missing edges, i.e. the run blocks).
 - ``PARITY_MIN_EVEN`` with ``count = k``: every edge carries exactly one mark, its priority in
   ``0..k-1``; a run is accepting iff the least priority seen infinitely often is even.
+- ``EMERSON_LEI`` with ``count = k`` and a ``condition`` (:mod:`~barrierplan.ltl.emerson_lei`):
+  edges carry any marks in ``0..k-1``; a run is accepting iff the set of marks it sees
+  infinitely often satisfies the condition (a Boolean formula over ``Inf(i)``/``Fin(i)``,
+  HOA's ``Acceptance:``), e.g. a conjunction of Streett pairs.
 """
 
 from __future__ import annotations
@@ -30,11 +34,13 @@ class AcceptanceKind(Enum):
     """How an automaton's acceptance marks are read.
 
     ``GENERALIZED_BUCHI``: a run is accepting when it visits every set infinitely often;
-    ``PARITY_MIN_EVEN``: when the least set visited infinitely often has an even index.
+    ``PARITY_MIN_EVEN``: when the least set visited infinitely often has an even index;
+    ``EMERSON_LEI``: when the sets visited infinitely often satisfy the condition.
     """
 
     GENERALIZED_BUCHI = "generalized_buchi"
     PARITY_MIN_EVEN = "parity_min_even"
+    EMERSON_LEI = "emerson_lei"
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,10 +53,17 @@ class Acceptance:
         How the marks are read.
     count : int
         Number of acceptance sets (marks 0 .. count - 1).
+    condition : emerson_lei.Condition or None
+        The Boolean condition over ``Inf``/``Fin`` of the marks (``EMERSON_LEI`` only).
     """
 
     kind: AcceptanceKind
     count: int
+    condition: object | None = None
+
+    def __post_init__(self):
+        if (self.kind is AcceptanceKind.EMERSON_LEI) != (self.condition is not None):
+            raise ValueError("an Emerson–Lei acceptance needs a condition, the others none")
 
 
 class Edge(NamedTuple):
@@ -643,6 +656,9 @@ def has_accepting_cycle(nodes, edges_of, acceptance: Acceptance) -> bool:
         elif acceptance.kind is AcceptanceKind.PARITY_MIN_EVEN:
             if _parity_cycle(comp, inner):
                 return True
+        elif acceptance.kind is AcceptanceKind.EMERSON_LEI:
+            if _emerson_lei_cycle(inner, acceptance.condition):
+                return True
         else:
             raise ValueError(f"unknown acceptance {acceptance}")
     return False
@@ -666,6 +682,56 @@ def _parity_cycle(comp, inner) -> bool:
         if sub_inner and _parity_cycle(sub, sub_inner):
             return True
     return False
+
+
+def _emerson_lei_cycle(inner, condition) -> bool:
+    """A cycle among the edges ``inner`` (one SCC) satisfying an Emerson–Lei condition.
+
+    The cycle through every edge of the SCC sees all their marks M: if M satisfies the
+    condition, done. Otherwise only a cycle seeing fewer marks can help, which matters
+    only for a ``Fin(m)`` of the condition (``Inf`` atoms are monotone): split on one,
+    m seen (the condition with ``Inf(m)`` true and ``Fin(m)`` false, and ``Inf(m)``
+    required, on the same SCC) or m avoided (its edges removed, the condition with
+    ``Inf(m)`` false and ``Fin(m)`` true, on each SCC of the rest). Each split removes a
+    ``Fin`` mark, so the recursion ends; exact (Spot's generic emptiness check is the
+    same idea), and it never expands the condition's normal form.
+    """
+    from .emerson_lei import AllOf, AnyOf, Inf, conjunction, fin_marks, fix_marks, holds
+
+    def bits(m):
+        out = 0
+        for i in m:
+            out |= 1 << i
+        return out
+
+    def search(edges, cond) -> bool:
+        seen, always = 0, -1
+        for _, _, b in edges:
+            seen |= b
+            always &= b
+        cond = fix_marks(cond, seen, always)
+        if cond == AllOf(()) or holds(cond, seen):
+            return True
+        fins = sorted(fin_marks(cond))
+        if cond == AnyOf(()) or not fins:
+            return False
+        m = fins[0]
+        bit = 1 << m
+        if search(edges, conjunction((Inf(m), fix_marks(cond, seen, bit)))):
+            return True
+        rest = [(v, t, b) for v, t, b in edges if not b & bit]
+        avoid = fix_marks(cond, seen & ~bit, 0)
+        adj: dict = {}
+        for v, t, b in rest:
+            adj.setdefault(v, []).append((t, b))
+        for sub in _sccs(list(adj), lambda v, adj=adj: [t for t, _ in adj.get(v, ())]):
+            ss = set(sub)
+            inner_sub = [(v, t, b) for v in sub for t, b in adj.get(v, ()) if t in ss]
+            if inner_sub and search(inner_sub, avoid):
+                return True
+        return False
+
+    return search([(v, t, bits(m)) for v, t, m in inner], condition)
 
 
 def accepts_lasso(aut: AbstractAutomaton, prefix, loop) -> bool:
