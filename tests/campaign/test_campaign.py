@@ -11,6 +11,7 @@ import pytest
 from campaign_helpers import CHUNK, REGIONS, assert_same_columns, flight, spec
 
 from barrierplan.barriers.quadrotor import h0_numpy
+from barrierplan.scenario import RegionConfig
 from barrierplan.simulation import campaign as C
 from barrierplan.simulation.simulate import simulate_batch, stack
 
@@ -259,3 +260,32 @@ def test_two_campaign_clusters_at_once_start_without_a_warning():
         warnings.simplefilter("error")
         with C.dask_local_cluster(1) as second:
             assert second.scheduler_address
+
+
+def test_drawing_a_chunk_compiles_nothing_once_the_first_is_drawn(fl):
+    """A worker draws every chunk it flies: the hybrid controller's eager step compiled (and kept) anew each time."""
+    import io
+    import logging
+
+    from barrierplan._jax import jax
+    from barrierplan.controllers.hybrid import build_supervisor
+
+    region = RegionConfig(name="a", kind="box", labels=("a",), lower=(0.0, 0.0, 0.0), upper=(20.0, 10.0, 10.0))
+    system = {"states": ["s0", "s1"], "inputs": ["u"], "transitions": [["s0", "u", "s1"], ["s1", "u", "s0"]],
+              "labels": {"s0": [["a"]], "s1": [["a"]]}, "initial": ["s0"]}
+    policy = {"memory": ["m"], "initial_memory": "m", "decide": [["m", "s0", "u", "m"], ["m", "s1", "u", "m"]],
+              "observe": [["m", ["a"], "m"]]}
+    legs = {"r_from": np.array([[5.0, 5.0, 5.0], [9.0, 5.0, 5.0]]),
+            "r_to": np.array([[9.0, 5.0, 5.0], [5.0, 5.0, 5.0]]), "duration": np.array([3.0, 3.0])}
+    sup, _ = build_supervisor(system, legs, policy, [region])
+    hybrid = dataclasses.replace(fl, supervisor=sup, regions=C.RegionTable.from_regions([region]),
+                                 obstacles=(False,))
+    C.draw_runs(spec(), hybrid, range(CHUNK))
+    log, handler = logging.getLogger("jax"), logging.StreamHandler(io.StringIO())
+    log.addHandler(handler)  # jax's loggers do not reach pytest's capture
+    try:
+        with jax.log_compiles():
+            C.draw_runs(spec(), hybrid, range(CHUNK, 2 * CHUNK))
+    finally:
+        log.removeHandler(handler)
+    assert "Compiling" not in handler.stream.getvalue(), handler.stream.getvalue()[:400]

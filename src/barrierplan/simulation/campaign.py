@@ -477,14 +477,7 @@ class CampaignSetup:
         Leg
             The supervisor's leg (reference segment and its barrier parameters) at t = 0, s.
         """
-        carry = self.supervisor.init()
-        _, leg, _ = self.supervisor.step(carry, jnp.asarray(0.0), jnp.zeros(12))
-        r0 = np.asarray(reference(leg, 0.0))
-        # The supervisor labels x(t); at t = 0 from hover at r0 (the state the run starts near).
-        x = np.zeros(12)
-        x[:3] = r0
-        _, leg, _ = self.supervisor.step(carry, jnp.asarray(0.0), jnp.asarray(x))
-        return leg
+        return _initial_leg(self.supervisor)
 
     def barrier_values(self, x0) -> tuple[float, float]:
         """(h0, h1) at t = 0 in state x0 for the initial leg.
@@ -669,6 +662,23 @@ class DrawPlan:
                 return "random" if i % 2 == 0 else "worst_case"
             case _:
                 raise CampaignError(f"unknown wind choice {self.wind!r}")
+
+
+@jax.jit
+def _initial_leg(supervisor):
+    """The leg of :meth:`CampaignSetup.initial_leg`, jitted once per process.
+
+    Called eagerly, the supervisor's ``lax.cond`` traced and compiled its branches anew on
+    every call and kept each compilation: every chunk a worker drew grew it by ~3.5 MB
+    (10,000 runs on 2 workers: 0.5 GB each).
+    """
+    carry = supervisor.init()
+    t = jnp.asarray(0.0)
+    _, leg, _ = supervisor.step(carry, t, jnp.zeros(12))
+    # The supervisor labels x(t); at t = 0 from hover at r0 (the state the run starts near).
+    x = jnp.zeros(12).at[:3].set(reference(leg, t))
+    _, leg, _ = supervisor.step(carry, t, x)
+    return leg
 
 
 @jax.jit
