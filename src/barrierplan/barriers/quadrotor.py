@@ -28,10 +28,11 @@ from barrierplan.barriers.barrier import (
     lie_derivatives,
     second_order_barrier,
 )
-from barrierplan.barriers.reference import Leg, reference
+from barrierplan.barriers.reference import Leg, reference, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
-from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, thrust_axis
+from barrierplan.systems.protocol import Kinematics
+from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, rotation, thrust_axis
 
 
 @pytree_dataclass
@@ -240,8 +241,146 @@ class _AsSystem:
 system_h1 = second_order_barrier(system_h0, _AsSystem, lambda theta: theta[0].gamma1)
 
 
+def quadrotor_kinematics(x, p: QuadrotorParams) -> Kinematics:
+    r"""Return the :class:`~barrierplan.systems.protocol.Kinematics` of a quadrotor state (eq. 12).
+
+    With the columns :math:`R e_1, R e_2, R e_3 = a` of :math:`R(\xi)` and the body rates ω:
+    :math:`\ddot r = -g e_3 + (f_z a + d)/m`, :math:`\dot a = R(\omega \times e_3)` and
+    :math:`\ddot a = R(\omega \times (\omega \times e_3)) + R(\dot\omega \times e_3)` with
+    :math:`J\dot\omega = \tau - \omega \times J\omega`. Body rates, not Euler rates: the
+    Euler-rate matrix T(ξ) (singular at θ = ±π/2) never enters.
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State :math:`(r, v, \xi, \omega)`: m, m/s, rad, rad/s.
+    p : QuadrotorParams
+        Mass (kg), inertia (kg m²) and gravity (m/s²).
+
+    Returns
+    -------
+    Kinematics
+        m = 4 inputs :math:`(f_z, \tau)`, q = 3 disturbance forces.
+    """
+    R = rotation(x[6:9])
+    c1, c2, a = R[:, 0], R[:, 1], R[:, 2]
+    w1, w2, w3 = x[9], x[10], x[11]
+    J = jnp.asarray(p.inertia)
+    # J dw/dt = -w x Jw with u = 0, written out per component (no cross-product kernel)
+    wd1 = (J[1] - J[2]) * w2 * w3 / J[0]
+    wd2 = (J[2] - J[0]) * w3 * w1 / J[1]
+    # w x e3 = (w2, -w1, 0); w x (w x e3) = (w1 w3, w2 w3, -(w1² + w2²))
+    axis_rate = w2 * c1 - w1 * c2
+    axis_acc = (w1 * w3 + wd2) * c1 + (w2 * w3 - wd1) * c2 - (w1 * w1 + w2 * w2) * a
+    zero = jnp.zeros(3, x.dtype)
+    # a torque τ_k adds (τ_k / J_k) e_k to dw/dt, and e1 x e3 = -e2, e2 x e3 = e1, e3 x e3 = 0
+    return Kinematics(
+        position=x[0:3], velocity=x[3:6],
+        acceleration=jnp.array([0.0, 0.0, -1.0], x.dtype) * p.gravity,
+        acceleration_u=(a / p.mass, zero, zero, zero),
+        acceleration_d=_unit_columns(x.dtype, 1.0 / p.mass),
+        axis=a, axis_rate=axis_rate, axis_acceleration=axis_acc,
+        axis_acceleration_u=(zero, -c2 / J[0], c1 / J[1], zero),
+        axis_acceleration_d=(zero, zero, zero),
+    )
+
+
+def _unit_columns(dtype, scale):
+    """Return the columns of ``scale`` times the 3 x 3 identity, each (3,)."""
+    eye = jnp.eye(3, dtype=dtype)
+    return tuple(eye[i] * scale for i in range(3))
+
+
+def plant_kinematics(x, plant) -> Kinematics | None:
+    """Return the plant's :class:`~barrierplan.systems.protocol.Kinematics` at x, or None without a closed form.
+
+    Parameters
+    ----------
+    x : array, shape (n,)
+        State.
+    plant : System or QuadrotorParams
+        See :func:`h1_lie_derivatives`; a System without a ``kinematics`` member gives None.
+
+    Returns
+    -------
+    Kinematics or None
+    """
+    if isinstance(plant, QuadrotorParams):
+        return quadrotor_kinematics(x, plant)
+    member = getattr(plant, "kinematics", None)
+    return None if member is None else member(x)
+
+
+def _dot(u, v):
+    # three products written out: no reduce kernel (the loop's cost is its kernel count)
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def closed_form_lie_derivatives(t, k: Kinematics, b: BarrierParams, leg) -> LieDerivatives:
+    r"""Return h1 of eq. (14) and its Lie derivatives from the plant's kinematics, in closed form.
+
+    With :math:`e = r - r_0(t)`, :math:`\dot e = v - \dot r_0`, :math:`p = e \cdot a`,
+    :math:`z = a_2 p + a_3`, :math:`s = 1/(1 + z^2)` and :math:`K = \epsilon^2\beta a_1/(\pi/2)`:
+    :math:`h_0 = \epsilon^2(1-\beta) - \|e\|_W^2 - K \arctan z` and
+    :math:`h_1 = \gamma_1 h_0 + \dot h_0`, :math:`\dot h_0 = -2 e^T W \dot e - K a_2 s \dot p`,
+    :math:`\dot p = \dot e \cdot a + e \cdot \dot a`. h1 is a function of
+    :math:`(e, \dot e, a, \dot a)`; with its gradients :math:`G_e, G_{\dot e}, G_a, G_{\dot a}`,
+    each Lie derivative is the chain rule along how that direction moves them:
+    :math:`\partial_t` moves :math:`(e, \dot e)` by :math:`(-\dot r_0, -\ddot r_0)`; f moves
+    :math:`(e, \dot e, a, \dot a)` by :math:`(v, \ddot r_f, \dot a, \ddot a_f)`; u and d move
+    only :math:`\dot e` and :math:`\dot a`, by :math:`A_u, A_d` and :math:`B_u, B_d`.
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    k : Kinematics
+        The plant's kinematics at the state.
+    b : BarrierParams
+    leg : Leg or LocalReference
+        The barrier centre (its value and first two time derivatives at t are used).
+
+    Returns
+    -------
+    LieDerivatives
+        The same values as :func:`~barrierplan.barriers.barrier.lie_derivatives` of
+        :data:`system_h1` (to rounding).
+    """
+    r0, v0, a0 = reference_derivatives(leg, jnp.asarray(t, jnp.float64))
+    w = jnp.asarray(b.norm_weights)
+    e, ed = k.position - r0, k.velocity - v0
+    a, ad = k.axis, k.axis_rate
+    we = w * e
+    p, pd = _dot(e, a), _dot(ed, a) + _dot(e, ad)
+    z = b.a2 * p + b.a3
+    s = 1.0 / (1.0 + z * z)
+    eps2 = b.epsilon * b.epsilon
+    K = eps2 * b.beta / (math.pi / 2.0) * b.a1
+    ks = K * b.a2 * s  # d(K atan z)/dp
+    h0_ = eps2 * (1.0 - b.beta) - _dot(we, e) - K * jnp.arctan(z)
+    h1_ = b.gamma1 * h0_ - 2.0 * _dot(we, ed) - ks * pd
+    m2 = 2.0 * ks * b.a2 * z * s * pd  # -dks/dp * pd
+    g_ed = -2.0 * we - ks * a  # = dh0/de as well
+    g_e = b.gamma1 * g_ed - 2.0 * w * ed - ks * ad + m2 * a
+    g_a = (m2 - b.gamma1 * ks) * e - ks * ed
+    g_ad = -ks * e
+    lgu = [_dot(g_ed, c) + _dot(g_ad, d) for c, d in zip(k.acceleration_u, k.axis_acceleration_u, strict=True)]
+    lgd = [_dot(g_ed, c) + _dot(g_ad, d) for c, d in zip(k.acceleration_d, k.axis_acceleration_d, strict=True)]
+    return LieDerivatives(
+        h=h1_,
+        dh_dt=-(_dot(g_e, v0) + _dot(g_ed, a0)),
+        lf=_dot(g_e, k.velocity) + _dot(g_ed, k.acceleration) + _dot(g_a, ad) + _dot(g_ad, k.axis_acceleration),
+        lgu=jnp.stack(lgu),
+        lgd=jnp.stack(lgd),
+    )
+
+
 def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, plant) -> LieDerivatives:
     """Return h1 and its Lie derivatives at (t, x) along the plant (for the QP).
+
+    In closed form (:func:`closed_form_lie_derivatives`) when the plant gives its
+    :class:`~barrierplan.systems.protocol.Kinematics` (the quadrotor, the double integrator),
+    otherwise by forward-mode autodiff (:func:`autodiff_h1_lie_derivatives`).
 
     Parameters
     ----------
@@ -254,6 +393,30 @@ def h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, plant) -> LieDerivative
     plant : System or QuadrotorParams
         A :class:`~barrierplan.systems.protocol.System`, or the quadrotor's parameters alone
         (the 12-D model of eq. 12).
+
+    Returns
+    -------
+    LieDerivatives
+    """
+    k = plant_kinematics(x, plant)
+    if k is None:
+        return autodiff_h1_lie_derivatives(t, x, b, leg, plant)
+    return closed_form_lie_derivatives(t, k, b, leg)
+
+
+def autodiff_h1_lie_derivatives(t, x, b: BarrierParams, leg: Leg, plant) -> LieDerivatives:
+    """Return h1 and its Lie derivatives at (t, x) by nested forward autodiff (any plant).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    x : array, shape (n,)
+        State.
+    b : BarrierParams
+    leg : Leg or LocalReference
+    plant : System or QuadrotorParams
+        See :func:`h1_lie_derivatives`.
 
     Returns
     -------

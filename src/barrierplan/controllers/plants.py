@@ -18,10 +18,11 @@ import math
 from barrierplan._jax import jax, jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
+from barrierplan.barriers.quadrotor import quadrotor_kinematics
 from barrierplan.barriers.reference import reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems import double_integrator, quadrotor
-from barrierplan.systems.protocol import SystemBase
+from barrierplan.systems.protocol import Kinematics, SystemBase
 from barrierplan.systems.quadrotor import QuadrotorParams
 
 from .geometric import TrackerGains, track
@@ -154,6 +155,21 @@ class QuadrotorSystem(SystemBase):
             A unit vector.
         """
         return quadrotor.thrust_axis(x[6:9])
+
+    def kinematics(self, x):
+        r"""Return r, a = R(ξ)e3 and their derivatives along eq. (12) (:func:`~barrierplan.barriers.quadrotor.quadrotor_kinematics`).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        Kinematics
+            For the barrier's Lie derivatives in closed form.
+        """
+        return quadrotor_kinematics(x, self.params)
 
     def track(self, t, x, local):
         r"""Return the SE(3) tracker's (f_z*, τ*), shape (4,), following ``local``'s centre.
@@ -358,6 +374,26 @@ class DoubleIntegratorSystem(SystemBase):
             dx/dt.
         """
         return double_integrator.dynamics(x, u, d, self)
+
+    def kinematics(self, x):
+        r"""Return r, v, :math:`\ddot r = (u + d)/m` and the constant axis :math:`e_3` (:math:`\dot a = \ddot a = 0`).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        Kinematics
+            For the barrier's Lie derivatives in closed form.
+        """
+        zero, eye = jnp.zeros(3, x.dtype), jnp.eye(3, dtype=x.dtype)
+        per_newton = tuple(eye[i] / self.mass for i in range(3))  # u and d enter alike
+        return Kinematics(position=x[0:3], velocity=x[3:6], acceleration=zero,
+                          acceleration_u=per_newton, acceleration_d=per_newton,
+                          axis=self.thrust_axis(x), axis_rate=zero, axis_acceleration=zero,
+                          axis_acceleration_u=(zero,) * 3, axis_acceleration_d=(zero,) * 3)
 
     def track(self, t, x, local):
         r"""Return the PD force u* (N), shape (3,), following ``local``'s centre at t (s).

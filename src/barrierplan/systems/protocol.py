@@ -25,6 +25,13 @@ compiled loop serves every value of them; use :func:`barrierplan.pytree_dataclas
 * ``trace_fields(x)``: the logged ``euler`` and ``omega`` (rad, rad/s; zeros without them),
   and ``input_labels``, the inputs' names with units for the report.
 
+One member is optional, a speed-up: ``kinematics(x)`` returns the :class:`Kinematics` of x
+(position and thrust axis with their first two time derivatives along eq. (6), affine in
+u and d), from which the barrier's h1 and its Lie derivatives are written out in closed form
+(:func:`~barrierplan.barriers.quadrotor.h1_lie_derivatives`); ``None``, or no such member,
+means they are computed by autodiff through ``drift``, ``input_matrix`` and
+``disturbance_matrix``, as for any plant. Both give the same numbers (to rounding).
+
 :class:`SystemBase` gives every member but the dynamics and the tracker for the layout
 :math:`x = (r, v, \text{rest})`, with no attitude (:math:`e_3`), W = I and a zero hover input;
 :class:`~barrierplan.controllers.plants.DoubleIntegratorSystem` uses it as it is (the
@@ -36,8 +43,53 @@ from __future__ import annotations
 from typing import Any, Protocol, runtime_checkable
 
 from barrierplan._jax import jnp
+from barrierplan._pytree import pytree_dataclass
 
-__all__ = ["System", "SystemBase", "check_system"]
+__all__ = ["Kinematics", "System", "SystemBase", "check_system"]
+
+
+@pytree_dataclass
+class Kinematics:
+    r"""Position r and thrust axis a of one state with their time derivatives along eq. (6).
+
+    Along :math:`\dot x = f(x) + g_u(x) u + g_d(x) d` (world frame throughout),
+    :math:`\ddot r = \ddot r_f + A_u u + A_d d` and :math:`\ddot a = \ddot a_f + B_u u + B_d d`,
+    while :math:`\dot r = v` and :math:`\dot a` are free of u and d (the barrier of eq. 13 has
+    relative degree two). That is all the barrier's h1 (eq. 14) and its Lie derivatives
+    need, so a plant that can give it (:meth:`SystemBase.kinematics`)
+    gets them in closed form instead of by nested autodiff.
+
+    Attributes
+    ----------
+    position, velocity : array, shape (3,)
+        r (m) and :math:`\dot r = v` (m/s).
+    acceleration : array, shape (3,)
+        :math:`\ddot r_f`, the acceleration with u = 0, d = 0, m/s².
+    acceleration_u : tuple of m arrays, shape (3,)
+        The columns of :math:`A_u = \partial \ddot r / \partial u` (m/s² per unit of u):
+        columns, not a (3, m) matrix, so that no kernel assembles one.
+    acceleration_d : tuple of q arrays, shape (3,)
+        The columns of :math:`A_d = \partial \ddot r / \partial d` (m/s² per N).
+    axis, axis_rate : array, shape (3,)
+        The unit axis a of eq. (13) and :math:`\dot a` (1/s).
+    axis_acceleration : array, shape (3,)
+        :math:`\ddot a_f`, with u = 0, d = 0, 1/s².
+    axis_acceleration_u : tuple of m arrays, shape (3,)
+        The columns of :math:`B_u = \partial \ddot a / \partial u` (1/s² per unit of u).
+    axis_acceleration_d : tuple of q arrays, shape (3,)
+        The columns of :math:`B_d = \partial \ddot a / \partial d` (1/s² per N).
+    """
+
+    position: object
+    velocity: object
+    acceleration: object
+    acceleration_u: object
+    acceleration_d: object
+    axis: object
+    axis_rate: object
+    axis_acceleration: object
+    axis_acceleration_u: object
+    axis_acceleration_d: object
 
 
 @runtime_checkable
@@ -355,6 +407,24 @@ class SystemBase:
             A unit vector.
         """
         return jnp.array([0.0, 0.0, 1.0], dtype=x.dtype)
+
+    def kinematics(self, x):
+        r"""Return None: no closed form is known, so the barrier is differentiated by autodiff.
+
+        A plant that knows its :class:`Kinematics` overrides this (the shipped two do); the
+        result must then agree with ``drift``, ``input_matrix`` and ``disturbance_matrix``.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+
+        Returns
+        -------
+        Kinematics or None
+            None here.
+        """
+        return None
 
     def qp_weights(self, lambda_f):
         r"""Return ones (m,): every input weighs the same (``lambda_f`` is the quadrotor's).
