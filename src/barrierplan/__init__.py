@@ -56,6 +56,7 @@ _EXPORTS = {
     # the model, the barrier and the closed loop
     "System": ("barrierplan.systems.protocol", "System"),
     "SystemBase": ("barrierplan.systems.protocol", "SystemBase"),
+    "Kinematics": ("barrierplan.systems.protocol", "Kinematics"),
     "pytree_dataclass": ("barrierplan._pytree", "pytree_dataclass"),
     "QuadrotorSystem": ("barrierplan.controllers.plants", "QuadrotorSystem"),
     "DoubleIntegratorSystem": ("barrierplan.controllers.plants", "DoubleIntegratorSystem"),
