@@ -80,20 +80,12 @@ def bench_vmapped(n_runs: int, steps: int, rounds: int) -> dict:
         return fn
 
     fns = {f: compiled(f) for f in FORMS}
-    # the local reference alone, to subtract: it is the same in both forms
-    ref = jax.jit(lambda ts: jax.lax.scan(
-        lambda acc, k: (acc + jax.vmap(LocalReference.of, (None, 0))(LEG, ts + 1e-3 * k).r0[:, 0], None),
-        jnp.zeros(n_runs), jnp.arange(steps, dtype=jnp.float64))[0])
-    ref(ts).block_until_ready()
-    cpu = {f: [] for f in [*FORMS, "reference"]}
+    cpu = {f: [] for f in FORMS}
     for _ in range(rounds):
         for f, fn in fns.items():
             with Clock() as c:
                 fn(ts, xs).block_until_ready()
             cpu[f].append(c.cpu)
-        with Clock() as c:
-            ref(ts).block_until_ready()
-        cpu["reference"].append(c.cpu)
     return {f: float(np.median(v)) / (n_runs * steps) * 1e9 for f, v in cpu.items()}
 
 
@@ -197,7 +189,7 @@ def main() -> int:
     print_load("before")
     ns = bench_vmapped(64, 200 if args.quick else 1000, 3 if args.quick else 7)
     print(f"1. barrier constraint vmapped over 64 runs, ns per drone-step (CPU; the local reference "
-          f"alone {ns['reference']:.0f} ns, included): closed form {ns['closed']:.0f}, autodiff "
+          f"included): closed form {ns['closed']:.0f}, autodiff "
           f"{ns['autodiff']:.0f} -> {ns['autodiff'] / ns['closed']:.2f}x")
     k = {f: loop_kernels(f) for f in FORMS}
     print(f"2. kernels of the flight's compiled loop (every while body and branch once): closed form "

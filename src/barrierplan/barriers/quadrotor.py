@@ -12,6 +12,13 @@ r"""The quadrotor's reach / invariance barrier, eqs. (13)–(14) and Table I.
 
 Since :math:`|a_1 \arctan(\cdot)| < \pi/2` when :math:`|a_1| \le 1`, the arctan term is greater than
 :math:`-\epsilon^2\beta`, so :math:`h_0 \ge 0 \Rightarrow \|r - r_0\|_W^2 < \epsilon^2` (7a, 9b).
+
+h0 depends on the state only through the position and the thrust axis, so h1 and its Lie
+derivatives follow by the chain rule from those two and their first two time derivatives
+(a plant's :class:`~barrierplan.systems.protocol.Kinematics`):
+:func:`closed_form_lie_derivatives`, plain arithmetic on three-vectors that XLA compiles
+into a handful of kernels (the nested autodiff of :func:`autodiff_h1_lie_derivatives`, kept
+for plants without kinematics, took 3.75 times the CPU time vmapped over 64 runs).
 """
 
 from __future__ import annotations
