@@ -33,8 +33,9 @@ means they are computed by autodiff through ``drift``, ``input_matrix`` and
 ``disturbance_matrix``, as for any plant. Both give the same numbers (to rounding).
 
 :class:`SystemBase` gives every member but the dynamics and the tracker for the layout
-:math:`x = (r, v, \text{rest})`, with no attitude (:math:`e_3`), W = I and a zero hover input;
-:class:`~barrierplan.controllers.plants.DoubleIntegratorSystem` uses it as it is (the
+:math:`x = (r, v, \text{rest})`, with no attitude (:math:`e_3`), W = I, a zero hover input and
+no kinematics (autodiff); :class:`~barrierplan.controllers.plants.DoubleIntegratorSystem`
+uses it as it is but for its kinematics (the
 shipped plants live in :mod:`barrierplan.controllers.plants`, beside their trackers).
 """
 
