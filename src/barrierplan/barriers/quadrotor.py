@@ -18,7 +18,7 @@ derivatives follow by the chain rule from those two and their first two time der
 (a plant's :class:`~barrierplan.systems.protocol.Kinematics`):
 :func:`closed_form_lie_derivatives`, plain arithmetic on three-vectors that XLA compiles
 into a handful of kernels (the nested autodiff of :func:`autodiff_h1_lie_derivatives`, kept
-for plants without kinematics, took 3.75 times the CPU time vmapped over 64 runs).
+for plants without kinematics, took about four times the CPU time vmapped over 64 runs).
 """
 
 from __future__ import annotations
