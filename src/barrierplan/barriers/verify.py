@@ -155,10 +155,32 @@ def _solve_h0_zero(t, x, b, leg, system):
 
 
 @functools.partial(jax.jit, static_argnames=("n", "n_deg", "bounded"))
-def _check(key, problem, box, n, n_deg, bounded):
-    # compiled once per planning, run once: XLA's own sin/cos compile faster (trig.library_calls)
+def _check(seed, problem, box, n, n_deg, bounded):
+    # Compiled once per planning, run once per leg, so everything a leg needs is in here: the
+    # key, the samples, the safe-set test and the end conditions (9a)/(9b). Evaluated eagerly
+    # instead, each of their ~40 operations was dispatched on its own and compiled on first
+    # use in every process (below the persistent cache's threshold). XLA's own sin/cos
+    # compile faster (trig.library_calls).
     with library_calls():
-        return _check_samples(key, problem, box, n, n_deg, bounded)
+        out = _check_samples(jax.random.PRNGKey(seed), problem, box, n, n_deg, bounded)
+        ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = out
+        in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
+        return out + (in_c, _ends_hold(xs, in_c & ~deg, problem))
+
+
+def _ends_hold(xs, inside, problem):
+    """(9a)/(9b): at t = 0 and t = T the reach barrier is the invariance barrier at r_from / r_to.
+
+    Checked at the first sample's state when some sample is inside C (else at zeros), to 1e-12.
+    """
+    b, leg, system = problem[:3]
+    x = jnp.where(jnp.any(inside), xs[0], jnp.zeros_like(xs[0]))
+    hold_a, hold_b = Leg.hold(leg.r_from), Leg.hold(leg.r_to)
+
+    def gap(t, centre):
+        return jnp.abs(system_h0(t, x, (b, leg, system)) - system_h0(t, x, (b, centre, system)))
+
+    return (gap(0.0, hold_a) < 1e-12) & (gap(leg.duration, hold_b) < 1e-12)
 
 
 def _check_samples(key, problem, box, n, n_deg, bounded):
@@ -367,16 +389,15 @@ def _certify_cached(key, b, system) -> Certificate:
     disp, T, _, _, d_max, lo, hi, n, seed, vel, tilt, rate, delta = key
     leg = Leg(r_from=(0.0, 0.0, 0.0), r_to=disp, t_start=0.0, duration=T)
     bounded = lo is not None
-    lower = jnp.asarray(lo if bounded else (0.0,) * system.input_dim)
-    upper = jnp.asarray(hi if bounded else (0.0,) * system.input_dim)
-    rkey = jax.random.PRNGKey(seed)
+    # NumPy, not jnp: an eager jnp.asarray of a tuple compiles a conversion in every process
+    lower = np.asarray(lo if bounded else (0.0,) * system.input_dim, float)
+    upper = np.asarray(hi if bounded else (0.0,) * system.input_dim, float)
     s_star = degenerate_offset(b)
     n_deg = 256 if (math.isfinite(s_star) and np.allclose(np.asarray(b.norm_weights), 1.0)) else 0
     bounds = {"velocity_bound": vel, "tilt_bound": tilt, "rate_bound": rate}
-    out = _check(rkey, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
+    out = _check(seed, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
                  n=n, n_deg=n_deg, bounded=bounded)
-    ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = map(np.asarray, out)
-    in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
+    ts, xs, margin, gain, h0v, h1v, devs, in_region, deg, in_c, ends = map(np.asarray, out)
     inside = in_c & ~deg
     ok_pts = margin >= delta - 1e-9
     count = int(inside.sum())
@@ -392,16 +413,7 @@ def _certify_cached(key, b, system) -> Certificate:
     eps = float(b.epsilon)
     pos = (h0v >= 0) & ~deg
     ratio = float(devs[pos].max() / eps) if pos.any() else 0.0
-    # (9a)/(9b): at t = 0 and t = T the reach barrier is the invariance barrier at r_from / r_to.
-    hold_a, hold_b = Leg.hold((0.0, 0.0, 0.0)), Leg.hold(disp)
-    x = jnp.asarray(xs[0]) if count else jnp.zeros(system.state_dim)
-
-    def h0_at(t, centre):
-        return float(system_h0(t, x, (b, centre, system)))
-
-    ends = (abs(h0_at(0.0, leg) - h0_at(0.0, hold_a)) < 1e-12
-            and abs(h0_at(T, leg) - h0_at(T, hold_b)) < 1e-12)
-    implications_ok = bool(ratio <= 1.0 and ends)
+    implications_ok = bool(ratio <= 1.0 and bool(ends))
     cert = Certificate(
         ok=bool(frac == 1.0 and implications_ok), fraction=frac, n_samples=count,
         worst_margin=worst, worst_state=wstate, worst_time=wtime, implications_ok=implications_ok,
