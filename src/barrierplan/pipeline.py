@@ -157,6 +157,105 @@ def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, wind
                     hover_state(sc.start.position, loop.plant), duration, use_barrier=use_barrier)
 
 
+#: Smallest sizes ``run`` pads the hybrid controller's tables to: (abstract states, inputs,
+#: policy memory values, label sets), each then the next power of two at or above the plan's
+#: own (the paper's mission: 50, 16, 6, 4 -> 64, 16, 8, 8). Padding is inert (no index reaches
+#: it) and lets the flight's loop be compiled for these sizes while planning still runs.
+TABLE_SIZES = (64, 16, 8, 8)
+
+
+def _table_sizes(states: int, inputs: int, memory: int, labels: int) -> tuple[int, int, int, int]:
+    return tuple(max(least, 1 << max(n - 1, 0).bit_length())
+                 for n, least in zip((states, inputs, memory, labels), TABLE_SIZES))
+
+
+def _pad_supervisor(sup):
+    """The hybrid controller ``sup`` with its tables padded to :func:`_table_sizes` (same flight).
+
+    Padded states, inputs and memory values are never indexed (the controller only follows
+    successors, decisions and observations of the plan's own), ``successor``/``decide``/
+    ``observe`` hold -1 there (undefined), ``allowed`` False, and ``label_bits`` -1, which no
+    position's bit mask equals. Tables small enough for the loop to read inside its update
+    are left as they are: padding them would change how the update is compiled.
+    """
+    from barrierplan._jax import jnp
+    from barrierplan.simulation.simulate import reads_tables_apart
+
+    if not reads_tables_apart(sup):
+        return sup
+    (n_s, n_u), (n_m, n_l) = sup.successor.shape, sup.observe_memory.shape
+    S, U, M, L = _table_sizes(n_s, n_u, n_m, n_l)
+
+    def pad(a, shape, value):
+        return jnp.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)], constant_values=value)
+
+    return replace(
+        sup, r_from=pad(sup.r_from, (S, 3), 0.0), r_to=pad(sup.r_to, (S, 3), 0.0),
+        duration=pad(sup.duration, (S,), 0.0), successor=pad(sup.successor, (S, U), -1),
+        decide_input=pad(sup.decide_input, (M, S), -1), decide_memory=pad(sup.decide_memory, (M, S), -1),
+        observe_memory=pad(sup.observe_memory, (M, L), -1), allowed=pad(sup.allowed, (S, L), False),
+        label_bits=pad(sup.label_bits, (L,), -1))
+
+
+def _supervisor_shapes(sc: Scenario):
+    """Shapes and dtypes of :func:`_pad_supervisor`'s tables for the smallest plan (TABLE_SIZES)."""
+    from barrierplan._jax import jax, jnp
+    from barrierplan.controllers.hybrid import HybridSupervisor
+
+    S, U, M, L = _table_sizes(0, 0, 0, 0)
+    R = len(sc.body_regions)
+
+    def of(shape, dtype):
+        return jax.ShapeDtypeStruct(shape, dtype)
+
+    return HybridSupervisor(
+        r_from=of((S, 3), jnp.float64), r_to=of((S, 3), jnp.float64), duration=of((S,), jnp.float64),
+        successor=of((S, U), jnp.int32), decide_input=of((M, S), jnp.int32),
+        decide_memory=of((M, S), jnp.int32), observe_memory=of((M, L), jnp.int32),
+        allowed=of((S, L), jnp.bool_), label_bits=of((L,), jnp.int64),
+        region_lower=of((R, 3), jnp.float64), region_upper=of((R, 3), jnp.float64),
+        region_bits=of((R,), jnp.int64), initial_state=of((), jnp.int32),
+        initial_memory=of((), jnp.int32))
+
+
+class _FlightAhead:
+    """``run``'s flight loop compiled in a thread of its own while the planner certifies legs.
+
+    The loop's compilation needs only shapes (the scenario's, and the tables' padded sizes),
+    so on two cores it overlaps the leg certifier's compilation and the planning instead of
+    following them: wall time, not CPU time. It starts at the first leg certification (a
+    mission refuted before any leg is certified compiles nothing); :meth:`wait` joins it
+    before the flight, which then finds the loop compiled when the plan's tables fit the
+    smallest sizes, and compiles it itself otherwise. The thread is not a daemon: an
+    interpreter never exits while XLA is compiling in it.
+    """
+
+    def __init__(self, sc: Scenario):
+        self._sc, self._thread = sc, None
+
+    def start(self) -> None:
+        import threading
+
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._compile, name="barrierplan-compile-flight")
+            self._thread.start()
+
+    def _compile(self) -> None:
+        from barrierplan.simulation.simulate import compile_ahead
+
+        sc = self._sc
+        loop = sc.closed_loop()
+        try:
+            compile_ahead(loop, _supervisor_shapes(sc), sc.wind_model(None),
+                          hover_state(sc.start.position, loop.plant), sc.duration)
+        except Exception:  # noqa: BLE001 - the flight compiles (and reports) on its own then
+            pass
+
+    def wait(self) -> None:
+        if self._thread is not None:
+            self._thread.join()
+
+
 def parse_waypoints(text: str) -> np.ndarray:
     """Parse ``"x,y,z;x,y,z;..."`` into an (K, 3) array, with a clear error on bad input.
 
@@ -488,7 +587,7 @@ def write_outputs(out: Path, sc: Scenario, outcome: CommandResult) -> None:
 # ----------------------------------------------------------------------------- planning
 
 
-def leg_certifier(sc: Scenario):
+def leg_certifier(sc: Scenario, before=None):
     """The reach-barrier certificate of a leg (conditions 9a–9c), checked numerically.
 
     The barrier of eq. (13) is translation invariant, so the verdict depends only on the leg's
@@ -498,6 +597,9 @@ def leg_certifier(sc: Scenario):
     ----------
     sc : Scenario
         The scenario.
+    before : callable, optional
+        Called with no argument before each certification (``run`` starts compiling the
+        flight at the first).
 
     Returns
     -------
@@ -509,6 +611,8 @@ def leg_certifier(sc: Scenario):
     loop = sc.closed_loop()
 
     def certify(r_from, r_to, duration) -> bool:
+        if before is not None:
+            before()
         return bool(certify_leg(loop, np.asarray(r_from, float), np.asarray(r_to, float),
                                 float(duration)).ok)
 
@@ -539,13 +643,15 @@ class PlanningResult:
     timings: dict
 
 
-def plan(sc: Scenario) -> PlanningResult:
+def plan(sc: Scenario, *, before_certifying=None) -> PlanningResult:
     """Decide, sample, certify lazily, abstract (Section III-C) and synthesize (Section II-E).
 
     Parameters
     ----------
     sc : Scenario
         The scenario.
+    before_certifying : callable, optional
+        Called with no argument before each leg certification (see :func:`leg_certifier`).
 
     Returns
     -------
@@ -569,7 +675,7 @@ def plan(sc: Scenario) -> PlanningResult:
     config = PlannerConfig(samples=p.samples, max_samples=p.max_samples, max_rounds=p.max_rounds,
                            time_budget=p.time_budget, connection_radius=p.connection_radius,
                            clearance=p.clearance, seed=sc.seed)
-    legs = LegModel(duration=lambda a, b: leg_duration(sc, a, b), certify=leg_certifier(sc))
+    legs = LegModel(duration=lambda a, b: leg_duration(sc, a, b), certify=leg_certifier(sc, before_certifying))
     result = plan_abstraction(problem, legs, config)
     timings["plan_and_synthesize"] = time.perf_counter() - t0
     policy = None
@@ -935,7 +1041,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
             raise ScenarioError(f"--duration must be a positive number of seconds, got {duration}")
         sc = replace(sc, duration=float(duration))
     progress("planning: deciding, sampling, certifying legs, synthesizing")
-    planned = plan(sc)
+    ahead = _FlightAhead(sc)
+    planned = plan(sc, before_certifying=ahead.start)
     timings = dict(planned.timings)
     ab = planned.result.abstraction
     summary: dict = {
@@ -955,6 +1062,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
                                 "regions": list(diagnosis.regions),
                                 "blockers": list(diagnosis.blockers)}
         summary["timings_s"] = timings
+        ahead.wait()  # nothing to fly; run leaves no compiling thread behind
         return CommandResult(exit_code=1, summary=summary, abstraction=planned.system,
                        waypoints=ab.waypoints,
                        extra={"plan_map": plan_map(planned.result), "scenario": sc})
@@ -973,6 +1081,8 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
              "(compiling the loop first)")
     t0 = time.perf_counter()
     supervisor, index = hybrid_supervisor(sc, planned)
+    supervisor = _pad_supervisor(supervisor)  # the sizes the loop was compiled for ahead
+    ahead.wait()
     trace = _simulate(sc, supervisor, sc.duration, use_barrier)
     timings["simulate"] = time.perf_counter() - t0
     nominal = None

@@ -289,8 +289,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
     # A supervisor with tables over 512 bytes (the hybrid controller's) reads them outside a
     # branch that holds the rest of the update; a small one (a schedule) runs inline, where a
     # branch would only add its cost (see _SMALL_BUFFER).
-    large = any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
-                for a in jax.tree_util.tree_leaves(supervisor))
+    large = reads_tables_apart(supervisor)
 
     def plain(state):
         x, carry, i, wstate = state
@@ -474,6 +473,36 @@ def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
                  jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
                  jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
+
+
+def reads_tables_apart(supervisor) -> bool:
+    """Whether the loop reads ``supervisor``'s tables outside the branch of the update (see :func:`_run`).
+
+    True when a leaf is over :data:`_SMALL_BUFFER` bytes (the hybrid controller's tables);
+    leaves may be arrays or :class:`jax.ShapeDtypeStruct`.
+    """
+    return any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
+               for a in jax.tree_util.tree_leaves(supervisor))
+
+
+def compile_ahead(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
+                  t0: float = 0.0) -> None:
+    """Compile :func:`simulate`'s loop for these arguments without flying it.
+
+    Only shapes and dtypes are read: ``supervisor``'s leaves may be :class:`jax.ShapeDtypeStruct`,
+    so the loop can be compiled (e.g. in a thread, while planning runs) before the tables are
+    known. A later :func:`simulate` of the same loop, duration and shapes reuses it.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration, t0
+        As for :func:`simulate` (duration and t0 in s).
+    """
+    _check_inputs(loop, x0, wind)
+    fn = _compiled(_config(loop, duration, t0), False, False, loop)
+    scalar = jax.ShapeDtypeStruct((), jnp.float64)
+    fn.lower(jnp.asarray(x0, jnp.float64), supervisor, wind, scalar, scalar,
+             jax.ShapeDtypeStruct((), jnp.bool_)).compile()
 
 
 def _batch_x0(who, loop, x0, wind):
