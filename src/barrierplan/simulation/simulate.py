@@ -478,8 +478,15 @@ def simulate(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
 def reads_tables_apart(supervisor) -> bool:
     """Whether the loop reads ``supervisor``'s tables outside the branch of the update (see :func:`_run`).
 
-    True when a leaf is over :data:`_SMALL_BUFFER` bytes (the hybrid controller's tables);
-    leaves may be arrays or :class:`jax.ShapeDtypeStruct`.
+    Parameters
+    ----------
+    supervisor : AbstractSupervisor
+        Its leaves may be arrays or :class:`jax.ShapeDtypeStruct`.
+
+    Returns
+    -------
+    bool
+        True when a leaf is over :data:`_SMALL_BUFFER` bytes (the hybrid controller's tables).
     """
     return any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
                for a in jax.tree_util.tree_leaves(supervisor))
