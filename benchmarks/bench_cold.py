@@ -8,7 +8,9 @@ as a child process, alternating cold (a fresh, empty ``BARRIERPLAN_JAX_CACHE``, 
 an untimed first run), ``--repeats`` times each. Prints wall and CPU seconds (the child's
 user + system time) per run, the medians, cold / warm by wall and by CPU, the target
 (cold <= 1.5 x warm, measured on a quiet machine, i.e. by wall; CPU is printed beside it)
-and PASS/FAIL, and the load average before and after.
+and PASS/FAIL, and the load average before and after. Each run also prints its planning and
+first flight's wall seconds from summary.json: the flight waits for the loop's compilation,
+so a cold flight as short as a warm one means the loop was compiled ahead, during planning.
 
 Then, unless ``--no-log``, one more cold and one more warm run with ``JAX_LOG_COMPILES=1``
 (not timed into the medians: the log costs a little): JAX's log is parsed into one row per
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
+import json
 import os
 import re
 import statistics
@@ -44,11 +47,18 @@ _LOG = {
 
 @dataclasses.dataclass(frozen=True)
 class Run:
-    """One child ``barrierplan run``: wall and CPU seconds, and its stderr (JAX's log)."""
+    """One child ``barrierplan run``: wall and CPU seconds, its stderr (JAX's log), its stage timings."""
 
     wall: float
     cpu: float
     stderr: str
+    stages: dict
+
+    def stage_line(self) -> str:
+        """Planning and the first flight's wall s (summary.json's ``timings_s``); the flight includes
+        waiting for the loop's compilation, so cold ~ warm there means it was compiled ahead."""
+        t = self.stages
+        return f"plan {t.get('plan_and_synthesize', float('nan')):5.1f} s, fly {t.get('simulate', float('nan')):5.1f} s"
 
 
 def run_once(cache_dir: str, out_root: str, scenario: str | None, log: bool = False) -> Run:
@@ -63,7 +73,9 @@ def run_once(cache_dir: str, out_root: str, scenario: str | None, log: bool = Fa
     proc, wall, cpu = run_process(cmd, env=env)
     if proc.returncode != 0:
         raise SystemExit(f"barrierplan run exited {proc.returncode}: {proc.stderr[-2000:]}")
-    return Run(wall, cpu, proc.stderr)
+    with open(os.path.join(out, "summary.json")) as f:
+        stages = json.load(f).get("timings_s", {})
+    return Run(wall, cpu, proc.stderr, stages)
 
 
 def compile_table(stderr: str) -> dict:
@@ -74,8 +86,8 @@ def compile_table(stderr: str) -> dict:
             m = pat.search(line)
             if m is None:
                 continue
-            # "jit(f)" in the compile/lower/cache lines, "f" in the tracing line: one row
-            name = re.sub(r"^jit\((.*)\)$", r"\1", m.group(1))
+            # "jit(f)" in the compile/lower lines, "jit_f" in the cache's, "f" in the tracing line
+            name = re.sub(r"^jit\((.*)\)$|^jit_(.*)$", lambda g: g.group(1) or g.group(2), m.group(1))
             row = rows[name]
             if kind == "hit":
                 row["hits"] += 1
@@ -124,8 +136,8 @@ def main() -> int:
             w = run_once(warm_cache, root, args.scenario)
             cold.append(c)
             warm.append(w)
-            print(f"  cold {i + 1}: {c.wall:5.1f} s wall, {c.cpu:5.1f} s CPU    "
-                  f"warm {i + 1}: {w.wall:5.1f} s wall, {w.cpu:5.1f} s CPU", flush=True)
+            print(f"  cold {i + 1}: {c.wall:5.1f} s wall, {c.cpu:5.1f} s CPU ({c.stage_line()})    "
+                  f"warm {i + 1}: {w.wall:5.1f} s wall, {w.cpu:5.1f} s CPU ({w.stage_line()})", flush=True)
         med = {k: statistics.median(getattr(r, f) for r in rs)
                for k, rs, f in (("cw", cold, "wall"), ("cc", cold, "cpu"),
                                 ("ww", warm, "wall"), ("wc", warm, "cpu"))}

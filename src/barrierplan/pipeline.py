@@ -187,7 +187,10 @@ def _pad_supervisor(sup):
     S, U, M, L = _table_sizes(n_s, n_u, n_m, n_l)
 
     def pad(a, shape, value):
-        return jnp.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)], constant_values=value)
+        # in NumPy: an eager jnp.pad compiles once per table shape, in every process
+        a = np.asarray(a)
+        return jnp.asarray(np.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)],
+                                  constant_values=value))
 
     return replace(
         sup, r_from=pad(sup.r_from, (S, 3), 0.0), r_to=pad(sup.r_to, (S, 3), 0.0),
