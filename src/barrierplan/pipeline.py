@@ -178,7 +178,6 @@ def _pad_supervisor(sup):
     position's bit mask equals. Tables small enough for the loop to read inside its update
     are left as they are: padding them would change how the update is compiled.
     """
-    from barrierplan._jax import jnp
     from barrierplan.simulation.simulate import reads_tables_apart
 
     if not reads_tables_apart(sup):
@@ -187,10 +186,10 @@ def _pad_supervisor(sup):
     S, U, M, L = _table_sizes(n_s, n_u, n_m, n_l)
 
     def pad(a, shape, value):
-        # in NumPy: an eager jnp.pad compiles once per table shape, in every process
+        # NumPy tables (the jitted loop takes them as they are): an eager jnp.pad or jnp.asarray
+        # compiles once per table shape, in every process
         a = np.asarray(a)
-        return jnp.asarray(np.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)],
-                                  constant_values=value))
+        return np.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)], constant_values=value)
 
     return replace(
         sup, r_from=pad(sup.r_from, (S, 3), 0.0), r_to=pad(sup.r_to, (S, 3), 0.0),
