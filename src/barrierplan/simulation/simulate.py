@@ -227,14 +227,37 @@ def rk4_step(x, u, d, t, dt, plant):
     return _rk4(x, u, d_of_t(t), d_of_t(t + 0.5 * dt), d_of_t(t + dt), dt, plant)
 
 
-def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
+def _once(t, tree):
+    """Return ``tree`` unchanged, computed once into buffers: each float leaf divided by a 1 XLA cannot prove.
+
+    XLA CPU copies a cheap producer into every kernel that reads it; a division is
+    "expensive" to its fusion pass, so the quotient is computed once, in one kernel with
+    what it is made of, and ``x / 1`` is exact. In a single flight this replaces
+    :func:`~barrierplan.barriers.barrier.materialize` (a ``lax.cond``, which costs the
+    conditional, its predicate and a copy kernel): 100.4 -> 89.3 kernels per control update
+    on the paper's mission, bit for bit the same trace. In a batch the ``lax.cond`` is
+    kept: its cost is shared by the runs, and the divided form fuses differently there
+    (traces differ by ~1e-13). ``t`` is any finite traced scalar (``0 t + 1`` is the 1).
+    """
+    one = 0.0 * t + 1.0
+
+    def div(a):
+        a = jnp.asarray(a)
+        return a / one.astype(a.dtype) if jnp.issubdtype(a.dtype, jnp.floating) else a
+
+    return jax.tree_util.tree_map(div, tree)
+
+
+def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier, once=None):
     # The clipped phase is differentiated once; tracker and barrier use its exact local
     # expansion (value, r0', r0'' at t), which is much cheaper to differentiate again.
+    # once(t, tree): _once in a single flight, materialize in a batch (see _once).
     plant, barrier, bounds = loop.plant, loop.barrier, loop.filter.input_bounds
-    local = materialize(t, LocalReference.of(leg, t))
-    u_nom = materialize(t, plant.track(t, x, local))
+    once = _once if once is None else once
+    local = once(t, LocalReference.of(leg, t))
+    u_nom = once(t, plant.track(t, x, local))
     a, c, lie = barrier_constraint(t, x, barrier, local, plant, loop.disturbance)
-    a, c, lie = materialize(t, (a, c, lie))
+    a, c, lie = once(t, (a, c, lie))
 
     def filtered(u_nom, a, c):
         # margin δ >= 0: the filter asks γ2 h1 + min_d ℒh1 >= δ (the sampled-data margin)
@@ -251,7 +274,7 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
                                  filtered(u_nom, a, c), nominal(u_nom, a, c))
     # Materialise the filter's output before the integrator: otherwise XLA fuses the whole
     # barrier computation into every RK4 stage kernel and recomputes it there (~5x slower).
-    res, lgd = materialize(t, (res, lie.lgd))
+    res, lgd = once(t, (res, lie.lgd))
     r0, position = local.r0, plant.position(x)
     h0 = h0_axis(position, plant.thrust_axis(x), r0, barrier)
     euler, omega = plant.trace_fields(x)
@@ -266,8 +289,8 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier):
 def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
     # reducer (optional): folds each logged record into a small state instead of stacking it
     # (see simulate_batch_reduced); None returns the stacked records.
-    control_every, updates_per_log, n_log, use_barrier = cfg
-    plant = loop.plant
+    control_every, updates_per_log, n_log, use_barrier, batched = cfg
+    plant, once = loop.plant, (materialize if batched else _once)
 
     def integrate(x, u, lgd, i, wstate):
         """control_every RK4 steps with u held; returns the state, the wind state and d at the first step."""
@@ -282,7 +305,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         return x, wstate, d_first
 
     def fly(t, x, leg, mode, i, wstate):
-        u, lgd, record = _control(t, x, leg, mode, loop, use_barrier)
+        u, lgd, record = _control(t, x, leg, mode, loop, use_barrier, once)
         x, wstate, record["disturbance"] = integrate(x, u, lgd, i, wstate)
         return x, wstate, record
 
@@ -299,11 +322,25 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         x, wstate, record = fly(t, x, leg, mode, i, wstate)
         return (x, carry, i + control_every, wstate), record
 
+    layout = _passed_through(wind, t0, dt, wind.loop_state(t0, dt))
+
+    def fly_changing(t, x, leg, mode, i, changing, fixed):
+        x, wstate, record = fly(t, x, leg, mode, i, _join(changing, fixed, layout))
+        return x, _split(wstate, layout)[0], record
+
     def split(state):
         x, carry, i, wstate = state
         t = t0 + i * dt
         carry, leg, mode = supervisor.step(carry, t, plant.position(x))
-        x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
+        if layout is None:
+            x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
+        else:
+            # The wind's constant leaves (the turbulence's half-step rotation) enter the
+            # branch as operands only: returned from it, each cost a copy kernel per update
+            # (89.3 -> 87.1 kernels per update in a single flight; bit for bit the same).
+            changing, fixed = _split(wstate, layout)
+            x, changing, record = isolated(t, fly_changing, t, x, leg, mode, i, changing, fixed)
+            wstate = _join(changing, fixed, layout)
         return (x, carry, i + control_every, wstate), record
 
     def update(state, _):
@@ -333,6 +370,38 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
 
     (_, acc), _ = jax.lax.scan(fold, (state, reducer.init()), None, length=n_log)
     return reducer.finish(acc)
+
+
+def _passed_through(wind, t0, dt, wstate):
+    """Which leaves of the wind's loop state ``stage_forces`` returns unchanged, as a tuple of bools (None: none).
+
+    Found by tracing it once: a leaf passed through is the very tracer it was given. (The
+    turbulence's half-step rotation is computed once per flight and carried unchanged.)
+    """
+    seen = []
+
+    def probe(st):
+        _, new = wind.stage_forces(t0, dt, jnp.zeros(3), st)
+        if jax.tree_util.tree_structure(new) == jax.tree_util.tree_structure(st):
+            seen.append(tuple(a is b for a, b in zip(jax.tree_util.tree_leaves(new), jax.tree_util.tree_leaves(st))))
+        return new
+
+    jax.eval_shape(probe, wstate)
+    if not (seen and any(seen[0])):
+        return None
+    return jax.tree_util.tree_structure(wstate), seen[0]
+
+
+def _split(wstate, layout):
+    """``(changing, fixed)``: lists of the wind state's leaves, by ``layout`` from :func:`_passed_through`."""
+    leaves, (_, fixed) = jax.tree_util.tree_leaves(wstate), layout
+    return [a for a, f in zip(leaves, fixed) if not f], [a for a, f in zip(leaves, fixed) if f]
+
+
+def _join(changing, fixed, layout):
+    """The wind state from :func:`_split`'s two lists."""
+    (treedef, mask), changing, fixed = layout, iter(changing), iter(fixed)
+    return jax.tree_util.tree_unflatten(treedef, [next(fixed) if f else next(changing) for f in mask])
 
 
 #: XLA CPU's ``execute_sequential_buffer_threshold``, bytes. Its runtime runs a computation's
@@ -405,7 +474,7 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     if fn is None:
 
         def run(x0, supervisor, wind, dt, t0, barrier):
-            return _run(cfg + (barrier,), x0, supervisor, wind, loop, dt, t0, reducer)
+            return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, reducer)
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
