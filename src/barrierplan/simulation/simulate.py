@@ -415,6 +415,13 @@ _SMALL_BUFFER = 512
 
 _COMPILED: dict = {}
 
+#: XLA options of the loop's compilation (this computation only; nothing else in the process).
+#: Region analysis lets copy insertion see that a conditional's branches and the loop bodies
+#: may write their results over their operands, which removes copy kernels of the carry: a
+#: single flight of the paper's mission 87.1 -> 82.6 kernels per control update, the same
+#: traces bit for bit (single and batched), measured alternating in one process.
+_XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
+
 #: Control updates per iteration of the inner loop. Measured on one core (three alternating
 #: runs, µs per closed-loop step): 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3, 7.2/6.2
 #: with 9 (the whole logging interval); the compile takes ~0.8 s longer with 3.
@@ -478,7 +485,7 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
-        fn = jax.jit(run)
+        fn = jax.jit(run, compiler_options=_XLA_OPTIONS)
         _COMPILED[key] = fn
     return fn
 
