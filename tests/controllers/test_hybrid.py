@@ -149,6 +149,35 @@ def test_matches_the_literal_reading_on_random_tables(seed):
         assert len({m for m, _ in rows}) > 1
 
 
+@pytest.mark.parametrize("seed", [0, 5])
+def test_loop_form_steps_exactly_as_the_whole_tables(seed, monkeypatch):
+    # The loop reads the tables cut into pieces (loop_form); here pieces of 32 bytes, so that
+    # nearly every table is cut into several: each step must give the same carry, leg, mode.
+    import barrierplan.controllers.hybrid as H
+
+    monkeypatch.setattr(H, "_PIECE_BYTES", 32)
+    rng = np.random.default_rng(seed)
+    system, legs, policy = random_tables(rng, gaps=0.0 if seed < 4 else 0.1)
+    sup, _ = build_supervisor(system, legs, policy, BOXES)
+    cut = sup.loop_form()
+    assert sum(isinstance(getattr(cut, f), H._Rows) and len(getattr(cut, f).pieces) > 1
+               for f in H._TABLES) >= 4
+    step, cut_step = jax.jit(sup.step), jax.jit(cut.step)
+    whole, pieces = sup.init(), cut.init()
+    times = np.cumsum(rng.choice([0.001, 0.01, 0.03], 300))
+    points = POINTS[np.repeat(rng.integers(len(POINTS), size=75), 4)]
+    modes = set()
+    for t, r in zip(times, points):
+        x = jnp.concatenate([jnp.asarray(r), jnp.zeros(9)])
+        whole, leg, mode = step(whole, jnp.asarray(t), x)
+        pieces, cut_leg, cut_mode = cut_step(pieces, jnp.asarray(t), x)
+        for a, b in zip(jax.tree_util.tree_leaves((whole, leg, mode)),
+                        jax.tree_util.tree_leaves((pieces, cut_leg, cut_mode))):
+            assert np.array_equal(np.asarray(a), np.asarray(b))
+        modes.add(int(mode))
+    assert len(modes) > 1
+
+
 def test_a_fault_holds_the_reference_where_it_was():
     rng = np.random.default_rng(3)
     system, legs, policy = random_tables(rng, gaps=0.0)

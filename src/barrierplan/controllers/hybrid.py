@@ -25,7 +25,7 @@ barrier there) for the rest of the flight.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -83,6 +83,25 @@ class HybridSupervisor:
     initial_memory: jax.Array
 
     # -- the supervisor interface of simulation.simulate -----------------------------------
+
+    def loop_form(self) -> HybridSupervisor:
+        """The same supervisor with every table split by rows into pieces of at most 512 bytes (for the loop).
+
+        XLA's CPU runtime runs a computation's kernels in sequence only when no buffer they
+        touch exceeds 512 bytes (``simulation.simulate._SMALL_BUFFER``); the mission's tables
+        (successor 3.2 kB, the legs 1.2 kB each) made the loop's body, which holds the region
+        tests and the event's branch, a dependency graph at every control update. A row is
+        looked up by selecting among the pieces (an event's few look-ups, rare). Tables whose
+        single row is larger stay whole. Values are unchanged.
+
+        Returns
+        -------
+        HybridSupervisor
+            Equal in every look-up; its table fields may hold :class:`_Rows`.
+        """
+        split = {f.name: _Rows.of(getattr(self, f.name)) for f in fields(self)
+                 if f.name in _TABLES}
+        return replace(self, **split)
 
     def init(self):
         """Return the initial carry: the initial state's leg entered at t = 0 s, no label set seen yet.
@@ -155,9 +174,9 @@ class HybridSupervisor:
         """
         state, nxt, memory, t0, last, fault = core
         if check:
-            fault = fault | ~jnp.asarray(self.allowed)[state, jnp.maximum(last, 0)] | (last < 0)
-        leg = Leg(r_from=jnp.asarray(self.r_from)[state], r_to=jnp.asarray(self.r_to)[state],
-                  t_start=jnp.asarray(t0, float), duration=jnp.asarray(self.duration)[state])
+            fault = fault | ~_row(self.allowed, state)[jnp.maximum(last, 0)] | (last < 0)
+        leg = Leg(r_from=_row(self.r_from, state), r_to=_row(self.r_to, state),
+                  t_start=jnp.asarray(t0, float), duration=_row(self.duration, state))
         frozen = Leg.hold(reference(leg, t), t_start=jnp.asarray(t, float))
         leg = jax.tree_util.tree_map(lambda a, b: jnp.where(fault, a, b), frozen, leg)
         mode = jnp.where(fault, -(state + 1), state).astype(jnp.int32)
@@ -168,16 +187,16 @@ class HybridSupervisor:
     def _enter(self, state, memory, t, label, fault):
         """Decide at a decision point, then read the label set seen on entry (if known)."""
         state = jnp.asarray(state)
-        u = jnp.asarray(self.decide_input)[memory, state]
-        m_dec = jnp.asarray(self.decide_memory)[memory, state]
+        u = _row(self.decide_input, memory)[state]
+        m_dec = _row(self.decide_memory, memory)[state]
         ok = (u >= 0) & (m_dec >= 0)
-        nxt = jnp.where(ok, jnp.asarray(self.successor)[state, jnp.maximum(u, 0)], -1)
+        nxt = jnp.where(ok, _row(self.successor, state)[jnp.maximum(u, 0)], -1)
         m_obs = jnp.where(label >= 0, self._observe(jnp.maximum(m_dec, 0), label), m_dec)
         fault = fault | ~ok | (nxt < 0) | (m_obs < 0)
         return (state, nxt, jnp.where(m_obs < 0, memory, m_obs), jnp.asarray(t, float), label, fault)
 
     def _observe(self, memory, label):
-        return jnp.asarray(self.observe_memory)[jnp.maximum(memory, 0), jnp.maximum(label, 0)]
+        return _row(self.observe_memory, jnp.maximum(memory, 0))[jnp.maximum(label, 0)]
 
     def _bits(self, r):
         """The propositions true at position r, as a bit mask (an OR over the boxes containing r)."""
@@ -189,6 +208,44 @@ class HybridSupervisor:
         """The index of the label set with this bit mask, or -1 if it is not one of the abstraction's."""
         match = self.label_bits == bits
         return jnp.where(jnp.any(match), jnp.argmax(match), -1)
+
+
+#: The supervisor's tables read by row in an event (see :meth:`HybridSupervisor.loop_form`).
+_TABLES = ("r_from", "r_to", "duration", "successor", "decide_input", "decide_memory",
+           "observe_memory", "allowed")
+
+_PIECE_BYTES = 512
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class _Rows:
+    """A table split by rows into pieces of at most :data:`_PIECE_BYTES` bytes; ``_row`` reads a row."""
+
+    pieces: tuple
+    rows: int = field(metadata=dict(static=True))
+
+    @classmethod
+    def of(cls, table):
+        """The table in pieces of whole rows, or the table itself when it is small or a row is too large."""
+        table = jnp.asarray(table)
+        if table.ndim == 0 or table.nbytes <= _PIECE_BYTES:
+            return table
+        rows = _PIECE_BYTES // max(table[0].nbytes, 1)
+        if rows < 1:
+            return table
+        return cls(pieces=tuple(table[k:k + rows] for k in range(0, table.shape[0], rows)), rows=rows)
+
+
+def _row(table, i):
+    """Row i (a traced int) of a table or of its :class:`_Rows`: the piece holding it, selected."""
+    if not isinstance(table, _Rows):
+        return jnp.asarray(table)[i]
+    piece, offset = i // table.rows, i % table.rows
+    out = table.pieces[0][jnp.clip(offset, 0, table.pieces[0].shape[0] - 1)]
+    for k, p in enumerate(table.pieces[1:], start=1):
+        out = jnp.where(piece == k, p[jnp.clip(offset, 0, p.shape[0] - 1)], out)
+    return out
 
 
 @jax.custom_batching.custom_vmap

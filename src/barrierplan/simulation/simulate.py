@@ -314,6 +314,12 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
     # branch would only add its cost (see _SMALL_BUFFER).
     large = any(math.prod(jnp.shape(a)) * jnp.result_type(a).itemsize > _SMALL_BUFFER
                 for a in jax.tree_util.tree_leaves(supervisor))
+    if hasattr(supervisor, "loop_form"):
+        # Its tables in pieces of <= _SMALL_BUFFER bytes, cut once before the loop, so that
+        # the loop's body around the branch runs in sequence too (HybridSupervisor.loop_form):
+        # 2.37 -> 2.07 us per step of the paper's mission, alternating in one process, bit
+        # for bit the same trace (with the tables whole in the body: 1.1e-13 apart, no faster).
+        supervisor = supervisor.loop_form()
 
     def plain(state):
         x, carry, i, wstate = state
