@@ -4,9 +4,10 @@ Run: ``.venv/bin/python benchmarks/bench_spec.py [--timeout S] [--max-n N] [--re
 (a few minutes on the shared 2-core machine).
 
 Formulas: every benchmark formula of ``tests/ltl/data`` (Dwyer et al., Etessami–Holzmann,
-Somenzi–Bloem, Menghi et al.) and the X-free genltl families (Spot's ``genltl``: and-f,
-and-fg, and-gf, or-fg, or-g, or-gf, ccj-alpha, gf-equiv, gf-implies, gh-q, gh-r, go-theta,
-u-left, u-right, r-left, r-right), generated here for n = 1..``--max-n`` (default 5).
+Somenzi–Bloem, Menghi et al., BEEM = Spot's p-patterns, Liberouter = hkrss-patterns, Lily;
+the X-free ones) and the X-free genltl families (Spot's ``genltl``: and-f, and-fg, and-gf,
+or-fg, or-g, or-gf, ccj-alpha, gf-equiv, gf-implies, gh-q, gh-r, go-theta, u-left, u-right,
+r-left, r-right), generated here for n = 1..``--max-n`` (default 5).
 
 For each formula, both modes:
 
@@ -55,7 +56,8 @@ from barrierplan.ltl.simplify import _simp, implies  # noqa: E402
 from barrierplan.ltl.simulation import reduce_by_simulation  # noqa: E402
 
 DATA = HERE.parent / "tests" / "ltl" / "data"
-SETS = ("dwyer", "etessami_holzmann", "somenzi_bloem", "menghi_robotic")
+SETS = ("dwyer", "etessami_holzmann", "somenzi_bloem", "menghi_robotic", "beem", "liberouter",
+        "lily")
 OURS = [sys.executable, "-m", "barrierplan", "ltl", "translate"]
 TARGET_CPU = 1.0
 

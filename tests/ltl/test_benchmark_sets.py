@@ -1,6 +1,6 @@
 """Published benchmark formulas (Dwyer et al., Etessami–Holzmann, Somenzi–Bloem, Menghi et
-al.) pass the same checks as random formulas: semantics, TGBA, deterministic automaton and
-SPIN agree on random lassos, and A_φ × A_¬φ is empty."""
+al., BEEM, Liberouter, Lily) pass the same checks as random formulas: semantics, TGBA,
+deterministic automaton and SPIN agree on random lassos, and A_φ × A_¬φ is empty."""
 
 import pathlib
 import random
@@ -20,13 +20,27 @@ from barrierplan.ltl import (
 )
 
 DATA = pathlib.Path(__file__).parent / "data"
-SETS = ("dwyer", "etessami_holzmann", "somenzi_bloem", "menghi_robotic")
+SETS = (
+    "dwyer",
+    "etessami_holzmann",
+    "somenzi_bloem",
+    "menghi_robotic",
+    "beem",
+    "liberouter",
+    "lily",
+)
 
 
 def load(name: str) -> list[str]:
     lines = (DATA / f"{name}.ltl").read_text(encoding="utf-8").splitlines()
     return [ln.strip() for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
 
+
+# Formulas SPIN's own translator does not finish in 1 s (4 of them not in 20 s; measured at
+# load 1): the Lily arbiters, mutually exclusive outputs under response and fairness
+# requirements (lily 15-19 of Spot's numbering, 5 of the 12 kept). The SPIN cross-check runs on the rest; ours is checked on all
+# of them against the semantics in test_benchmark_formula.
+SPIN_TOO_SLOW = {"lily": 5}
 
 CASES = [(name, i, text) for name in SETS for i, text in enumerate(load(name))]
 
@@ -46,6 +60,9 @@ def test_sets_are_complete():
         "etessami_holzmann": 6,
         "somenzi_bloem": 18,
         "menghi_robotic": 15,
+        "beem": 20,
+        "liberouter": 31,
+        "lily": 12,
     }
 
 
@@ -87,4 +104,5 @@ def test_benchmark_set_against_spin(name):
             assert accepts_lasso(spin, prefix, loop) == v, (text, prefix, loop)
             assert accepts_lasso(a, prefix, loop) == v, (text, prefix, loop)
         compared += 1
-    assert compared >= 0.75 * len(formulas)  # SPIN times out on a few (W expands into U and G)
+    # SPIN times out on a few (W expands into U and G; the Lily arbiters above)
+    assert compared >= min(0.75 * len(formulas), len(formulas) - SPIN_TOO_SLOW.get(name, 0))
