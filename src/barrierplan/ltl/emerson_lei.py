@@ -117,15 +117,7 @@ def conjunction(parts) -> Condition:
     -------
     Condition
     """
-    out: list = []
-    for p in parts:
-        if isinstance(p, AllOf):
-            out.extend(x for x in p.parts if x not in out)
-        elif p == AnyOf(()):
-            return p
-        elif p not in out:
-            out.append(p)
-    return out[0] if len(out) == 1 else AllOf(tuple(out))
+    return _junction(parts, AllOf, AnyOf(()))
 
 
 def disjunction(parts) -> Condition:
@@ -139,15 +131,21 @@ def disjunction(parts) -> Condition:
     -------
     Condition
     """
+    return _junction(parts, AnyOf, AllOf(()))
+
+
+def _junction(parts, kind, absorbing) -> Condition:
+    """``kind`` (AllOf or AnyOf) of ``parts``: nested ones of the same kind flattened, repeats
+    dropped, and ``absorbing`` (false for a conjunction, true for a disjunction) wins."""
     out: list = []
     for p in parts:
-        if isinstance(p, AnyOf):
+        if isinstance(p, kind):
             out.extend(x for x in p.parts if x not in out)
-        elif p == AllOf(()):
+        elif p == absorbing:
             return p
         elif p not in out:
             out.append(p)
-    return out[0] if len(out) == 1 else AnyOf(tuple(out))
+    return out[0] if len(out) == 1 else kind(tuple(out))
 
 
 def buchi_condition(k: int) -> Condition:
