@@ -66,7 +66,10 @@ def budget_clock() -> float:
 
     CPU time, not wall time, so that other processes' load does not change the planner's
     answer: on a machine shared by ten jobs the same scenario plans as on a quiet one, only
-    slower.
+    slower. It is the whole process's: XLA compiles on threads of its own (the leg
+    certifier's compile on an empty cache is ~4 of 5.6 CPU s of the built-in plan, outside
+    the planning thread), and ``run`` compiles the flight's loop beside the planner, so on
+    an empty compilation cache those compiles count toward the budget too.
 
     Returns
     -------
