@@ -12,16 +12,17 @@ import pytest
 
 from barrierplan import pipeline, scenario
 from barrierplan._jax import jax, jnp
-from barrierplan.controllers.hybrid import build_supervisor
+from barrierplan.controllers import hybrid
+from barrierplan.controllers.hybrid import HybridSupervisor, build_supervisor
 from barrierplan.controllers.plants import DoubleIntegratorSystem
 from barrierplan.simulation.simulate import compile_ahead
 
 
 def test_table_sizes_are_powers_of_two_from_the_smallest():
-    assert pipeline._table_sizes(50, 16, 6, 4) == (64, 16, 8, 8)  # the paper's mission
-    assert pipeline._table_sizes(0, 0, 0, 0) == pipeline.TABLE_SIZES
-    assert pipeline._table_sizes(64, 17, 9, 100) == (64, 32, 16, 128)
-    assert pipeline._table_sizes(65, 16, 8, 8) == (128, 16, 8, 8)
+    assert hybrid.table_sizes(50, 16, 6, 4) == (64, 16, 8, 8)  # the paper's mission
+    assert hybrid.table_sizes(0, 0, 0, 0) == hybrid.TABLE_SIZES
+    assert hybrid.table_sizes(64, 17, 9, 100) == (64, 32, 16, 128)
+    assert hybrid.table_sizes(65, 16, 8, 8) == (128, 16, 8, 8)
 
 
 def _points(sc):
@@ -92,7 +93,7 @@ def test_a_flight_compiled_ahead_from_shapes_is_not_compiled_again(caplog):
     loop = sc.closed_loop()
     x0 = pipeline.hover_state(sc.start.position, loop.plant)
     caplog.set_level(logging.DEBUG, logger="jax._src.dispatch")
-    compile_ahead(loop, pipeline._supervisor_shapes(sc), sc.wind_model(None), x0, sc.duration)
+    compile_ahead(loop, HybridSupervisor.shapes(len(sc.body_regions)), sc.wind_model(None), x0, sc.duration)
     assert _jit_run_compiles(caplog.records) == 1
     caplog.clear()
     sup, _ = build_supervisor(*_tables(np.random.default_rng(7), sc), sc.body_regions)

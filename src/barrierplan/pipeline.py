@@ -157,67 +157,15 @@ def _simulate(sc: Scenario, supervisor, duration: float, use_barrier: bool, wind
                     hover_state(sc.start.position, loop.plant), duration, use_barrier=use_barrier)
 
 
-#: Smallest sizes ``run`` pads the hybrid controller's tables to: (abstract states, inputs,
-#: policy memory values, label sets), each then the next power of two at or above the plan's
-#: own (the paper's mission: 50, 16, 6, 4 -> 64, 16, 8, 8). Padding is inert (no index reaches
-#: it) and lets the flight's loop be compiled for these sizes while planning still runs.
-TABLE_SIZES = (64, 16, 8, 8)
-
-
-def _table_sizes(states: int, inputs: int, memory: int, labels: int) -> tuple[int, int, int, int]:
-    return tuple(max(least, 1 << max(n - 1, 0).bit_length())
-                 for n, least in zip((states, inputs, memory, labels), TABLE_SIZES))
-
-
 def _pad_supervisor(sup):
-    """The hybrid controller ``sup`` with its tables padded to :func:`_table_sizes` (same flight).
+    """``sup`` padded to the sizes the flight's loop is compiled for ahead (:meth:`HybridSupervisor.padded`).
 
-    Padded states, inputs and memory values are never indexed (the controller only follows
-    successors, decisions and observations of the plan's own), ``successor``/``decide``/
-    ``observe`` hold -1 there (undefined), ``allowed`` False, and ``label_bits`` -1, which no
-    position's bit mask equals. Tables small enough for the loop to read inside its update
-    are left as they are: padding them would change how the update is compiled.
+    Tables small enough for the loop to read inside its update are left as they are:
+    padding them would change how the update is compiled.
     """
     from barrierplan.simulation.simulate import reads_tables_apart
 
-    if not reads_tables_apart(sup):
-        return sup
-    (n_s, n_u), (n_m, n_l) = sup.successor.shape, sup.observe_memory.shape
-    S, U, M, L = _table_sizes(n_s, n_u, n_m, n_l)
-
-    def pad(a, shape, value):
-        # NumPy tables (the jitted loop takes them as they are): an eager jnp.pad or jnp.asarray
-        # compiles once per table shape, in every process
-        a = np.asarray(a)
-        return np.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)], constant_values=value)
-
-    return replace(
-        sup, r_from=pad(sup.r_from, (S, 3), 0.0), r_to=pad(sup.r_to, (S, 3), 0.0),
-        duration=pad(sup.duration, (S,), 0.0), successor=pad(sup.successor, (S, U), -1),
-        decide_input=pad(sup.decide_input, (M, S), -1), decide_memory=pad(sup.decide_memory, (M, S), -1),
-        observe_memory=pad(sup.observe_memory, (M, L), -1), allowed=pad(sup.allowed, (S, L), False),
-        label_bits=pad(sup.label_bits, (L,), -1))
-
-
-def _supervisor_shapes(sc: Scenario):
-    """Shapes and dtypes of :func:`_pad_supervisor`'s tables for the smallest plan (TABLE_SIZES)."""
-    from barrierplan._jax import jax, jnp
-    from barrierplan.controllers.hybrid import HybridSupervisor
-
-    S, U, M, L = _table_sizes(0, 0, 0, 0)
-    R = len(sc.body_regions)
-
-    def of(shape, dtype):
-        return jax.ShapeDtypeStruct(shape, dtype)
-
-    return HybridSupervisor(
-        r_from=of((S, 3), jnp.float64), r_to=of((S, 3), jnp.float64), duration=of((S,), jnp.float64),
-        successor=of((S, U), jnp.int32), decide_input=of((M, S), jnp.int32),
-        decide_memory=of((M, S), jnp.int32), observe_memory=of((M, L), jnp.int32),
-        allowed=of((S, L), jnp.bool_), label_bits=of((L,), jnp.int64),
-        region_lower=of((R, 3), jnp.float64), region_upper=of((R, 3), jnp.float64),
-        region_bits=of((R,), jnp.int64), initial_state=of((), jnp.int32),
-        initial_memory=of((), jnp.int32))
+    return sup.padded() if reads_tables_apart(sup) else sup
 
 
 class _FlightAhead:
@@ -243,12 +191,13 @@ class _FlightAhead:
             self._thread.start()
 
     def _compile(self) -> None:
+        from barrierplan.controllers.hybrid import HybridSupervisor
         from barrierplan.simulation.simulate import compile_ahead
 
         sc = self._sc
         loop = sc.closed_loop()
         try:
-            compile_ahead(loop, _supervisor_shapes(sc), sc.wind_model(None),
+            compile_ahead(loop, HybridSupervisor.shapes(len(sc.body_regions)), sc.wind_model(None),
                           hover_state(sc.start.position, loop.plant), sc.duration)
         except Exception:  # noqa: BLE001 - the flight compiles (and reports) on its own then
             pass

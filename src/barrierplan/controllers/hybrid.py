@@ -36,6 +36,30 @@ from barrierplan.errors import TransitionSystemError
 _MARGIN = 1e-9
 
 
+#: Smallest sizes :meth:`HybridSupervisor.padded` pads the tables to: (abstract states,
+#: inputs, policy memory values, label sets), each then the next power of two at or above the
+#: plan's own (the paper's mission: 50, 16, 6, 4 -> 64, 16, 8, 8). Padding is inert (no index
+#: reaches it) and lets ``run`` compile the flight's loop for these sizes while it plans.
+TABLE_SIZES = (64, 16, 8, 8)
+
+
+def table_sizes(states: int, inputs: int, memory: int, labels: int) -> tuple[int, int, int, int]:
+    """The padded sizes of a plan's tables (:data:`TABLE_SIZES` at least, else powers of two).
+
+    Parameters
+    ----------
+    states, inputs, memory, labels : int
+        The plan's abstract states, inputs, policy memory values and label sets.
+
+    Returns
+    -------
+    tuple of int
+        (S, U, M, L).
+    """
+    return tuple(max(least, 1 << max(n - 1, 0).bit_length())
+                 for n, least in zip((states, inputs, memory, labels), TABLE_SIZES))
+
+
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class HybridSupervisor:
@@ -81,6 +105,64 @@ class HybridSupervisor:
     region_bits: jax.Array
     initial_state: jax.Array
     initial_memory: jax.Array
+
+    # -- padded tables: one compiled loop for every plan up to TABLE_SIZES -----------------
+
+    def padded(self) -> HybridSupervisor:
+        """The same supervisor with its tables padded to :func:`table_sizes` (the same flight).
+
+        Padded states, inputs and memory values are never indexed (the controller only
+        follows successors, decisions and observations of the plan's own): ``successor``,
+        ``decide_*`` and ``observe_memory`` hold -1 there (undefined), ``allowed`` False, and
+        ``label_bits`` -1, which no position's bit mask equals.
+
+        Returns
+        -------
+        HybridSupervisor
+            Tables as NumPy arrays (an eager ``jnp.pad`` or ``jnp.asarray`` would compile once
+            per table shape, in every process).
+        """
+        (n_s, n_u), (n_m, n_l) = self.successor.shape, self.observe_memory.shape
+        S, U, M, L = table_sizes(n_s, n_u, n_m, n_l)
+
+        def pad(a, shape, value):
+            a = np.asarray(a)
+            return np.pad(a, [(0, want - have) for want, have in zip(shape, a.shape)], constant_values=value)
+
+        return replace(
+            self, r_from=pad(self.r_from, (S, 3), 0.0), r_to=pad(self.r_to, (S, 3), 0.0),
+            duration=pad(self.duration, (S,), 0.0), successor=pad(self.successor, (S, U), -1),
+            decide_input=pad(self.decide_input, (M, S), -1), decide_memory=pad(self.decide_memory, (M, S), -1),
+            observe_memory=pad(self.observe_memory, (M, L), -1), allowed=pad(self.allowed, (S, L), False),
+            label_bits=pad(self.label_bits, (L,), -1))
+
+    @classmethod
+    def shapes(cls, n_regions: int) -> HybridSupervisor:
+        """Shapes and dtypes of :meth:`padded`'s tables for the smallest plan (:data:`TABLE_SIZES`).
+
+        Parameters
+        ----------
+        n_regions : int
+            Boxes the controller labels positions with.
+
+        Returns
+        -------
+        HybridSupervisor
+            Leaves are :class:`jax.ShapeDtypeStruct` (the dtypes :func:`build_supervisor` gives).
+        """
+        S, U, M, L = TABLE_SIZES
+
+        def of(shape, dtype):
+            return jax.ShapeDtypeStruct(shape, dtype)
+
+        return cls(
+            r_from=of((S, 3), jnp.float64), r_to=of((S, 3), jnp.float64), duration=of((S,), jnp.float64),
+            successor=of((S, U), jnp.int32), decide_input=of((M, S), jnp.int32),
+            decide_memory=of((M, S), jnp.int32), observe_memory=of((M, L), jnp.int32),
+            allowed=of((S, L), jnp.bool_), label_bits=of((L,), jnp.int64),
+            region_lower=of((n_regions, 3), jnp.float64), region_upper=of((n_regions, 3), jnp.float64),
+            region_bits=of((n_regions,), jnp.int64), initial_state=of((), jnp.int32),
+            initial_memory=of((), jnp.int32))
 
     # -- the supervisor interface of simulation.simulate -----------------------------------
 
