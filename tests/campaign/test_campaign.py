@@ -146,7 +146,13 @@ def test_dask_local_cluster_matches_local_bit_for_bit(fl, local_run, tmp_path):
                                   dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         held = []  # the chunk futures the client still holds each time a chunk is recorded
 
+        async def settled():
+            pass
+
         def progress(done, total):
+            # Future.release() only queues its decref on the client's event loop; running a
+            # no-op there first lets every release queued before it take effect (FIFO)
+            client.sync(settled)
             held.append([k for k in client.futures if str(k).startswith("chunk-")])
 
         res = C.run_campaign(fl, spec(), tmp_path, C.Execution(executor="dask", client=client,
