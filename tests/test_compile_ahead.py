@@ -104,3 +104,24 @@ def test_a_flight_compiled_ahead_from_shapes_is_not_compiled_again(caplog):
     assert _jit_run_compiles(caplog.records) == 1
     for k, v in vars(trace).items():
         assert np.array_equal(np.asarray(v), np.asarray(getattr(own, k)), equal_nan=True), k
+
+
+def test_building_the_controller_compiles_nothing():
+    # Its tables are made in NumPy and transferred: a jnp.asarray or a reshape of a device
+    # array compiles one small computation per table shape, which in a cold run waited up to
+    # 1.5 s each for the flight's loop compiling beside it. 37 states and 5 inputs: shapes no
+    # other test makes, so a compile here cannot hide in the process's cache.
+    import io
+
+    sc = scenario.builtin()
+    tables = _tables(np.random.default_rng(7), sc, n_states=37, n_inputs=5, n_memory=7)
+    log, handler = logging.getLogger("jax"), logging.StreamHandler(io.StringIO())
+    log.addHandler(handler)  # jax's loggers do not reach pytest's capture
+    try:
+        with jax.log_compiles():
+            sup, _ = build_supervisor(*tables, sc.body_regions)
+    finally:
+        log.removeHandler(handler)
+    assert "Compiling" not in handler.stream.getvalue(), handler.stream.getvalue()[:400]
+    assert sup.successor.shape == (37, 5) and sup.r_from.shape == (37, 3)
+    assert isinstance(sup.successor, jax.Array)

@@ -360,6 +360,17 @@ def _on_event_batched(axis_size, in_batched, sup, carry, t, bits, done, changed)
     return out, jax.tree_util.tree_map(lambda _: True, out)
 
 
+def _array(values, dtype=None, shape=None):
+    """``values`` as a device array (of ``dtype`` and ``shape`` when given), made in NumPy.
+
+    ``jnp.asarray`` of a host array and a reshape of a device array are each an operation
+    compiled on first use in every process (one per table shape here, up to 1.5 s each when
+    the flight's loop compiles beside them); a transfer compiles nothing.
+    """
+    a = np.asarray(values, dtype)
+    return jax.device_put(a if shape is None else a.reshape(shape))
+
+
 def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) -> tuple[HybridSupervisor, dict]:
     """Build the jitted tables from the abstraction, its legs and the policy (docs/formats.md JSON).
 
@@ -445,19 +456,19 @@ def build_supervisor(abstraction_dict: dict, legs: dict, policy: dict, regions) 
     if len(boxes) != len(regions):
         raise TransitionSystemError("the hybrid controller observes labels of box regions only")
     sup = HybridSupervisor(
-        r_from=jnp.asarray(legs["r_from"], float).reshape(S, 3),
-        r_to=jnp.asarray(legs["r_to"], float).reshape(S, 3),
-        duration=jnp.asarray(legs["duration"], float).reshape(S),
-        successor=jnp.asarray(successor),
-        decide_input=jnp.asarray(decide_input),
-        decide_memory=jnp.asarray(decide_memory),
-        observe_memory=jnp.asarray(observe_memory),
-        allowed=jnp.asarray(allowed),
-        label_bits=jnp.asarray([bits(ls) for ls in label_sets], jnp.int64),
-        region_lower=jnp.asarray([r.lower for r in boxes], float).reshape(-1, 3),
-        region_upper=jnp.asarray([r.upper for r in boxes], float).reshape(-1, 3),
-        region_bits=jnp.asarray([bits(r.labels) for r in boxes], jnp.int64).reshape(len(boxes)),
-        initial_state=jnp.asarray(sidx[abstraction_dict["initial"][0]], jnp.int32),
-        initial_memory=jnp.asarray(midx[policy["initial_memory"]], jnp.int32),
+        r_from=_array(legs["r_from"], float, (S, 3)),
+        r_to=_array(legs["r_to"], float, (S, 3)),
+        duration=_array(legs["duration"], float, (S,)),
+        successor=_array(successor),
+        decide_input=_array(decide_input),
+        decide_memory=_array(decide_memory),
+        observe_memory=_array(observe_memory),
+        allowed=_array(allowed),
+        label_bits=_array([bits(ls) for ls in label_sets], np.int64, (L,)),
+        region_lower=_array([r.lower for r in boxes], float, (-1, 3)),
+        region_upper=_array([r.upper for r in boxes], float, (-1, 3)),
+        region_bits=_array([bits(r.labels) for r in boxes], np.int64, (len(boxes),)),
+        initial_state=_array(sidx[abstraction_dict["initial"][0]], np.int32, ()),
+        initial_memory=_array(midx[policy["initial_memory"]], np.int32, ()),
     )
     return sup, {"states": states, "memory": memory, "label_sets": label_sets, "propositions": props}
