@@ -18,6 +18,10 @@ chunk or the campaign):
 
 * ``--memory 64,256,1024 --duration 300``: peak RSS (``ru_maxrss``) of one fresh process that
   plans the built-in scenario and flies one chunk of K runs, for each K;
+* ``--process-memory 64 --duration 30``: peak RSS of a whole ``barrierplan campaign --workers 1``
+  (one process flies the chunks, then checks them: the integration-error re-flights, the
+  falsification and its replay, the report), sampled every 0.1 s by phase, and its
+  ``ru_maxrss``;
 * ``--cluster-memory 10000 --duration 30``: a campaign of that many runs (chunks of
   ``--chunk``) on a Dask LocalCluster of 2 workers, then one of a single chunk, each worker's
   RSS sampled every 0.5 s (psutil) and its own ``ru_maxrss`` read at the end.
@@ -147,6 +151,24 @@ def bench_cluster_memory(runs: int, duration: float, chunk: int) -> None:
                   f"| {float(res.columns['min_h0'].min()):.6g} |", flush=True)
 
 
+def bench_process_memory(runs: int, duration: float, chunk: int) -> None:
+    """Peak RSS of one ``barrierplan campaign --workers 1`` process: sampled, and its ``ru_maxrss``."""
+    exe = os.path.join(os.path.dirname(sys.executable), "barrierplan")
+    with tempfile.TemporaryDirectory() as tmp, open(os.path.join(tmp, "stderr"), "w+") as err:
+        cmd = [exe, "campaign", "--runs", str(runs), "--duration", f"{duration:g}", "--chunk", str(chunk),
+               "--workers", "1", "--no-progress", "--quiet", "--out", os.path.join(tmp, "c")]
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+        with _RssSampler([proc.pid], period=0.1) as rss, Clock() as c:
+            _, status, usage = os.wait4(proc.pid, 0)  # the child's own rusage
+        err.seek(0)
+        lines = err.read().splitlines()
+    print(f"\n`barrierplan campaign --workers 1 --runs {runs} --duration {duration:g} --chunk {chunk}`: "
+          f"exit {os.waitstatus_to_exitcode(status)}, {c.wall:.0f} s wall")
+    print(f"peak RSS sampled {rss.peak[proc.pid] / 2**20:.0f} MB, ru_maxrss {usage.ru_maxrss / 1024:.0f} MB")
+    for line in lines[-3:]:
+        print("  " + line[:160])
+
+
 def bench_rotorpy(n_steps: int) -> tuple[float, float] | None:
     """RotorPy closed-loop steps per wall second and per CPU second (the peer)."""
     s = rotorpy_step_times(n_steps)
@@ -160,6 +182,8 @@ def main() -> None:
     ap.add_argument("--chunks", type=int, default=3, help="chunks per measurement (default 3)")
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--memory", metavar="K,K,...", help="peak RSS of one process per chunk size, then exit")
+    ap.add_argument("--process-memory", type=int, metavar="RUNS",
+                    help="peak RSS of a RUNS-flight `campaign --workers 1` process, then exit")
     ap.add_argument("--cluster-memory", type=int, metavar="RUNS",
                     help="per-worker RSS of a RUNS-flight campaign on a 2-worker LocalCluster, then exit")
     ap.add_argument("--probe", type=int, help=argparse.SUPPRESS)
@@ -168,10 +192,12 @@ def main() -> None:
         probe_chunk(args.probe, args.duration)
         return
     print_load("before")
-    if args.memory or args.cluster_memory:
+    if args.memory or args.cluster_memory or args.process_memory:
         t = time.perf_counter()
         if args.memory:
             bench_memory([int(k) for k in args.memory.split(",")], args.duration)
+        if args.process_memory:
+            bench_process_memory(args.process_memory, args.duration, args.chunk)
         if args.cluster_memory:
             bench_cluster_memory(args.cluster_memory, args.duration, args.chunk)
         print(f"({time.perf_counter() - t:.0f} s)")

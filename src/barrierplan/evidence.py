@@ -34,6 +34,7 @@ from barrierplan import scenario as scenario_mod
 from barrierplan.errors import ScenarioError
 from barrierplan.pipeline import MissionVerdict
 from barrierplan.scenario import Scenario
+from barrierplan.simulation.simulate import release_compiled
 
 #: The checks about the mission (not safety), which ``--checks safety`` leaves out of the verdict.
 _MISSION_CHECKS = frozenset({"mission_on_observed_labels", "falsification_replay_mission"})
@@ -255,7 +256,9 @@ def integration_error(flight, run_spec, t_min: float, min_h0_dt: float | None = 
                        control_every=max(1, timing.control_every * dt_div // ctrl_div),
                        log_every=timing.log_every * dt_div)
         f = replace(flight, duration=horizon, loop=replace(flight.loop, timing=finer))
-        return float(fly_chunk(f, [run_spec])["min_h0"][0])
+        h = float(fly_chunk(f, [run_spec])["min_h0"][0])
+        release_compiled()  # each re-flight's loop is flown once (see release_compiled)
+        return h
 
     h_dt = float(min_h0_dt) if min_h0_dt is not None else fly(1, 1)
     h_half = fly(2, 1)
@@ -417,6 +420,9 @@ def campaign(sc: Scenario, config: CampaignConfig, out, execution=None,
 
     result = camp.run_campaign(flight, spec, out, replace(
         execution, workers=workers if executor == "local" else 1))
+    # The checks below fly runs of other shapes (one run, dt/2, the falsification's batches):
+    # the chunks' loop is not flown again in this process (see release_compiled).
+    release_compiled()
     limit_stop = time_limit is not None and not result.complete
     cols = result.columns
     n = len(cols.get("run", []))
@@ -646,6 +652,7 @@ def _falsify(sc, flight, planned, budget, seed, out: Path, replay: bool, horizon
     popsize = 8 if budget >= 16 else max(2, budget // 2)
     search = replace(flight, duration=horizon)
     res = falsify(search, budget=budget, popsize=popsize, seed=seed, method=method)
+    release_compiled()  # the search's batches are not flown again (see release_compiled)
     d = res.to_dict()
     d["horizon_s"] = horizon
     leg = flight.initial_leg()

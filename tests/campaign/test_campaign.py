@@ -295,3 +295,16 @@ def test_drawing_a_chunk_compiles_nothing_once_the_first_is_drawn(fl):
     finally:
         log.removeHandler(handler)
     assert "Compiling" not in handler.stream.getvalue(), handler.stream.getvalue()[:400]
+
+
+def test_released_loops_are_dropped_and_the_next_flight_is_the_same(fl):
+    # The campaign's checks release the loops they flew once (simulate.release_compiled):
+    # nothing compiled is kept, and a loop flown after the release flies the same runs.
+    from barrierplan.simulation import simulate as S
+
+    runs = C.draw_runs(spec(), fl, range(CHUNK))
+    before = C.fly_chunk(fl, runs)
+    assert S._COMPILED
+    S.release_compiled()
+    assert not S._COMPILED
+    assert_same_columns(before, C.fly_chunk(fl, runs))

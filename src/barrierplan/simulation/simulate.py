@@ -698,3 +698,24 @@ def stack(trees):
         The same structure, each leaf of shape (len(trees), ...).
     """
     return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *trees)
+
+
+def release_compiled() -> None:
+    """Drop every loop compiled so far and give the freed memory back to the operating system.
+
+    For a process that moves on to flights of other shapes and will not fly these again (the
+    campaign's one-off re-flights: its integration error at dt/2, the falsification, its
+    replay). Each compiled loop holds ~150 MB, and glibc keeps freed memory in its arenas
+    unless trimmed: without both, a campaign process of 64 flights of 30 s went from 626 MB
+    after its chunks to 1.4 GB through its checks; with them its peak stays under 1 GB. A
+    loop flown again afterwards is compiled again (or read from the persistent cache).
+    """
+    import ctypes
+    import gc
+
+    _COMPILED.clear()
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: the memory is reused, not returned
+        pass
