@@ -6,16 +6,19 @@ import numpy as np
 import pytest
 
 from barrierplan._jax import jax, jnp
-from barrierplan.barriers.quadrotor import BarrierParams, h1_lie_derivatives
-from barrierplan.barriers.reference import Leg
+from barrierplan._pytree import pytree_dataclass
+from barrierplan.barriers.quadrotor import BarrierParams, h1_lie_derivatives, plant_kinematics
+from barrierplan.barriers.reference import Leg, LocalReference
 from barrierplan.barriers.verify import (
     CertifierSettings,
+    _solve_h1_zero,
     certify_leg,
     check_implication,
     degenerate_offset,
 )
 from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings
 from barrierplan.controllers.geometric import TrackerGains
+from barrierplan.controllers.plants import QuadrotorSystem
 from barrierplan.controllers.safety_filter import InputBounds
 from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.quadrotor import QuadrotorParams, thrust_axis
@@ -93,3 +96,64 @@ def test_the_certificate_asks_what_the_filter_enforces():
     strict = certify_leg(_loop(input_bounds=bounds, margin=plain.worst_margin + 1.0),
                          (0, 0, 0), (10, 0, 0), 10.0, FEW)
     assert strict is not plain and not strict.ok
+
+
+@pytree_dataclass
+class _QuadrotorByAutodiff(QuadrotorSystem):
+    """The same quadrotor without its kinematics: the certifier falls back to autodiff."""
+
+    kinematics = None
+
+
+def _random_states(rng, local, k):
+    return jnp.asarray(np.concatenate([np.asarray(local.r0) + rng.uniform(-2, 2, (k, 3)), rng.uniform(-3, 3, (k, 3)),
+                                       rng.uniform(-0.8, 0.8, (k, 2)), rng.uniform(-3, 3, (k, 1)),
+                                       rng.uniform(-3, 3, (k, 3))], axis=1))
+
+
+def test_the_h1_shift_in_closed_form_equals_the_autodiff_one():
+    rng = np.random.default_rng(4)
+    b = BarrierParams(epsilon=1.5, beta=0.2, a1=-0.7, a2=3.0, a3=0.5, gamma1=2.0, gamma2=3.0,
+                      norm_weights=(2.0, 1.0, 0.5))
+    quad = QuadrotorSystem(Q, TrackerGains.default())
+    auto = _QuadrotorByAutodiff(Q, TrackerGains.default())
+    leg = Leg(r_from=(1, 2, 3), r_to=(9, -4, 6), t_start=2.0, duration=7.0)
+    local = LocalReference.of(leg, 5.5)
+    xs = _random_states(rng, local, 64)
+    assert plant_kinematics(xs[0], auto) is None and plant_kinematics(xs[0], quad) is not None
+    solve = jax.jit(jax.vmap(_solve_h1_zero, in_axes=(0, None, None, None)))
+    got, want = solve(xs, b, local, quad), solve(xs, b, local, auto)
+    np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0, atol=1e-12)
+    # only the velocity moved, and onto h1 = 0
+    np.testing.assert_array_equal(np.asarray(got[:, [0, 1, 2, 6, 7, 8, 9, 10, 11]]),
+                                  np.asarray(xs[:, [0, 1, 2, 6, 7, 8, 9, 10, 11]]))
+    h1 = jax.vmap(lambda x: h1_lie_derivatives(local.t0, x, b, local, quad).h)(got)
+    assert float(jnp.abs(h1).max()) < 1e-10
+
+
+def test_the_certificate_is_the_same_with_or_without_the_plants_kinematics():
+    gains = TrackerGains.default()
+    certs = []
+    for plant in (QuadrotorSystem(Q, gains), _QuadrotorByAutodiff(Q, gains)):
+        loop = ClosedLoop(plant, B, None, FilterSettings(), DisturbanceSet(30.0))
+        certs.append(certify_leg(loop, (0, 0, 0), (12, -5, 2), 14.0, CertifierSettings(n_samples=300)))
+    a, c = certs
+    assert a is not c and a.ok == c.ok and a.n_samples == c.n_samples > 100
+    assert (a.degenerate_samples, a.degenerate_violations) == (c.degenerate_samples, c.degenerate_violations)
+    for f in ("fraction", "worst_margin", "worst_time", "max_deviation_ratio", "min_input_gain"):
+        assert getattr(a, f) == pytest.approx(getattr(c, f), rel=1e-9, abs=1e-9), f
+    np.testing.assert_allclose(a.worst_state, c.worst_state, atol=1e-9)
+
+
+def test_the_check_compiles_few_loops():
+    # Each jax.random draw of its own shape compiled a threefry loop (a fifth of the check's
+    # compile time): the draws are batched, so the lowered check has the split's loop, one
+    # for the certifier's draws, one for the quadrotor's attitudes and rates, and the bisection.
+    from barrierplan.barriers import verify
+
+    lowered = verify._check.lower(0, (B, Leg(r_from=(0.0, 0.0, 0.0), r_to=(5.0, 0.0, 0.0), t_start=0.0,
+                                             duration=6.0), QuadrotorSystem(Q, TrackerGains.default()),
+                                      30.0, np.zeros(4), np.zeros(4)),
+                                  (0.5, {"velocity_bound": 3.0, "tilt_bound": 0.7, "rate_bound": 3.0}),
+                                  n=30, n_deg=6, bounded=False)
+    assert lowered.as_text().count("stablehlo.while") <= 4

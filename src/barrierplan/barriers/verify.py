@@ -42,15 +42,18 @@ from barrierplan._validate import finite_array, nonnegative
 from barrierplan.barriers.quadrotor import (
     BarrierParams,
     barrier_constraint,
+    closed_form_lie_derivatives,
     deviation,
     h0_axis,
     h0_value,
+    plant_kinematics,
     system_h0,
     system_h1,
 )
-from barrierplan.barriers.reference import Leg, LocalReference, reference_derivatives
+from barrierplan.barriers.reference import Leg, LocalReference
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
+from barrierplan.systems.draws import standard_normal, uniform_draws
 from barrierplan.systems.trig import library_calls
 
 #: Below this (in the QP's unit metric) L_gu h1 counts as zero.
@@ -107,12 +110,12 @@ class Certificate:
     displacement: tuple
 
 
-def _margins(t, x, problem, bounded):
-    # The leg's second-order expansion about t has the value, r0' and r0'' of the leg at t,
-    # all that h1 and its Lie derivatives use there (as in the simulator); differentiating the
-    # clipped phase itself three times over made this kernel's compile several seconds longer.
-    b, leg, system, d_max, lower, upper = problem
-    a, c, lie = barrier_constraint(t, x, b, LocalReference.of(leg, t), system, DisturbanceSet(d_max))
+def _margins(t, x, local, problem, bounded):
+    # ``local`` is the leg's second-order expansion about t: the value, r0' and r0'' of the leg
+    # at t, all that h1 and its Lie derivatives use there (as in the simulator); differentiating
+    # the clipped phase itself three times over made this kernel's compile several seconds longer.
+    b, _, system, d_max, lower, upper = problem
+    a, c, lie = barrier_constraint(t, x, b, local, system, DisturbanceSet(d_max))
     base = -c  # gamma2 h1 + drift - d_max ||L_gd h1||_1
     gain = jnp.sqrt(jnp.sum(a * a))
     best = jnp.sum(jnp.maximum(a * lower, a * upper))
@@ -121,21 +124,57 @@ def _margins(t, x, problem, bounded):
     return margin, base, gain, lie.h
 
 
-def _solve_h1_zero(t, x, b, leg, system):
+def _solve_h1_zero(x, b, local, system):
     # h1 = gamma1 h0 + dh0/dt + grad_r h0 . v + (terms free of v, as dr/dt = v): affine in v,
-    # so one shift along grad_r h0 puts the state on h1 = 0 exactly.
-    local = LocalReference.of(leg, t)
+    # so one shift along grad_r h0 = dh1/dv puts the state on h1 = 0 exactly. ``local``: the
+    # leg about the sample's time. From the plant's kinematics when it has them (the closed
+    # form compiles in a fraction of the time of the gradient and h1's own tangent below).
+    t = local.t0
     r, v, rest = system.position(x), system.velocity(x), system.rest(x)
-    gr = jax.grad(lambda p: system_h0(t, system.compose(p, v, rest), (b, local, system)))(r)
-    val = system_h1(t, x, ((b, local, system), system))
+    k = plant_kinematics(x, system)
+    if k is None:
+        gr = jax.grad(lambda p: system_h0(t, system.compose(p, v, rest), (b, local, system)))(r)
+        val = system_h1(t, x, ((b, local, system), system))
+    else:
+        val = closed_form_lie_derivatives(t, k, b, local).h
+        gr = _h0_position_gradient(k.position, k.axis, local.r0, b)
     n2 = jnp.sum(gr * gr)
     shift = jnp.where(n2 > 1e-14, -val / jnp.where(n2 > 1e-14, n2, 1.0), 0.0)
     return system.compose(r, v + shift * gr, rest)
 
 
-def _solve_h0_zero(t, x, b, leg, system):
-    # Move r along r - r0 to h0 = 0 by bisection on the scale s in [0, 1.5 eps / |e|].
-    r0, _, _ = reference_derivatives(leg, t)
+def _h0_position_gradient(r, axis, r0, b: BarrierParams):
+    r"""Return :math:`\nabla_r h_0` of eq. (13) at a fixed thrust axis, m, shape (3,).
+
+    With :math:`e = r - r_0`, :math:`z = a_2\, e \cdot a + a_3` and
+    :math:`K = \epsilon^2\beta a_1/(\pi/2)`:
+    :math:`\nabla_r h_0 = -2 W e - K a_2 a / (1 + z^2)`. As :math:`\dot r = v`, this is also
+    :math:`\partial h_1 / \partial v` when the axis and its rate do not depend on v.
+
+    Parameters
+    ----------
+    r : array, shape (3,)
+        Position, m.
+    axis : array, shape (3,)
+        The unit thrust axis a (:math:`R(\xi) e_3`).
+    r0 : array, shape (3,)
+        Barrier centre, m.
+    b : BarrierParams
+
+    Returns
+    -------
+    array, shape (3,)
+        The gradient, m (h0 is in m², r in m).
+    """
+    e, w = r - r0, jnp.asarray(b.norm_weights)
+    z = b.a2 * (e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2]) + b.a3
+    K = b.epsilon * b.epsilon * b.beta / (math.pi / 2.0) * b.a1
+    return -2.0 * w * e - (K * b.a2) / (1.0 + z * z) * axis
+
+
+def _solve_h0_zero(x, b, r0, system):
+    # Move r along r - r0 (r0: the centre at the sample's time) to h0 = 0 by bisection on
+    # the scale s in [0, 1.5 eps / |e|].
     v, rest = system.velocity(x), system.rest(x)
     e = system.position(x) - r0
     ne = jnp.maximum(jnp.linalg.norm(e), 1e-9)
@@ -196,33 +235,49 @@ def _check_samples(key, problem, box, n, n_deg, bounded):
     k = jax.random.split(key, 12)
     T = leg.duration
     m = n + n_deg
-    ts = leg.t_start + jax.random.uniform(k[0], (m,)) * T
-    r0, v0, _ = jax.vmap(lambda t: reference_derivatives(leg, t))(ts)
-    d = jax.random.normal(k[1], (m, 3))
+    u_t, d, u_rad, vrel, u_vel = _draws((k[0], k[1], k[2], k[5], k[6]), m)
+    ts = leg.t_start + u_t * T
+    # the centre and its two derivatives once per sample: every later pass reads this expansion
+    local = jax.vmap(lambda t: LocalReference.of(leg, t))(ts)
+    r0, v0 = local.r0, local.v0
     d = d / jnp.linalg.norm(d, axis=1, keepdims=True)
-    rad = b.epsilon * jax.random.uniform(k[2], (m, 1)) ** (1.0 / 3.0)
+    rad = b.epsilon * u_rad ** (1.0 / 3.0)
     w = jnp.asarray(b.norm_weights)
     # the last n_deg samples sit on the degenerate set of footnote 3: r - r0 = s* R e3 (at rest
     # in the System's other states where it says so, e.g. the quadrotor's omega = 0)
     deg = jnp.arange(m) >= n
     rest = system.sample_rest((k[3], k[4], k[7]), deg, bounds)
-    vrel = jax.random.normal(k[5], (m, 3))
-    vrel = vel * vrel / jnp.linalg.norm(vrel, axis=1, keepdims=True) * jax.random.uniform(k[6], (m, 1))
+    vrel = vel * vrel / jnp.linalg.norm(vrel, axis=1, keepdims=True) * u_vel
     axes = jax.vmap(lambda r, v, z: system.thrust_axis(system.compose(r, v, z)))(r0, v0 + vrel, rest)
     offset = jnp.where(deg[:, None], s_star * axes, rad * d / jnp.sqrt(w))
     xs = jax.vmap(system.compose)(r0 + offset, v0 + vrel, rest)
     third = n // 3
-    xs = xs.at[:third].set(
-        jax.vmap(lambda t, x: _solve_h1_zero(t, x, b, leg, system))(ts[:third], xs[:third]))
-    xs = xs.at[third:2 * third].set(
-        jax.vmap(lambda t, x: _solve_h0_zero(t, x, b, leg, system))(ts[third:2 * third],
-                                                                     xs[third:2 * third]))
+    first, second = slice(0, third), slice(third, 2 * third)
+    xs = xs.at[first].set(jax.vmap(lambda x, c: _solve_h1_zero(x, b, c, system))(
+        xs[first], _rows(local, first)))
+    xs = xs.at[second].set(jax.vmap(lambda x, c: _solve_h0_zero(x, b, c, system))(
+        xs[second], r0[second]))
     # samples pushed outside the sampling region by the h1 = 0 shift are dropped
     in_region = jnp.linalg.norm(jax.vmap(system.velocity)(xs) - v0, axis=1) <= vel * (1.0 + 1e-9)
-    margin, base, gain, h1v = jax.vmap(lambda t, x: _margins(t, x, problem, bounded))(ts, xs)
-    h0v = jax.vmap(lambda t, x: system_h0(t, x, (b, leg, system)))(ts, xs)
+    margin, base, gain, h1v = jax.vmap(lambda t, x, c: _margins(t, x, c, problem, bounded))(ts, xs, local)
+    h0v = jax.vmap(lambda t, x, c: system_h0(t, x, (b, c, system)))(ts, xs, local)
     devs = jax.vmap(lambda x, c: deviation(system.position(x), c, b))(xs, r0)
     return ts, xs, margin, gain, h0v, h1v, devs, in_region, deg
+
+
+def _rows(tree, index):
+    return jax.tree_util.tree_map(lambda a: a[index], tree)
+
+
+def _draws(keys, m):
+    """Return the check's five draws, each the very array ``jax.random`` gives for its key.
+
+    ``keys`` give, in order: the times' uniform (m,), the offset directions' normal (m, 3),
+    the radii's uniform (m, 1), the relative velocities' normal (m, 3) and their scales'
+    uniform (m, 1); drawn in one pass (:mod:`barrierplan.systems.draws`).
+    """
+    u_t, u_d, u_rad, u_v, u_scale = uniform_draws(keys, ((m,), (m, 3), (m, 1), (m, 3), (m, 1)))
+    return u_t, standard_normal(u_d), u_rad, standard_normal(u_v), u_scale
 
 
 def degenerate_offset(b: BarrierParams) -> float:

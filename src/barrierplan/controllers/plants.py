@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 
-from barrierplan._jax import jax, jnp
+from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.quadrotor import quadrotor_kinematics
 from barrierplan.barriers.reference import reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems import double_integrator, quadrotor
+from barrierplan.systems.draws import scaled, uniform_draws
 from barrierplan.systems.protocol import Kinematics, SystemBase
 from barrierplan.systems.quadrotor import QuadrotorParams
 
@@ -235,9 +236,10 @@ class QuadrotorSystem(SystemBase):
         """
         k = degenerate.shape[0]
         tilt, rate = settings["tilt_bound"], settings["rate_bound"]
-        ang = jnp.concatenate([jax.random.uniform(keys[0], (k, 2), minval=-tilt, maxval=tilt),
-                               jax.random.uniform(keys[1], (k, 1), minval=-math.pi, maxval=math.pi)], 1)
-        om = jax.random.uniform(keys[2], (k, 3), minval=-rate, maxval=rate)
+        # jax.random.uniform's values for the three keys, drawn in one pass (compiles faster)
+        u_tilt, u_yaw, u_rate = uniform_draws(keys, ((k, 2), (k, 1), (k, 3)))
+        ang = jnp.concatenate([scaled(u_tilt, -tilt, tilt), scaled(u_yaw, -math.pi, math.pi)], 1)
+        om = scaled(u_rate, -rate, rate)
         return jnp.concatenate([ang, jnp.where(degenerate[:, None], 0.0, om)], axis=1)
 
     def trace_fields(self, x):
