@@ -145,15 +145,46 @@ def test_the_certificate_is_the_same_with_or_without_the_plants_kinematics():
     np.testing.assert_allclose(a.worst_state, c.worst_state, atol=1e-9)
 
 
+def _small_check_args():
+    leg = Leg(r_from=(0.0, 0.0, 0.0), r_to=(5.0, 0.0, 0.0), t_start=0.0, duration=6.0)
+    problem = (B, leg, QuadrotorSystem(Q, TrackerGains.default()), 30.0, np.zeros(4), np.zeros(4))
+    box = (degenerate_offset(B), {"velocity_bound": 3.0, "tilt_bound": 0.7, "rate_bound": 3.0})
+    return (0, problem, box), {"n": 30, "n_deg": 6, "bounded": False}
+
+
 def test_the_check_compiles_few_loops():
     # Each jax.random draw of its own shape compiled a threefry loop (a fifth of the check's
     # compile time): the draws are batched, so the lowered check has the split's loop, one
     # for the certifier's draws, one for the quadrotor's attitudes and rates, and the bisection.
     from barrierplan.barriers import verify
 
-    lowered = verify._check.lower(0, (B, Leg(r_from=(0.0, 0.0, 0.0), r_to=(5.0, 0.0, 0.0), t_start=0.0,
-                                             duration=6.0), QuadrotorSystem(Q, TrackerGains.default()),
-                                      30.0, np.zeros(4), np.zeros(4)),
-                                  (0.5, {"velocity_bound": 3.0, "tilt_bound": 0.7, "rate_bound": 3.0}),
-                                  n=30, n_deg=6, bounded=False)
-    assert lowered.as_text().count("stablehlo.while") <= 4
+    args, static = _small_check_args()
+    assert verify._CHECKS[0].lower(*args, **static).as_text().count("stablehlo.while") <= 4
+
+
+def test_the_checks_compiler_options_change_only_rounding():
+    from barrierplan.barriers import verify
+
+    args, static = _small_check_args()
+    plain = jax.jit(verify._check, static_argnames=verify._STATIC)
+    got, want = verify._CHECKS[0](*args, **static), plain(*args, **static)
+    assert int(np.asarray(want[-2]).sum()) > 10  # samples inside C were compared
+    for g, w in zip(got, want, strict=True):
+        g, w = np.asarray(g), np.asarray(w)
+        if g.dtype == bool:
+            np.testing.assert_array_equal(g, w)
+        else:
+            np.testing.assert_allclose(g, w, rtol=1e-12, atol=1e-12)
+
+
+def test_an_xla_without_the_options_compiles_the_check_with_its_defaults(monkeypatch):
+    from barrierplan.barriers import verify
+
+    args, static = _small_check_args()
+    plain = jax.jit(verify._check, static_argnames=verify._STATIC)
+    bogus = jax.jit(verify._check, static_argnames=verify._STATIC,
+                    compiler_options={"xla_cpu_no_such_option_here": True})
+    monkeypatch.setattr(verify, "_CHECKS", [bogus, plain])
+    out = verify._run_check(*args, **static)
+    assert verify._CHECKS == [plain]
+    np.testing.assert_array_equal(np.asarray(out[2]), np.asarray(plain(*args, **static)[2]))

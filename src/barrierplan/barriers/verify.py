@@ -32,7 +32,6 @@ many of them violate the condition), not counted against the certificate, as in 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import numpy as np
@@ -193,7 +192,16 @@ def _solve_h0_zero(x, b, r0, system):
     return system.compose(r0 + lo * u, v, rest)
 
 
-@functools.partial(jax.jit, static_argnames=("n", "n_deg", "bounded"))
+#: XLA options of the leg check alone (the flight loop keeps XLA's defaults). Its ~100 small
+#: kernels run once per leg, so their compile time is what counts: XLA CPU's older elementwise
+#: emitters compile them in about half the time of its MLIR fusion emitters and run them as
+#: fast (measured in fresh processes, 2.1-2.3 s -> 1.0-1.1 s; a leg 2.7-2.9 ms either way).
+#: Their transcendental functions round differently: margins agree to ~1e-15.
+CHECK_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
+_STATIC = ("n", "n_deg", "bounded")
+
+
 def _check(seed, problem, box, n, n_deg, bounded):
     # Compiled once per planning, run once per leg, so everything a leg needs is in here: the
     # key, the samples, the safe-set test and the end conditions (9a)/(9b). Evaluated eagerly
@@ -205,6 +213,23 @@ def _check(seed, problem, box, n, n_deg, bounded):
         ts, xs, margin, gain, h0v, h1v, devs, in_region, deg = out
         in_c = (h0v >= -1e-9) & (h1v >= -1e-9) & in_region
         return out + (in_c, _ends_hold(xs, in_c & ~deg, problem))
+
+
+# jit(_check) with the options, then without, for an XLA that does not know them (they are
+# XLA CPU's debug options, which may go)
+_CHECKS = [jax.jit(_check, static_argnames=_STATIC, compiler_options=CHECK_COMPILER_OPTIONS),
+           jax.jit(_check, static_argnames=_STATIC)]
+
+
+def _run_check(*args, **static):
+    """Run the compiled leg check, with :data:`CHECK_COMPILER_OPTIONS` unless XLA rejects them."""
+    while True:
+        try:
+            return _CHECKS[0](*args, **static)
+        except jax.errors.JaxRuntimeError as err:
+            if len(_CHECKS) == 1 or "compile option" not in str(err):
+                raise
+            del _CHECKS[0]  # this XLA does not know the options: compile with its defaults
 
 
 def _ends_hold(xs, inside, problem):
@@ -450,8 +475,8 @@ def _certify_cached(key, b, system) -> Certificate:
     s_star = degenerate_offset(b)
     n_deg = 256 if (math.isfinite(s_star) and np.allclose(np.asarray(b.norm_weights), 1.0)) else 0
     bounds = {"velocity_bound": vel, "tilt_bound": tilt, "rate_bound": rate}
-    out = _check(seed, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
-                 n=n, n_deg=n_deg, bounded=bounded)
+    out = _run_check(seed, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
+                     n=n, n_deg=n_deg, bounded=bounded)
     ts, xs, margin, gain, h0v, h1v, devs, in_region, deg, in_c, ends = map(np.asarray, out)
     inside = in_c & ~deg
     ok_pts = margin >= delta - 1e-9
