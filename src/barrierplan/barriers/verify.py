@@ -192,12 +192,12 @@ def _solve_h0_zero(x, b, r0, system):
     return system.compose(r0 + lo * u, v, rest)
 
 
-#: XLA options of the leg check alone (the flight loop keeps XLA's defaults). Its ~100 small
-#: kernels run once per leg, so their compile time is what counts: XLA CPU's older elementwise
-#: emitters compile them in about half the time of its MLIR fusion emitters and run them as
-#: fast (measured in fresh processes, 2.1-2.3 s -> 1.0-1.1 s; a leg 2.7-2.9 ms either way).
-#: Their transcendental functions round differently: margins agree to ~1e-15.
-CHECK_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+# XLA options of the leg check alone (the flight loop keeps XLA's defaults). Its ~100 small
+# kernels run once per leg, so their compile time is what counts: XLA CPU's older elementwise
+# emitters compile them in about half the time of its MLIR fusion emitters and run them as
+# fast (measured in fresh processes, 2.1-2.3 s -> 1.0-1.1 s; a leg 2.7-2.9 ms either way).
+# Their transcendental functions round differently: margins agree to ~1e-15.
+_CHECK_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
 _STATIC = ("n", "n_deg", "bounded")
 
@@ -217,12 +217,12 @@ def _check(seed, problem, box, n, n_deg, bounded):
 
 # jit(_check) with the options, then without, for an XLA that does not know them (they are
 # XLA CPU's debug options, which may go)
-_CHECKS = [jax.jit(_check, static_argnames=_STATIC, compiler_options=CHECK_COMPILER_OPTIONS),
+_CHECKS = [jax.jit(_check, static_argnames=_STATIC, compiler_options=_CHECK_COMPILER_OPTIONS),
            jax.jit(_check, static_argnames=_STATIC)]
 
 
 def _run_check(*args, **static):
-    """Run the compiled leg check, with :data:`CHECK_COMPILER_OPTIONS` unless XLA rejects them."""
+    """Run the compiled leg check, with ``_CHECK_COMPILER_OPTIONS`` unless XLA rejects them."""
     while True:
         try:
             return _CHECKS[0](*args, **static)
