@@ -86,7 +86,9 @@ def test_one_constraint_satisfies_kkt_and_matches_daqp(p):
     # KKT: feasibility, stationarity 2 W (u - u*) = lam a, lam >= 0, complementarity
     assert a @ u >= c - 1e-9
     np.testing.assert_allclose(2 * w * (u - u_nom), lam * a, atol=1e-9)
-    assert lam >= 0 and abs(lam * (a @ u - c)) < 1e-8
+    # complementarity at the problem's scale: with a small lambda_f the multiplier reaches
+    # ~1e7, and a @ u - c is then a rounding error of order 1e-15 (found by hypothesis)
+    assert lam >= 0 and abs(lam * (a @ u - c)) < 1e-8 * max(1.0, lam)
     x, flag = _daqp(w, u_nom, a[None, :], [c])
     assert flag == 1
     np.testing.assert_allclose(u, x, atol=1e-8)
