@@ -22,9 +22,11 @@ from barrierplan.systems.quadrotor import (
     hover_input,
     input_matrix,
     make_state,
+    rk4,
     rotation,
     thrust_axis,
 )
+from barrierplan.systems.trig import sin_cos
 
 P = QuadrotorParams.paper()
 angles = st.floats(-1.2, 1.2)
@@ -87,6 +89,50 @@ def _flow(x0, u, T, dt):
     f = jax.jit(lambda x: jax.lax.fori_loop(0, n, lambda i, y: rk4_step(y, u, jnp.zeros(3), i * dt, dt, P), x))
     del step
     return np.asarray(f(x0))
+
+
+def _rk4_of_dynamics(x, u, d0, dh, d1, dt):
+    """Classical RK4 of ``dynamics``, each stage's sines and cosines computed afresh."""
+    k1 = dynamics(x, u, d0, P)
+    k2 = dynamics(x + 0.5 * dt * k1, u, dh, P)
+    k3 = dynamics(x + 0.5 * dt * k2, u, dh, P)
+    k4 = dynamics(x + dt * k3, u, d1, P)
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+_rk4_pair = jax.jit(lambda x, u, d0, dh, d1, dt: (rk4(x, u, d0, dh, d1, dt, P), _rk4_of_dynamics(x, u, d0, dh, d1, dt)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-3.1, 3.1), min_size=3, max_size=3), st.lists(st.floats(-40.0, 40.0), min_size=3, max_size=3),
+       st.lists(st.floats(0, 80), min_size=1, max_size=1), st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3))
+def test_rk4_with_shifted_trigonometry_equals_rk4_of_dynamics(euler, omega, fz, tau):
+    # The stages' sines and cosines by the addition theorems against every stage computed
+    # afresh, at body rates up to 40 rad/s (ten times the paper's flights') and a 1 ms step:
+    # the same step to rounding.
+    x = make_state((1.0, -2.0, 3.0), velocity=(0.5, -1.0, 2.0), euler=euler, omega=omega)
+    x = x.at[7].set(jnp.clip(x[7], -1.2, 1.2))
+    u, d = jnp.array(fz + tau), jnp.array([3.0, -2.0, 1.0])
+    got, ref = _rk4_pair(x, u, d, 2.0 * d, -d, 1e-3)
+    got, ref = np.asarray(got), np.asarray(ref)
+    assert np.all(np.abs(got - ref) <= 1e-14 * (1 + np.abs(ref))), np.abs(got - ref).max()
+
+
+def test_shifted_trigonometry_is_exact_to_rounding_for_small_increments():
+    from barrierplan.systems.quadrotor import _shifted
+
+    rng = np.random.default_rng(3)
+    xi, delta = rng.uniform(-40, 40, 2000), rng.uniform(-0.3, 0.3, 2000)
+    s, c = sin_cos(jnp.asarray(xi))
+    cs, ss = _shifted((c, s), jnp.asarray(delta))
+    # against the addition theorems on NumPy's sines and cosines (sin(xi + delta) would add
+    # the rounding of the sum, ~1e-16 |xi|): a few ulp of results of magnitude <= 1
+    ref_s = np.sin(xi) * np.cos(delta) + np.cos(xi) * np.sin(delta)
+    ref_c = np.cos(xi) * np.cos(delta) - np.sin(xi) * np.sin(delta)
+    assert np.abs(np.asarray(ss) - ref_s).max() < 2e-15
+    assert np.abs(np.asarray(cs) - ref_c).max() < 2e-15
+    # and the step is not the unshifted angle's (the test would pass on a no-op otherwise)
+    assert np.abs(np.asarray(ss) - np.asarray(s)).max() > 0.1
 
 
 def test_rk4_has_order_four_against_scipy():

@@ -141,6 +141,27 @@ class QuadrotorSystem(SystemBase):
         """
         return quadrotor.dynamics(x, u, d, self.params)
 
+    def rk4(self, x, u, d0, d_half, d1, dt):
+        r"""Return the state after one RK4 step of eq. (12) (:func:`~barrierplan.systems.quadrotor.rk4`).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            The state.
+        u : array, shape (m,)
+            The input, held.
+        d0, d_half, d1 : array, shape (3,)
+            The disturbance force at t, t + dt/2 and t + dt, N.
+        dt : float
+            The step, s.
+
+        Returns
+        -------
+        array, shape (n,)
+            The state at t + dt.
+        """
+        return quadrotor.rk4(x, u, d0, d_half, d1, dt, self.params)
+
     def thrust_axis(self, x):
         r"""Return :math:`R(\xi) e_3` of the state's attitude, shape (3,).
 

@@ -31,6 +31,7 @@ from barrierplan.errors import ScenarioError
 from barrierplan.simulation.trace import Trace
 from barrierplan.systems.disturbances import WindModel
 from barrierplan.systems.quadrotor import QuadrotorParams, dynamics
+from barrierplan.systems.quadrotor import rk4 as quadrotor_rk4
 
 
 class AbstractSupervisor:
@@ -194,7 +195,15 @@ def _flow(plant):
 
 
 def _rk4(x, u, d0, d_half, d1, dt, plant):
-    """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt."""
+    """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt.
+
+    A plant with an ``rk4`` method of its own (the quadrotor: its stages' trigonometry by
+    the addition theorems, :func:`barrierplan.systems.quadrotor.rk4`) takes the step itself.
+    """
+    if isinstance(plant, QuadrotorParams):
+        return quadrotor_rk4(x, u, d0, d_half, d1, dt, plant)
+    if hasattr(plant, "rk4"):
+        return plant.rk4(x, u, d0, d_half, d1, dt)
     f = _flow(plant)
     k1 = f(x, u, d0)
     k2 = f(x + 0.5 * dt * k1, u, d_half)

@@ -237,9 +237,12 @@ class Gust:
         scalar array
             0 outside [start, end], 1 on [start + rise, end - rise], the C² ramp between.
         """
-        rise = jnp.maximum(self.rise, 1e-12)
-        up = _smootherstep((t - self.start) / rise)
-        down = _smootherstep((self.end - t) / rise)
+        # times 1/rise rather than divided by rise: in the loop a division ends an XLA kernel,
+        # and the gust at RK4's three stage times was six of them per step; the reciprocal is
+        # one, shared (the ramp moves by at most an ulp of its argument)
+        inv = 1.0 / jnp.maximum(self.rise, 1e-12)
+        up = _smootherstep((t - self.start) * inv)
+        down = _smootherstep((self.end - t) * inv)
         return jnp.minimum(up, down)
 
     def force(self, t, lgd_h1=None):

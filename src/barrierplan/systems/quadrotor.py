@@ -132,7 +132,12 @@ def thrust_axis(euler):
     array, shape (3,)
         A unit vector, world frame.
     """
-    (cf, ct, cp), (sf, st, sp) = _trig(euler)
+    return _axis_of(*_trig(euler))
+
+
+def _axis_of(c, s):
+    """:math:`R(\\xi) e_3` from the cosines and sines of the Euler angles, each (3,)."""
+    (cf, ct, cp), (sf, st, sp) = c, s
     return jnp.array([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
 
 
@@ -179,7 +184,12 @@ def euler_rates(euler, omega):
     array, shape (3,)
         :math:`\dot\xi`, rad/s.
     """
-    (cf, ct, _), (sf, st, _) = _trig(euler)
+    return _rates_of(*_trig(euler), omega)
+
+
+def _rates_of(c, s, omega):
+    """:math:`T(\\xi)\\omega` from the cosines and sines of the Euler angles, each (3,)."""
+    (cf, ct, _), (sf, st, _) = c, s
     p, q, r = omega[0], omega[1], omega[2]
     a = sf * q + cf * r
     return jnp.stack([p + st * a / ct, cf * q - sf * r, a / ct])
@@ -296,12 +306,74 @@ def dynamics(x, u, d, p: QuadrotorParams):
     >>> bool(jnp.abs(dynamics(x, hover_input(p), jnp.zeros(3), p)).max() < 1e-12)
     True
     """
-    _, v, xi, om = split_state(x)
+    return _dynamics_of(x, u, d, p, _trig(x[6:9]))
+
+
+def _dynamics_of(x, u, d, p: QuadrotorParams, trig):
+    """:func:`dynamics` with ``trig`` = (cos, sin) of x's Euler angles, each (3,), given."""
+    _, v, _, om = split_state(x)
     J = jnp.asarray(p.inertia)
-    acc = (u[0] * thrust_axis(xi) + d) / p.mass - jnp.array([0.0, 0.0, 1.0]) * p.gravity
-    xidot = euler_rates(xi, om)
+    acc = (u[0] * _axis_of(*trig) + d) / p.mass - jnp.array([0.0, 0.0, 1.0]) * p.gravity
+    xidot = _rates_of(*trig, om)
     omdot = (u[1:4] - jnp.cross(om, J * om)) / J
     return jnp.concatenate([v, acc, xidot, omdot])
+
+
+def _shifted(trig, delta):
+    r"""(cos, sin) of :math:`\xi + \delta` from ``trig`` = (cos, sin) of :math:`\xi`, by the addition theorems.
+
+    :math:`\sin\delta` and :math:`\cos\delta - 1` by their Taylor series to
+    :math:`\delta^{11}` and :math:`\delta^{10}`; the first terms left out,
+    :math:`\delta^{13}/13!` and :math:`\delta^{12}/12!`, are below the rounding of the
+    result for :math:`|\delta| \le 0.3` rad: an RK4 stage's increment at Euler-angle rates
+    up to 300 rad/s with a 1 ms step (the quadrotor's are a few rad/s; a test checks the
+    step against RK4 of :func:`dynamics` at body rates up to 40 rad/s). A few multiplications
+    instead of a full :func:`~barrierplan.systems.trig.sin_cos` (reduction, two polynomials).
+    """
+    c, s = trig
+    z = delta * delta
+    sd = delta + (delta * z) * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 - z / 39916800))))
+    cm = z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 - z / 3628800))))
+    return c + (c * cm - s * sd), s + (s * cm + c * sd)
+
+
+def rk4(x, u, d0, d_half, d1, dt, p: QuadrotorParams):
+    r"""One classical RK4 step of eq. (12) with u held and the force d0 at t, d_half at t + dt/2, d1 at t + dt.
+
+    The same stages as RK4 of :func:`dynamics`, except that the Euler angles' sines and
+    cosines at stages 2-4 come from those at the step's start by the addition theorems
+    (:func:`_shifted`, exact to rounding for the stage increments of a 1 ms step): a full
+    sine and cosine was the costliest part of a closed-loop step (a 3-vector's reduction and
+    two polynomials in a kernel of its own, per stage). The start's pair is the one the
+    control update computes for the same state.
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+        State at t: m, m/s, rad, rad/s.
+    u : array, shape (4,)
+        Input, held: N and N m.
+    d0, d_half, d1 : array, shape (3,)
+        The disturbance force at t, t + dt/2 and t + dt, N.
+    dt : float
+        Step, s.
+    p : QuadrotorParams
+        Mass, inertia and gravity.
+
+    Returns
+    -------
+    array, shape (12,)
+        State at t + dt.
+    """
+    trig = _trig(x[6:9])
+    k1 = _dynamics_of(x, u, d0, p, trig)
+    x2 = x + 0.5 * dt * k1
+    k2 = _dynamics_of(x2, u, d_half, p, _shifted(trig, x2[6:9] - x[6:9]))
+    x3 = x + 0.5 * dt * k2
+    k3 = _dynamics_of(x3, u, d_half, p, _shifted(trig, x3[6:9] - x[6:9]))
+    x4 = x + dt * k3
+    k4 = _dynamics_of(x4, u, d1, p, _shifted(trig, x4[6:9] - x[6:9]))
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def hover_input(p: QuadrotorParams):
