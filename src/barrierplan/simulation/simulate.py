@@ -328,6 +328,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         # 2.37 -> 2.07 us per step of the paper's mission, alternating in one process, bit
         # for bit the same trace (with the tables whole in the body: 1.1e-13 apart, no faster).
         supervisor = supervisor.loop_form()
+        large = reads_tables_apart(supervisor)
 
     def plain(state):
         x, carry, i, wstate = state
@@ -347,13 +348,15 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         t = t0 + i * dt
         carry, leg, mode = supervisor.step(carry, t, plant.position(x))
         if layout is None:
-            x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
+            x, wstate, record = isolated(t0, fly, t, x, leg, mode, i, wstate)
         else:
             # The wind's constant leaves (the turbulence's half-step rotation) enter the
             # branch as operands only: returned from it, each cost a copy kernel per update
             # (89.3 -> 87.1 kernels per update in a single flight; bit for bit the same).
             changing, fixed = _split(wstate, layout)
-            x, changing, record = isolated(t, fly_changing, t, x, leg, mode, i, changing, fixed)
+            # The branch's predicate (t0 finite) is the run's, not the update's: the same at
+            # every update, so XLA computes it once before the loop instead of once per update.
+            x, changing, record = isolated(t0, fly_changing, t, x, leg, mode, i, changing, fixed)
             wstate = _join(changing, fixed, layout)
         return (x, carry, i + control_every, wstate), record
 
