@@ -334,7 +334,12 @@ def _shifted(trig, delta):
     z = delta * delta
     sd = delta + (delta * z) * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 - z / 39916800))))
     cm = z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 - z / 3628800))))
-    return c + (c * cm - s * sd), s + (s * cm + c * sd)
+    # divided by a 1 XLA cannot prove (as sin_cos is): computed once per stage instead of
+    # copied into each of the stage's 12 outputs; a batch of 256 campaign flights 1.52 ->
+    # 1.75 M drone-steps per CPU-second (one process, alternating), a single flight within
+    # 1% (3 kernels more per update)
+    one = 0.0 * delta + 1.0
+    return (c + (c * cm - s * sd)) / one, (s + (s * cm + c * sd)) / one
 
 
 def rk4(x, u, d0, d_half, d1, dt, p: QuadrotorParams):
