@@ -273,9 +273,12 @@ def quadrotor_kinematics(x, p: QuadrotorParams) -> Kinematics:
     c1, c2, a = R[:, 0], R[:, 1], R[:, 2]
     w1, w2, w3 = x[9], x[10], x[11]
     J = jnp.asarray(p.inertia)
+    # times 1/J_k rather than divided by J_k: in the loop J is a constant, so 1/J_k is folded
+    # and no division (each the end of an XLA kernel) is left (4 kernels per update fewer)
+    iJ = 1.0 / J
     # J dw/dt = -w x Jw with u = 0, written out per component (no cross-product kernel)
-    wd1 = (J[1] - J[2]) * w2 * w3 / J[0]
-    wd2 = (J[2] - J[0]) * w3 * w1 / J[1]
+    wd1 = (J[1] - J[2]) * w2 * w3 * iJ[0]
+    wd2 = (J[2] - J[0]) * w3 * w1 * iJ[1]
     # w x e3 = (w2, -w1, 0); w x (w x e3) = (w1 w3, w2 w3, -(w1² + w2²))
     axis_rate = w2 * c1 - w1 * c2
     axis_acc = (w1 * w3 + wd2) * c1 + (w2 * w3 - wd1) * c2 - (w1 * w1 + w2 * w2) * a
@@ -287,7 +290,7 @@ def quadrotor_kinematics(x, p: QuadrotorParams) -> Kinematics:
         acceleration_u=(a / p.mass, zero, zero, zero),
         acceleration_d=_unit_columns(x.dtype, 1.0 / p.mass),
         axis=a, axis_rate=axis_rate, axis_acceleration=axis_acc,
-        axis_acceleration_u=(zero, -c2 / J[0], c1 / J[1], zero),
+        axis_acceleration_u=(zero, -c2 * iJ[0], c1 * iJ[1], zero),
         axis_acceleration_d=(zero, zero, zero),
     )
 

@@ -24,7 +24,8 @@ from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.reference import Leg, reference_derivatives
-from barrierplan.systems.quadrotor import QuadrotorParams, rotation
+from barrierplan.systems.quadrotor import QuadrotorParams
+from barrierplan.systems.trig import sin_cos
 
 
 @pytree_dataclass
@@ -85,10 +86,6 @@ class TrackerGains:
         return cls(kx=10.0, kv=14.0, kR=4.0, kOmega=0.36, yaw=0.0)
 
 
-def _vee(S):
-    return jnp.array([S[2, 1], S[0, 2], S[1, 0]])
-
-
 def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     r"""Return the nominal input :math:`u^* = (f_z^*, \tau^*)`, shape (4,), tracking r0(t) of ``leg``.
 
@@ -116,19 +113,47 @@ def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     >>> bool(jnp.allclose(u, hover_input(q)))
     True
     """
-    r, v, xi, om = x[0:3], x[3:6], x[6:9], x[9:12]
+    # Written out on components: XLA's CPU backend ends a kernel at every reduction (the
+    # norms, the 3-sums of Rd^T R), cross product and stack; on scalars the tracker is a few
+    # kernels instead of nine (the same law, rounding aside).
+    r, v, om = x[0:3], x[3:6], x[9:12]
     r0, v0, a0 = reference_derivatives(leg, t)
     m = quad.mass
     J = jnp.asarray(quad.inertia)
     F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + jnp.array([0.0, 0.0, m * quad.gravity])
-    R = rotation(xi)
-    fz = jnp.sum(F * R[:, 2])
-    b3 = F / jnp.linalg.norm(F)
-    b1d = jnp.array([jnp.cos(gains.yaw), jnp.sin(gains.yaw), 0.0])
-    b2 = jnp.cross(b3, b1d)
-    b2 = b2 / jnp.linalg.norm(b2)
-    Rd = jnp.stack([jnp.cross(b2, b3), b2, b3], axis=1)
-    RdtR = jnp.sum(Rd[:, :, None] * R[:, None, :], axis=0)  # Rd^T R without a dot kernel
-    eR = 0.5 * _vee(RdtR - RdtR.T)
-    tau = -gains.kR * eR - gains.kOmega * om + jnp.cross(om, J * om)
-    return jnp.concatenate([fz[None], tau])
+    r1, r2, r3 = _columns(x[6:9])
+    f = (F[0], F[1], F[2])
+    fz = _dot(f, r3)
+    # unit vectors as 3-arrays (one kernel each; as scalars each component was one)
+    b3v = F / jnp.sqrt(_dot(f, f))
+    b3 = (b3v[0], b3v[1], b3v[2])
+    # b2 = b3 x b1d / |b3 x b1d| with b1d = (cos yaw, sin yaw, 0)
+    cy, sy = jnp.cos(gains.yaw), jnp.sin(gains.yaw)
+    n2 = (-b3[2] * sy, b3[2] * cy, b3[0] * sy - b3[1] * cy)
+    b2v = jnp.stack(n2) / jnp.sqrt(_dot(n2, n2))
+    b2 = (b2v[0], b2v[1], b2v[2])
+    b1 = _cross(b2, b3)
+    # eR = vee(Rd^T R - R^T Rd) / 2, (Rd^T R)_ij = b_i . r_j
+    eR = (0.5 * (_dot(b3, r2) - _dot(b2, r3)), 0.5 * (_dot(b1, r3) - _dot(b3, r1)),
+          0.5 * (_dot(b2, r1) - _dot(b1, r2)))
+    w = (om[0], om[1], om[2])
+    gyro = _cross(w, (J[0] * w[0], J[1] * w[1], J[2] * w[2]))
+    tau = [-gains.kR * e - gains.kOmega * wk + g for e, wk, g in zip(eR, w, gyro)]
+    return jnp.stack([fz] + tau)
+
+
+def _columns(euler):
+    """The columns of :func:`~barrierplan.systems.quadrotor.rotation` as scalars (its very
+    expressions): slicing the matrix's components out of its kernel split that kernel."""
+    s, c = sin_cos(euler)
+    (cf, ct, cp), (sf, st, sp) = (c[0], c[1], c[2]), (s[0], s[1], s[2])
+    return ((cp * ct, sp * ct, -st), (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf),
+            (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf))
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])

@@ -200,10 +200,22 @@ def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds 
                                   jnp.asarray(bounds.upper), degenerate_tol)
 
 
+def _sum_last(v):
+    """Sum over the last axis, written out when it is short: XLA's CPU backend ends a kernel at
+    each reduction, and the loop's QP has two 4-sums (4 -> 2 kernels per control update)."""
+    n = v.shape[-1]
+    if n > 8:
+        return jnp.sum(v, axis=-1)
+    out = v[..., 0]
+    for k in range(1, n):
+        out = out + v[..., k]
+    return out
+
+
 def _project_halfspace(u_nom, a, c, w, tol):
     winv_a = a / w
-    q = jnp.sum(a * winv_a)
-    deficit = c - jnp.sum(a * u_nom)
+    q = _sum_last(a * winv_a)
+    deficit = c - _sum_last(a * u_nom)
     degenerate = q <= tol * tol
     # at a degenerate point a deficit at rounding level (relative FEASIBILITY_TOL) is no violation
     violated = deficit > jnp.where(degenerate, FEASIBILITY_TOL * (1.0 + jnp.abs(c)), 0.0)

@@ -439,10 +439,13 @@ _COMPILED: dict = {}
 #: traces bit for bit (single and batched), measured alternating in one process.
 _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 
-#: Control updates per iteration of the inner loop. Measured on one core (three alternating
-#: runs, µs per closed-loop step): 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3, 7.2/6.2
-#: with 9 (the whole logging interval); the compile takes ~0.8 s longer with 3.
-_UNROLL = 3
+#: Control updates per iteration of the inner loop. Session 2 measured 3 fastest (one core,
+#: µs per closed-loop step: 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3). With the
+#: loop at ~53 kernels per update (session 7, paper's mission, one process alternating,
+#: 11 rounds, CPU): 1.442 with 1, 1.503 with 2, 1.448 with 3; batched (256 campaign flights,
+#: M drone-steps per CPU-second) 2.40 with 1, 2.36 with 3; but jit(run) compiles in 3.2 s
+#: CPU with 1 against 4.2-4.9 s with 2-3 (cold, twice each): 1.
+_UNROLL = 1
 
 #: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
 #: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
