@@ -31,6 +31,7 @@ from barrierplan.errors import ScenarioError
 from barrierplan.simulation.trace import Trace
 from barrierplan.systems.disturbances import WindModel
 from barrierplan.systems.quadrotor import QuadrotorParams, dynamics
+from barrierplan.systems.quadrotor import rk4 as quadrotor_rk4
 
 
 class AbstractSupervisor:
@@ -194,7 +195,15 @@ def _flow(plant):
 
 
 def _rk4(x, u, d0, d_half, d1, dt, plant):
-    """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt."""
+    """One RK4 step with the force d0 at t, d_half at t + dt/2 and d1 at t + dt.
+
+    A plant with an ``rk4`` method of its own (the quadrotor: its stages' trigonometry by
+    the addition theorems, :func:`barrierplan.systems.quadrotor.rk4`) takes the step itself.
+    """
+    if isinstance(plant, QuadrotorParams):
+        return quadrotor_rk4(x, u, d0, d_half, d1, dt, plant)
+    if hasattr(plant, "rk4"):
+        return plant.rk4(x, u, d0, d_half, d1, dt)
     f = _flow(plant)
     k1 = f(x, u, d0)
     k2 = f(x + 0.5 * dt * k1, u, d_half)
@@ -319,6 +328,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         # 2.37 -> 2.07 us per step of the paper's mission, alternating in one process, bit
         # for bit the same trace (with the tables whole in the body: 1.1e-13 apart, no faster).
         supervisor = supervisor.loop_form()
+        large = reads_tables_apart(supervisor)
 
     def plain(state):
         x, carry, i, wstate = state
@@ -338,13 +348,15 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         t = t0 + i * dt
         carry, leg, mode = supervisor.step(carry, t, plant.position(x))
         if layout is None:
-            x, wstate, record = isolated(t, fly, t, x, leg, mode, i, wstate)
+            x, wstate, record = isolated(t0, fly, t, x, leg, mode, i, wstate)
         else:
             # The wind's constant leaves (the turbulence's half-step rotation) enter the
             # branch as operands only: returned from it, each cost a copy kernel per update
             # (89.3 -> 87.1 kernels per update in a single flight; bit for bit the same).
             changing, fixed = _split(wstate, layout)
-            x, changing, record = isolated(t, fly_changing, t, x, leg, mode, i, changing, fixed)
+            # The branch's predicate (t0 finite) is the run's, not the update's: the same at
+            # every update, so XLA computes it once before the loop instead of once per update.
+            x, changing, record = isolated(t0, fly_changing, t, x, leg, mode, i, changing, fixed)
             wstate = _join(changing, fixed, layout)
         return (x, carry, i + control_every, wstate), record
 
@@ -427,10 +439,13 @@ _COMPILED: dict = {}
 #: traces bit for bit (single and batched), measured alternating in one process.
 _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 
-#: Control updates per iteration of the inner loop. Measured on one core (three alternating
-#: runs, µs per closed-loop step): 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3, 7.2/6.2
-#: with 9 (the whole logging interval); the compile takes ~0.8 s longer with 3.
-_UNROLL = 3
+#: Control updates per iteration of the inner loop. Session 2 measured 3 fastest (one core,
+#: µs per closed-loop step: 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3). With the
+#: loop at ~53 kernels per update (session 7, paper's mission, one process alternating,
+#: 11 rounds, CPU): 1.442 with 1, 1.503 with 2, 1.448 with 3; batched (256 campaign flights,
+#: M drone-steps per CPU-second) 2.40 with 1, 2.36 with 3; but jit(run) compiles in 3.2 s
+#: CPU with 1 against 4.2-4.9 s with 2-3 (cold, twice each): 1.
+_UNROLL = 1
 
 #: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
 #: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
