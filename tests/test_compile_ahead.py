@@ -125,3 +125,23 @@ def test_building_the_controller_compiles_nothing():
     assert "Compiling" not in handler.stream.getvalue(), handler.stream.getvalue()[:400]
     assert sup.successor.shape == (37, 5) and sup.r_from.shape == (37, 3)
     assert isinstance(sup.successor, jax.Array)
+
+
+def test_the_wait_for_the_flights_compile_does_meanwhile_work_only_while_it_compiles(monkeypatch):
+    # Cold cache: the loop still compiles when the plan is done, and the main thread loads the
+    # report's modules meanwhile. Warm: the thread has finished and nothing runs early.
+    import threading
+
+    release, calls = threading.Event(), []
+    ahead = pipeline._FlightAhead(scenario.builtin())
+    monkeypatch.setattr(ahead, "_compile", lambda: release.wait(30))
+    ahead.start()
+
+    def meanwhile():
+        calls.append("compiling")
+        release.set()
+
+    ahead.wait(meanwhile=meanwhile)
+    assert calls == ["compiling"] and not ahead._thread.is_alive()
+    ahead.wait(meanwhile=lambda: calls.append("again"))  # finished: joined at once
+    assert calls == ["compiling"]

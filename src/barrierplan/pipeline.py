@@ -202,9 +202,22 @@ class _FlightAhead:
         except Exception:  # noqa: BLE001 - the flight compiles (and reports) on its own then
             pass
 
-    def wait(self) -> None:
+    def wait(self, meanwhile=None) -> None:
+        """Join the compiling thread; while it still runs, call ``meanwhile()`` first (if given)."""
         if self._thread is not None:
+            if meanwhile is not None and self._thread.is_alive():
+                meanwhile()
             self._thread.join()
+
+
+def _load_report_modules() -> None:
+    """Import what writing a run's outputs imports (matplotlib: ~0.4 s).
+
+    Called only while the flight's loop is still compiling (an empty compilation cache), when
+    the main thread would otherwise wait: writing the outputs after the flight then starts
+    with them loaded. With the cache warm nothing waits and nothing is loaded early.
+    """
+    from barrierplan.report import html  # noqa: F401 - imports figures and matplotlib
 
 
 def parse_waypoints(text: str) -> np.ndarray:
@@ -1033,7 +1046,7 @@ def run(sc: Scenario, *, duration: float | None = None, seed: int | None = None,
     t0 = time.perf_counter()
     supervisor, index = hybrid_supervisor(sc, planned)
     supervisor = _pad_supervisor(supervisor)  # the sizes the loop was compiled for ahead
-    ahead.wait()
+    ahead.wait(meanwhile=_load_report_modules)
     trace = _simulate(sc, supervisor, sc.duration, use_barrier)
     timings["simulate"] = time.perf_counter() - t0
     nominal = None
