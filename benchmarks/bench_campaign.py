@@ -11,7 +11,10 @@ Measured in one run on this machine:
 Prints drone-steps per second, the ratio against RotorPy, and what fits in 10 minutes here:
 the projected wall time of ``barrierplan campaign --runs 1000`` with 300 s flights.
 
-Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 64] [--no-dask]``
+Usage: ``.venv/bin/python benchmarks/bench_campaign.py [--duration 5] [--chunk 64] [--no-dask] [--no-memory]``
+
+Unless ``--no-memory``, it ends with issue #14's memory row: the peak RSS of a whole
+``barrierplan campaign --workers 1 --runs 64 --duration 300`` against the 1 GB target.
 
 Memory (chunks reduce their runs as they fly, so a worker's memory must not grow with the
 chunk or the campaign):
@@ -151,8 +154,8 @@ def bench_cluster_memory(runs: int, duration: float, chunk: int) -> None:
                   f"| {float(res.columns['min_h0'].min()):.6g} |", flush=True)
 
 
-def bench_process_memory(runs: int, duration: float, chunk: int) -> None:
-    """Peak RSS of one ``barrierplan campaign --workers 1`` process: sampled, and its ``ru_maxrss``."""
+def bench_process_memory(runs: int, duration: float, chunk: int) -> float:
+    """Peak RSS of one ``barrierplan campaign --workers 1`` process, MB: sampled, and its ``ru_maxrss``."""
     exe = os.path.join(os.path.dirname(sys.executable), "barrierplan")
     with tempfile.TemporaryDirectory() as tmp, open(os.path.join(tmp, "stderr"), "w+") as err:
         cmd = [exe, "campaign", "--runs", str(runs), "--duration", f"{duration:g}", "--chunk", str(chunk),
@@ -167,6 +170,7 @@ def bench_process_memory(runs: int, duration: float, chunk: int) -> None:
     print(f"peak RSS sampled {rss.peak[proc.pid] / 2**20:.0f} MB, ru_maxrss {usage.ru_maxrss / 1024:.0f} MB")
     for line in lines[-3:]:
         print("  " + line[:160])
+    return max(rss.peak[proc.pid] / 2**20, usage.ru_maxrss / 1024)
 
 
 def bench_rotorpy(n_steps: int) -> tuple[float, float] | None:
@@ -181,6 +185,8 @@ def main() -> None:
     ap.add_argument("--chunk", type=int, default=64, help="runs per batch (default 64, the CLI's)")
     ap.add_argument("--chunks", type=int, default=3, help="chunks per measurement (default 3)")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--no-memory", action="store_true",
+                    help="skip the peak memory of a 64 x 300 s campaign process (about 2 min)")
     ap.add_argument("--memory", metavar="K,K,...", help="peak RSS of one process per chunk size, then exit")
     ap.add_argument("--process-memory", type=int, metavar="RUNS",
                     help="peak RSS of a RUNS-flight `campaign --workers 1` process, then exit")
@@ -263,6 +269,12 @@ def main() -> None:
         print(f"\n`campaign --runs 1000` with 300 s flights: {full / 60:.0f} min at the best rate "
               f"({sps:.3g} steps/s); 10 min fits {600 * sps / 300_000:.0f} flights of 300 s or "
               f"1000 flights of {600 * sps / 1000 / 1000:.1f} s")
+    if not args.no_memory:
+        # issue #14's memory row: a 64-flight campaign of 300 s flights, all in one process
+        # (chunks, then the checks' re-flights, falsification and replay)
+        peak = bench_process_memory(64, 300.0, 64)
+        print(f"peak memory of a 64 x 300 s campaign in one process: {peak:.0f} MB "
+              f"(target <= 1024 MB per worker: {'PASS' if peak <= 1024 else 'FAIL'})")
     print_load("after")
 
 
