@@ -327,8 +327,11 @@ def _shifted(trig, delta):
     :math:`\delta^{13}/13!` and :math:`\delta^{12}/12!`, are below the rounding of the
     result for :math:`|\delta| \le 0.3` rad: an RK4 stage's increment at Euler-angle rates
     up to 300 rad/s with a 1 ms step (the quadrotor's are a few rad/s; a test checks the
-    step against RK4 of :func:`dynamics` at body rates up to 40 rad/s). A few multiplications
-    instead of a full :func:`~barrierplan.systems.trig.sin_cos` (reduction, two polynomials).
+    step against RK4 of :func:`dynamics` at body rates up to 40 rad/s). For larger increments
+    (a coarse ``dt``, a tumbling vehicle) the series' error, about
+    :math:`|\delta|^{13}/13!`, stays far below RK4's own error at such a step (of order
+    :math:`|\delta|^5/5!`), so it never decides the result. A few multiplications instead of
+    a full :func:`~barrierplan.systems.trig.sin_cos` (reduction, two polynomials).
     """
     c, s = trig
     z = delta * delta
