@@ -24,8 +24,7 @@ from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.reference import Leg, reference_derivatives
-from barrierplan.systems.quadrotor import QuadrotorParams
-from barrierplan.systems.trig import sin_cos
+from barrierplan.systems.quadrotor import QuadrotorParams, rotation_columns
 
 
 @pytree_dataclass
@@ -121,7 +120,7 @@ def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     m = quad.mass
     J = jnp.asarray(quad.inertia)
     F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + jnp.array([0.0, 0.0, m * quad.gravity])
-    r1, r2, r3 = _columns(x[6:9])
+    r1, r2, r3 = rotation_columns(x[6:9])
     f = (F[0], F[1], F[2])
     fz = _dot(f, r3)
     # unit vectors as 3-arrays (one kernel each; as scalars each component was one)
@@ -140,15 +139,6 @@ def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     gyro = _cross(w, (J[0] * w[0], J[1] * w[1], J[2] * w[2]))
     tau = [-gains.kR * e - gains.kOmega * wk + g for e, wk, g in zip(eR, w, gyro)]
     return jnp.stack([fz] + tau)
-
-
-def _columns(euler):
-    """The columns of :func:`~barrierplan.systems.quadrotor.rotation` as scalars (its very
-    expressions): slicing the matrix's components out of its kernel split that kernel."""
-    s, c = sin_cos(euler)
-    (cf, ct, cp), (sf, st, sp) = (c[0], c[1], c[2]), (s[0], s[1], s[2])
-    return ((cp * ct, sp * ct, -st), (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf),
-            (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf))
 
 
 def _dot(a, b):

@@ -109,14 +109,34 @@ def rotation(euler):
     >>> np.allclose(rotation(jnp.array([0.0, 0.0, np.pi / 2])) @ jnp.array([1.0, 0, 0]), [0, 1, 0])
     True
     """
-    (cf, ct, cp), (sf, st, sp) = _trig(euler)
-    return jnp.array(
-        [
-            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
+    r1, r2, r3 = rotation_columns(euler)
+    return jnp.array([[r1[i], r2[i], r3[i]] for i in range(3)])
+
+
+def rotation_columns(euler):
+    r"""Return the columns of :math:`R(\xi)` (:func:`rotation`), each a tuple of three scalars.
+
+    For code written on components: slicing the components out of the (3, 3) array ends
+    XLA's kernel there, while the scalars fuse with what reads them (the tracker).
+
+    Parameters
+    ----------
+    euler : array, shape (3,)
+        :math:`\xi = (\phi, \theta, \psi)`, rad.
+
+    Returns
+    -------
+    tuple of three tuples of scalar arrays
+        :math:`R e_1, R e_2, R e_3` (dimensionless).
+    """
+    return _columns_of(*_trig(euler))
+
+
+def _columns_of(c, s):
+    """The columns of R(ξ) from the cosines and sines of the Euler angles, each (3,): the one formula of R."""
+    (cf, ct, cp), (sf, st, sp) = c, s
+    return ((cp * ct, sp * ct, -st), (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf),
+            (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf))
 
 
 def thrust_axis(euler):
@@ -137,8 +157,7 @@ def thrust_axis(euler):
 
 def _axis_of(c, s):
     """:math:`R(\\xi) e_3` from the cosines and sines of the Euler angles, each (3,)."""
-    (cf, ct, cp), (sf, st, sp) = c, s
-    return jnp.array([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
+    return jnp.array(_columns_of(c, s)[2])
 
 
 def euler_rate_matrix(euler):
