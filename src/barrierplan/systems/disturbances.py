@@ -399,12 +399,17 @@ class Turbulence:
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
 
     def loop_state(self, t, dt):
-        """The phasors at t and the half-step rotation: ``((sin, cos), (cos(Ω dt/2), sin(Ω dt/2)))``, each (3, M).
+        """The scaled phasors at t and the step's rotation: ``((p, q), (cos_half, sin_half, cos_full, sin_full))``, each (3, M).
 
         The simulator advances the modes by rotating their phasors (angle addition) instead
         of evaluating 48 sines at every RK4 stage, which made the wind most of a batched
         step's cost; it re-anchors them exactly at every logged sample
-        (:meth:`WindModel.reanchor`), the rotation being computed once.
+        (:meth:`WindModel.reanchor`), the rotation being computed once. The phasors carry
+        the modes' weights and the amplitude (``p = a w sin``, ``q = a w cos``; the rotation
+        is linear), the half-step force is read off the phasors at t with the half-step
+        rotation and the state advances by one full-step rotation: 12 instead of 18
+        floating-point operations per mode and step. In a batch of the campaign's flights
+        the turbulence was ~37% of a step (ablation, alternating in one process).
 
         Parameters
         ----------
@@ -416,11 +421,13 @@ class Turbulence:
         Returns
         -------
         tuple
-            ``((sin, cos), (cos_half, sin_half))``, four arrays of shape (3, M).
+            ``((p, q), (cos_half, sin_half, cos_full, sin_full))``, six arrays of shape (3, M):
+            p and q in N, the rotation's cosines and sines of Ω dt/2 and Ω dt.
         """
-        half = 0.5 * dt * jnp.asarray(self.omegas)
-        sh, ch = sin_cos(half)
-        return (self.phasors(t), (ch, sh))
+        omegas = jnp.asarray(self.omegas)
+        sh, ch = sin_cos(0.5 * dt * omegas)
+        sf, cf = sin_cos(dt * omegas)
+        return (self.scaled_phasors(t), (ch, sh, cf, sf))
 
     def phasors(self, t):
         r"""Return ``(sin, cos)`` of the modes' phases at t, each (3, M).
@@ -437,13 +444,31 @@ class Turbulence:
         """
         return sin_cos(self._phase(t))
 
+    def scaled_phasors(self, t):
+        r"""Return ``(p, q) = a w (sin, cos)`` of the modes' phases at t, each (3, M), N: the loop's phasors.
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+
+        Returns
+        -------
+        tuple of array
+            :math:`a w_k \sin(\Omega_{ik} t + \varphi_{ik})` and the same with the cosine, N;
+            the force is the sum of the first over the modes.
+        """
+        s, c = self.phasors(t)
+        scale = self.amplitude * jnp.asarray(self.weights)
+        return scale * s, scale * c
+
     def stage_forces(self, state):
         """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt.
 
         Parameters
         ----------
         state : tuple
-            The phasors at t and the half-step rotation, as :meth:`loop_state` returns them.
+            The scaled phasors at t and the rotation, as :meth:`loop_state` returns them.
 
         Returns
         -------
@@ -452,11 +477,12 @@ class Turbulence:
         state : tuple
             The state at t + dt (phasors rotated by a full step).
         """
-        (s0, c0), rot = state
-        ch, sh = rot
-        s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
-        s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
-        return (self._sum(s0), self._sum(s1), self._sum(s2)), ((s2, c2), rot)
+        (p, q), rot = state
+        ch, sh, cf, sf = rot
+        p2, q2 = p * cf + q * sf, q * cf - p * sf
+        # the half-step phasor's sine part, summed without being stored
+        half = jnp.sum(p * ch + q * sh, axis=-1)
+        return (jnp.sum(p, axis=-1), half, jnp.sum(p2, axis=-1)), ((p2, q2), rot)
 
 
 @pytree_dataclass
@@ -608,7 +634,7 @@ class WindModel:
         tuple
             The same structure, free of the rotations' accumulated rounding.
         """
-        return tuple((p.phasors(t), st[1]) if isinstance(p, Turbulence) else st
+        return tuple((p.scaled_phasors(t), st[1]) if isinstance(p, Turbulence) else st
                      for p, st in zip(self.profiles, state))
 
     def stage_forces(self, t, dt, lgd_h1, state):
