@@ -399,7 +399,7 @@ class Turbulence:
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
 
     def loop_state(self, t, dt):
-        """The scaled phasors at t and the step's rotation: ``((p, q), (cos_half, sin_half, cos_full, sin_full))``, each (3, M).
+        """The scaled phasors at t, their force and the step's rotation: ``((p, q, force), (cos_half, sin_half, cos_full, sin_full))``.
 
         The simulator advances the modes by rotating their phasors (angle addition) instead
         of evaluating 48 sines at every RK4 stage, which made the wind most of a batched
@@ -421,13 +421,14 @@ class Turbulence:
         Returns
         -------
         tuple
-            ``((p, q), (cos_half, sin_half, cos_full, sin_full))``, six arrays of shape (3, M):
-            p and q in N, the rotation's cosines and sines of Ω dt/2 and Ω dt.
+            ``((p, q, force), (cos_half, sin_half, cos_full, sin_full))``: p, q (3, M) and
+            the force (3,) in N (:meth:`anchor`), the rotation's cosines and sines of Ω dt/2
+            and Ω dt, (3, M).
         """
         omegas = jnp.asarray(self.omegas)
         sh, ch = sin_cos(0.5 * dt * omegas)
         sf, cf = sin_cos(dt * omegas)
-        return (self.scaled_phasors(t), (ch, sh, cf, sf))
+        return (self.anchor(t), (ch, sh, cf, sf))
 
     def phasors(self, t):
         r"""Return ``(sin, cos)`` of the modes' phases at t, each (3, M).
@@ -462,27 +463,49 @@ class Turbulence:
         scale = self.amplitude * jnp.asarray(self.weights)
         return scale * s, scale * c
 
+    def anchor(self, t):
+        """Return the loop's phasors at t with the force they sum to: ``(p, q, force)``.
+
+        The force at the end of a step is the next step's force at its start: carried, it is
+        summed once per step instead of twice (a batched step 2.76 -> 2.93 M drone-steps per
+        CPU-second, 256 campaign flights, alternating in one process, load 2.5).
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+
+        Returns
+        -------
+        tuple
+            ``(p, q)`` of :meth:`scaled_phasors`, each (3, M), N, and their sum over the
+            modes, the force at t, shape (3,), N.
+        """
+        p, q = self.scaled_phasors(t)
+        return p, q, jnp.sum(p, axis=-1)
+
     def stage_forces(self, state):
         """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt.
 
         Parameters
         ----------
         state : tuple
-            The scaled phasors at t and the rotation, as :meth:`loop_state` returns them.
+            The scaled phasors at t with their force, and the rotation, as :meth:`loop_state` returns them.
 
         Returns
         -------
         forces : tuple of 3 arrays, shape (3,)
             Forces at RK4's stage times t, t + dt/2, t + dt, N.
         state : tuple
-            The state at t + dt (phasors rotated by a full step).
+            The state at t + dt (phasors rotated by a full step, with the force at t + dt).
         """
-        (p, q), rot = state
+        (p, q, d0), rot = state
         ch, sh, cf, sf = rot
         p2, q2 = p * cf + q * sf, q * cf - p * sf
         # the half-step phasor's sine part, summed without being stored
         half = jnp.sum(p * ch + q * sh, axis=-1)
-        return (jnp.sum(p, axis=-1), half, jnp.sum(p2, axis=-1)), ((p2, q2), rot)
+        d1 = jnp.sum(p2, axis=-1)
+        return (d0, half, d1), ((p2, q2, d1), rot)
 
 
 @pytree_dataclass
@@ -634,7 +657,7 @@ class WindModel:
         tuple
             The same structure, free of the rotations' accumulated rounding.
         """
-        return tuple((p.scaled_phasors(t), st[1]) if isinstance(p, Turbulence) else st
+        return tuple((p.anchor(t), st[1]) if isinstance(p, Turbulence) else st
                      for p, st in zip(self.profiles, state))
 
     def stage_forces(self, t, dt, lgd_h1, state):
