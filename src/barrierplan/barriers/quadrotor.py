@@ -326,6 +326,43 @@ def _dot(u, v):
     return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
+def _slope(z, b: BarrierParams):
+    r""":math:`K a_2 / (1 + z^2)`, the derivative of eq. (13)'s :math:`K \arctan z` in :math:`p = e \cdot a`.
+
+    One quotient: XLA computes a division in a kernel of its own, and a product of
+    :math:`1/(1 + z^2)` with the constant was one more (3 fewer kernels in the loop, counted).
+    """
+    K = b.epsilon * b.epsilon * b.beta / (math.pi / 2.0) * b.a1
+    return (K * b.a2) / (1.0 + z * z)
+
+
+def h0_position_gradient(r, axis, r0, b: BarrierParams):
+    r"""Return :math:`\nabla_r h_0` of eq. (13) at a fixed thrust axis, m, shape (3,).
+
+    With :math:`e = r - r_0`, :math:`z = a_2\, e \cdot a + a_3` and
+    :math:`K = \epsilon^2\beta a_1/(\pi/2)`:
+    :math:`\nabla_r h_0 = -2 W e - K a_2 a / (1 + z^2)`. As :math:`\dot r = v`, this is also
+    :math:`\partial h_1 / \partial v` when the axis and its rate do not depend on v.
+
+    Parameters
+    ----------
+    r : array, shape (3,)
+        Position, m.
+    axis : array, shape (3,)
+        The unit thrust axis a (:math:`R(\xi) e_3`).
+    r0 : array, shape (3,)
+        Barrier centre, m.
+    b : BarrierParams
+
+    Returns
+    -------
+    array, shape (3,)
+        The gradient, m (h0 is in m², r in m).
+    """
+    e, w = r - r0, jnp.asarray(b.norm_weights)
+    return -2.0 * w * e - _slope(b.a2 * _dot(e, axis) + b.a3, b) * axis
+
+
 def closed_form_lie_derivatives(t, k: Kinematics, b: BarrierParams, leg) -> LieDerivatives:
     r"""Return h1 of eq. (14) and its Lie derivatives from the plant's kinematics, in closed form.
 
@@ -366,9 +403,7 @@ def closed_form_lie_derivatives(t, k: Kinematics, b: BarrierParams, leg) -> LieD
     den = 1.0 + z * z
     eps2 = b.epsilon * b.epsilon
     K = eps2 * b.beta / (math.pi / 2.0) * b.a1
-    # d(K atan z)/dp as one quotient: XLA computes a division in a kernel of its own, and a
-    # product of 1/den with the constant was one more (3 fewer kernels in the loop, counted)
-    ks = (K * b.a2) / den
+    ks = _slope(z, b)
     h0_ = eps2 * (1.0 - b.beta) - _dot(we, e) - K * jnp.arctan(z)
     h1_ = b.gamma1 * h0_ - 2.0 * _dot(we, ed) - ks * pd
     m2 = 2.0 * b.a2 * z * pd * ks / den  # -dks/dp * pd

@@ -44,6 +44,7 @@ from barrierplan.barriers.quadrotor import (
     closed_form_lie_derivatives,
     deviation,
     h0_axis,
+    h0_position_gradient,
     h0_value,
     plant_kinematics,
     system_h0,
@@ -136,39 +137,10 @@ def _solve_h1_zero(x, b, local, system):
         val = system_h1(t, x, ((b, local, system), system))
     else:
         val = closed_form_lie_derivatives(t, k, b, local).h
-        gr = _h0_position_gradient(k.position, k.axis, local.r0, b)
+        gr = h0_position_gradient(k.position, k.axis, local.r0, b)
     n2 = jnp.sum(gr * gr)
     shift = jnp.where(n2 > 1e-14, -val / jnp.where(n2 > 1e-14, n2, 1.0), 0.0)
     return system.compose(r, v + shift * gr, rest)
-
-
-def _h0_position_gradient(r, axis, r0, b: BarrierParams):
-    r"""Return :math:`\nabla_r h_0` of eq. (13) at a fixed thrust axis, m, shape (3,).
-
-    With :math:`e = r - r_0`, :math:`z = a_2\, e \cdot a + a_3` and
-    :math:`K = \epsilon^2\beta a_1/(\pi/2)`:
-    :math:`\nabla_r h_0 = -2 W e - K a_2 a / (1 + z^2)`. As :math:`\dot r = v`, this is also
-    :math:`\partial h_1 / \partial v` when the axis and its rate do not depend on v.
-
-    Parameters
-    ----------
-    r : array, shape (3,)
-        Position, m.
-    axis : array, shape (3,)
-        The unit thrust axis a (:math:`R(\xi) e_3`).
-    r0 : array, shape (3,)
-        Barrier centre, m.
-    b : BarrierParams
-
-    Returns
-    -------
-    array, shape (3,)
-        The gradient, m (h0 is in m², r in m).
-    """
-    e, w = r - r0, jnp.asarray(b.norm_weights)
-    z = b.a2 * (e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2]) + b.a3
-    K = b.epsilon * b.epsilon * b.beta / (math.pi / 2.0) * b.a1
-    return -2.0 * w * e - (K * b.a2) / (1.0 + z * z) * axis
 
 
 def _solve_h0_zero(x, b, r0, system):
