@@ -1,6 +1,6 @@
 """The hybrid controller's loop against RotorPy and crazyflow, measured in the same run (issue #14).
 
-    .venv/bin/python benchmarks/bench_loop.py [--quick] [--strict]
+    .venv/bin/python benchmarks/bench_loop.py [--quick] [--rounds N] [--strict]
 
 Prints the three rows of the issue's table, each with the peer measured in this run, the
 ratio, the target and PASS/FAIL:
@@ -16,9 +16,11 @@ ratio, the target and PASS/FAIL:
    the float64 RK4 of the 12-state model alone over 1000 runs is printed as that row's floor.
 
 Ratios are by CPU time (wall time includes waiting for one of the 2 shared cores; both are
-printed). crazyflow runs in its own venv as a child process (``crazyflow_peer.py``; it is
-skipped with the reason printed when the venv is absent: ``make peers`` creates it). The load
-average is printed before and after. Exits 0 (targets are printed, not enforced) unless
+printed). The peers and ours are timed in rounds (default 3), one after the other within a
+round, A B A B as the issue measured them; each verdict is the median of the rounds' own
+ratios, and every round is printed. crazyflow runs in its own venv as a child process
+(``crazyflow_peer.py``; it is skipped with the reason printed when the venv is absent:
+``make peers`` creates it). The load average is printed before and after. Exits 0 (targets are printed, not enforced) unless
 ``--strict`` is given and a measured row fails.
 """
 
@@ -28,7 +30,7 @@ import argparse
 import os
 import sys
 import tempfile
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 if __name__ == "__main__" and "BARRIERPLAN_JAX_CACHE" not in os.environ:
     os.environ["BARRIERPLAN_JAX_CACHE"] = tempfile.mkdtemp(prefix="bench_loop_cache_")
@@ -46,22 +48,21 @@ from barrierplan.simulation.simulate import simulate_batch, stack  # noqa: E402
 ROTORPY_TARGET, CRAZYFLOW_TARGET, BATCH_TARGET = 1000.0, 2.0, 1.5
 
 
-def bench_single(sc, sup, repeats: int) -> dict:
-    """Median CPU and wall µs per step of the mission's flight under the hybrid controller."""
+def single_timer(sc, sup):
+    """Compile the mission's flight; return ``fly() -> (cpu, wall)`` µs per step of one flight."""
     pipeline._simulate(sc, sup, sc.duration, True)  # compile
-    walls, cpus = [], []
-    for _ in range(repeats):
+
+    def fly():
         with Clock() as c:
             trace = pipeline._simulate(sc, sup, sc.duration, True)
-        walls.append(c.wall)
-        cpus.append(c.cpu)
-    steps = float(trace.t[-1] - trace.t[0]) / sc.simulation.dt
-    return dict(us_cpu=float(np.median(cpus)) / steps * 1e6, us_wall=float(np.median(walls)) / steps * 1e6,
-                steps=steps, cpus=[c / steps * 1e6 for c in cpus])
+        steps = float(trace.t[-1] - trace.t[0]) / sc.simulation.dt
+        return c.cpu / steps * 1e6, c.wall / steps * 1e6
+
+    return fly
 
 
-def bench_batch(sc, planned, n_runs: int, duration: float, repeats: int) -> dict:
-    """Drone-steps per CPU-second and per wall second of ``n_runs`` campaign flights in one batch.
+def batch_timer(sc, planned, n_runs: int, duration: float):
+    """Compile ``n_runs`` campaign flights in one batch; return ``fly() -> (cpu, wall)`` drone-steps per second.
 
     The runs are the campaign's draws (random and worst-case winds) flown by
     ``simulate_batch`` as ``campaign`` flies a chunk; building the batch's inputs (stacking
@@ -72,20 +73,20 @@ def bench_batch(sc, planned, n_runs: int, duration: float, repeats: int) -> dict
     runs = C.draw_runs(spec, flight, range(n_runs))
     x0 = jnp.asarray(np.array([r.x0 for r in runs], float))
     winds = stack([r.wind.model(flight.bound) for r in runs])
+    steps = n_runs * flight.steps_per_run
 
-    def fly():
+    def once():
         return jax.block_until_ready(simulate_batch(flight.loop, flight.supervisor, winds, x0,
                                                     float(flight.duration)))
 
-    fly()  # compile
-    walls, cpus = [], []
-    for _ in range(repeats):
+    once()  # compile
+
+    def fly():
         with Clock() as c:
-            fly()
-        walls.append(c.wall)
-        cpus.append(c.cpu)
-    steps = n_runs * flight.steps_per_run
-    return dict(per_cpu=steps / float(np.median(cpus)), per_wall=steps / float(np.median(walls)))
+            once()
+        return steps / c.cpu, steps / c.wall
+
+    return fly
 
 
 def bench_rk4_floor(n_runs: int, steps: int, repeats: int) -> float:
@@ -115,6 +116,57 @@ def bench_rk4_floor(n_runs: int, steps: int, repeats: int) -> float:
     return n_runs * steps / float(np.median(cpus))
 
 
+@dataclass(frozen=True)
+class Round:
+    """One round's measurements, ours and the peers' taken one after the other (NaN: peer absent)."""
+
+    us_cpu: float            # our step, µs CPU (median of the round's flights)
+    us_wall: float
+    rotorpy_ms_cpu: float    # RotorPy's step, ms CPU
+    rotorpy_ms_wall: float
+    cf_us_cpu: float         # crazyflow's bare step, one drone, µs CPU
+    cf_us_wall: float
+    batch_cpu: float         # our batched drone-steps per CPU-second
+    batch_wall: float
+    cf_batch_cpu: float      # crazyflow's, 1000 worlds
+    cf_batch_wall: float
+
+    def ratios(self) -> tuple[float, float, float]:
+        """(RotorPy / ours, crazyflow / ours, ours / crazyflow batched), each by CPU."""
+        return (self.rotorpy_ms_cpu * 1e3 / self.us_cpu, self.cf_us_cpu / self.us_cpu,
+                self.batch_cpu / self.cf_batch_cpu)
+
+
+def measure_round(single, batch, flights: int, rotorpy_steps: int, cf_steps: int) -> tuple[Round, dict]:
+    """Time the peers and ours one after the other, so that a round's ratios share its minute."""
+    nan = float("nan")
+    cf, why = crazyflow_step_times(steps=cf_steps)
+    ours = [single() for _ in range(flights)]
+    b_cpu, b_wall = batch()
+    rp = rotorpy_step_times(rotorpy_steps)
+    c1, c1000 = (cf or {}).get(1), (cf or {}).get(1000)
+    row = Round(us_cpu=float(np.median([o[0] for o in ours])), us_wall=float(np.median([o[1] for o in ours])),
+                rotorpy_ms_cpu=nan if rp is None else rp[1] * 1e3, rotorpy_ms_wall=nan if rp is None else rp[0] * 1e3,
+                cf_us_cpu=nan if c1 is None else c1["us_per_step_cpu"],
+                cf_us_wall=nan if c1 is None else c1["us_per_step_wall"],
+                batch_cpu=b_cpu, batch_wall=b_wall,
+                cf_batch_cpu=nan if c1000 is None else c1000["drone_steps_per_cpu_s"],
+                cf_batch_wall=nan if c1000 is None else c1000["drone_steps_per_wall_s"])
+    info = dict(why=why, flights=[o[0] for o in ours],
+                cf=None if c1 is None else f"{c1['config']}, {c1['dtype']}, jax {c1['jax']}")
+    return row, info
+
+
+def _print_round(k: int, row: Round, info: dict) -> None:
+    r = row.ratios()
+    print(f"round {k}: ours {row.us_cpu:.2f} us/step CPU (wall {row.us_wall:.2f}; flights "
+          + ", ".join(f"{c:.2f}" for c in info["flights"]) + f"), RotorPy {row.rotorpy_ms_cpu:.2f} ms "
+          f"(wall {row.rotorpy_ms_wall:.2f}), crazyflow {row.cf_us_cpu:.2f} us (wall {row.cf_us_wall:.2f}); "
+          f"batched ours {row.batch_cpu / 1e3:.0f}k/s (wall {row.batch_wall / 1e3:.0f}k), crazyflow "
+          f"{row.cf_batch_cpu / 1e3:.0f}k/s (wall {row.cf_batch_wall / 1e3:.0f}k) -> "
+          f"{r[0]:.0f}x, {r[1]:.2f}x, {r[2]:.2f}x", flush=True)
+
+
 def _verdict(ratio: float, target: float) -> str:
     if not np.isfinite(ratio):
         return "SKIPPED"
@@ -123,62 +175,60 @@ def _verdict(ratio: float, target: float) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="fewer repeats and steps (CI smoke)")
+    ap.add_argument("--quick", action="store_true", help="one round, fewer repeats and steps (CI smoke)")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of ours and the peers, one after the other")
     ap.add_argument("--strict", action="store_true", help="exit 1 if a measured row fails its target")
     args = ap.parse_args()
+    if args.rounds < 1:
+        raise SystemExit("bench_loop: --rounds must be at least 1")
     print_load("before")
-    nan = float("nan")
-    cf, why = crazyflow_step_times(steps=500 if args.quick else 2000)
-    if cf is None:
-        print(f"crazyflow: skipped ({why})")
     sc = scenario.builtin()
-    # The planner's budget is wall time (60 s); on a loaded machine it can run out before the
-    # plan is found. A larger budget that is not hit gives the same plan.
+    # A larger planner budget that is not hit gives the same plan; the bench should not fail
+    # because a compile or a slow minute spent the default one.
     sc = replace(sc, planner=replace(sc.planner, time_budget=max(sc.planner.time_budget, 900.0)))
     planned = pipeline.plan(sc)
     if not planned.result.realizable:
         raise SystemExit("the built-in mission came out unrealizable: nothing to fly")
     sup, _ = pipeline.hybrid_supervisor(sc, planned)
-    one = bench_single(sc, sup, 2 if args.quick else 5)
-    batch = bench_batch(sc, planned, 1000, 1.0 if args.quick else 2.0, 1 if args.quick else 3)
+    single = single_timer(sc, sup)
+    batch = batch_timer(sc, planned, 1000, 1.0 if args.quick else 2.0)
+    rounds, infos = [], []
+    # Each round times crazyflow, ours and RotorPy one after the other, and the verdicts are
+    # the medians of the rounds' own ratios: on a shared host whose speed drifts over minutes
+    # (a flight here 1.5-2.7 us/step within the same hour), a peer timed minutes apart from
+    # us would move a ratio by more than the margins these targets are missed or met by.
+    for k in range(1 if args.quick else args.rounds):
+        row, info = measure_round(single, batch, 2 if args.quick else 3, 2_000 if args.quick else 5_000,
+                                  500 if args.quick else 2000)
+        rounds.append(row)
+        infos.append(info)
+        _print_round(k + 1, row, info)
+    if infos[0]["cf"] is None:
+        print(f"crazyflow: skipped ({infos[0]['why']})")
     floor = bench_rk4_floor(1000, 500 if args.quick else 2000, 1 if args.quick else 3)
-    rp = rotorpy_step_times(2_000 if args.quick else 20_000)
-    verdicts = []
-
-    print(f"1. hybrid controller, paper's mission ({one['steps']:.0f} steps at 1 kHz): "
-          f"{one['us_cpu']:.2f} us/step CPU (wall {one['us_wall']:.2f}; each flight "
-          + ", ".join(f"{c:.2f}" for c in one["cpus"]) + ")")
-    if rp is None:
-        ratio = nan
-    else:
-        ratio = rp[1] * 1e6 / one["us_cpu"]
-        print(f"   RotorPy 3.0 Multirotor + SE3Control, same run: {rp[1] * 1e3:.2f} ms/step CPU "
-              f"(wall {rp[0] * 1e3:.2f} ms)")
-    verdicts.append(_verdict(ratio, ROTORPY_TARGET))
-    print(f"   ratio RotorPy / barrierplan {ratio:.0f}x by CPU (target >= {ROTORPY_TARGET:.0f}x): {verdicts[-1]}")
-
-    c1 = None if cf is None else cf.get(1)
-    ratio = nan if c1 is None else c1["us_per_step_cpu"] / one["us_cpu"]
-    if c1 is not None:
-        print(f"2. crazyflow 0.4.0 bare sim.step, one drone ({c1['config']}, {c1['dtype']}, jax "
-              f"{c1['jax']}), same run: {c1['us_per_step_cpu']:.2f} us/step CPU "
-              f"(wall {c1['us_per_step_wall']:.2f})")
-        print(f"   wall ratio crazyflow / barrierplan {c1['us_per_step_wall'] / one['us_wall']:.2f}x")
-    verdicts.append(_verdict(ratio, CRAZYFLOW_TARGET))
-    print(f"   ratio crazyflow / barrierplan {ratio:.2f}x by CPU (target >= {CRAZYFLOW_TARGET:.1f}x): "
-          f"{verdicts[-1]}")
-
+    ratios = np.array([r.ratios() for r in rounds])
+    med = {name: float(np.median([getattr(r, name) for r in rounds])) for name in Round.__dataclass_fields__}
+    paired = [float(np.median(ratios[:, i])) for i in range(3)]
+    verdicts = [_verdict(paired[0], ROTORPY_TARGET), _verdict(paired[1], CRAZYFLOW_TARGET),
+                _verdict(paired[2], BATCH_TARGET)]
+    n = len(rounds)
+    print(f"1. hybrid controller, paper's mission (300 s at 1 kHz): {med['us_cpu']:.2f} us/step CPU "
+          f"(wall {med['us_wall']:.2f}), median of {n} rounds")
+    print(f"   RotorPy 3.0 Multirotor + SE3Control, same rounds: {med['rotorpy_ms_cpu']:.2f} ms/step CPU "
+          f"(wall {med['rotorpy_ms_wall']:.2f} ms)")
+    print(f"   ratio RotorPy / barrierplan {paired[0]:.0f}x by CPU, median of the rounds' ratios "
+          f"(target >= {ROTORPY_TARGET:.0f}x): {verdicts[0]}")
+    print(f"2. crazyflow 0.4.0 bare sim.step, one drone ({infos[0]['cf']}), same rounds: "
+          f"{med['cf_us_cpu']:.2f} us/step CPU (wall {med['cf_us_wall']:.2f})")
+    print(f"   ratio crazyflow / barrierplan {paired[1]:.2f}x by CPU (target >= {CRAZYFLOW_TARGET:.1f}x): "
+          f"{verdicts[1]}")
     print(f"3. batched, 1000 campaign flights (hybrid controller, random + worst-case wind, QP, logged): "
-          f"{batch['per_cpu'] / 1e3:.0f}k drone-steps per CPU-second (wall {batch['per_wall'] / 1e3:.0f}k/s)")
-    c1000 = None if cf is None else cf.get(1000)
-    ratio = nan if c1000 is None else batch["per_cpu"] / c1000["drone_steps_per_cpu_s"]
-    if c1000 is not None:
-        print(f"   crazyflow, 1000 worlds, same run: {c1000['drone_steps_per_cpu_s'] / 1e3:.0f}k per "
-              f"CPU-second (wall {c1000['drone_steps_per_wall_s'] / 1e3:.0f}k/s)")
-    verdicts.append(_verdict(ratio, BATCH_TARGET))
-    print(f"   ratio barrierplan / crazyflow {ratio:.2f}x by CPU (target >= {BATCH_TARGET:.1f}x): "
-          f"{verdicts[-1]}")
-    floor_ratio = nan if c1000 is None else floor / c1000["drone_steps_per_cpu_s"]
+          f"{med['batch_cpu'] / 1e3:.0f}k drone-steps per CPU-second (wall {med['batch_wall'] / 1e3:.0f}k/s)")
+    print(f"   crazyflow, 1000 worlds, same rounds: {med['cf_batch_cpu'] / 1e3:.0f}k per CPU-second "
+          f"(wall {med['cf_batch_wall'] / 1e3:.0f}k/s)")
+    print(f"   ratio barrierplan / crazyflow {paired[2]:.2f}x by CPU (target >= {BATCH_TARGET:.1f}x): "
+          f"{verdicts[2]}")
+    floor_ratio = floor / med["cf_batch_cpu"]
     print(f"   floor: float64 RK4 of the 12-state model alone, 1000 runs vmapped: {floor / 1e3:.0f}k "
           f"drone-steps per CPU-second = {floor_ratio:.2f}x crazyflow")
     print_load("after")
