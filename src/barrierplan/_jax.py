@@ -65,4 +65,69 @@ def _one_thread_pool():
 #: XLA's CPU thread-pool size set here (1), or None when XLA's default was kept.
 XLA_POOL = _one_thread_pool()
 
-__all__ = ["XLA_POOL", "jax", "jnp"]
+
+class OptionsIfKnown:
+    """``jax.jit(fun, compiler_options=options)``, falling back to ``jax.jit(fun)`` when XLA rejects an option.
+
+    The options tuned here are XLA CPU's debug options, which come and go between jaxlib
+    releases; an XLA that does not know one refuses the whole compilation ("No such compile
+    option"). The first such refusal drops the options for the rest of the process: the
+    computation then compiles with XLA's defaults, the same values to rounding, only slower
+    or slower to compile.
+
+    Parameters
+    ----------
+    fun : callable
+        The function to jit.
+    options : dict
+        XLA compiler options (``jax.jit``'s ``compiler_options``).
+    **jit_kwargs
+        Further ``jax.jit`` arguments (e.g. ``static_argnames``).
+
+    Attributes
+    ----------
+    jits : list
+        The jitted forms still to try: with the options first, then without.
+
+    Examples
+    --------
+    >>> f = OptionsIfKnown(lambda x: 2.0 * x, {"xla_cpu_no_such_option_here": True})
+    >>> float(f(jnp.float64(1.5)))
+    3.0
+    >>> len(f.jits)
+    1
+    """
+
+    def __init__(self, fun, options: dict, **jit_kwargs):
+        self.jits = [jax.jit(fun, compiler_options=options, **jit_kwargs), jax.jit(fun, **jit_kwargs)]
+
+    def __call__(self, *args, **kwargs):
+        """Call the jitted function (compiling on first use, as ``jax.jit`` does)."""
+        return self._first(lambda f: f(*args, **kwargs))
+
+    def compile(self, *args, **kwargs):
+        """Lower and compile for these arguments without running.
+
+        Parameters
+        ----------
+        *args, **kwargs
+            As for the call: arrays, or :class:`jax.ShapeDtypeStruct` for their shapes only.
+
+        Returns
+        -------
+        jax.stages.Compiled
+            The compiled computation.
+        """
+        return self._first(lambda f: f.lower(*args, **kwargs).compile())
+
+    def _first(self, use):
+        while True:
+            try:
+                return use(self.jits[0])
+            except jax.errors.JaxRuntimeError as err:
+                if len(self.jits) == 1 or "compile option" not in str(err):
+                    raise
+                del self.jits[0]  # this XLA does not know an option: its defaults from now on
+
+
+__all__ = ["XLA_POOL", "OptionsIfKnown", "jax", "jnp"]

@@ -159,7 +159,7 @@ def test_the_check_compiles_few_loops():
     from barrierplan.barriers import verify
 
     args, static = _small_check_args()
-    assert verify._CHECKS[0].lower(*args, **static).as_text().count("stablehlo.while") <= 4
+    assert verify._CHECK.jits[0].lower(*args, **static).as_text().count("stablehlo.while") <= 4
 
 
 def test_the_checks_compiler_options_change_only_rounding():
@@ -167,7 +167,7 @@ def test_the_checks_compiler_options_change_only_rounding():
 
     args, static = _small_check_args()
     plain = jax.jit(verify._check, static_argnames=verify._STATIC)
-    got, want = verify._CHECKS[0](*args, **static), plain(*args, **static)
+    got, want = verify._CHECK.jits[0](*args, **static), plain(*args, **static)
     assert int(np.asarray(want[-2]).sum()) > 10  # samples inside C were compared
     for g, w in zip(got, want, strict=True):
         g, w = np.asarray(g), np.asarray(w)
@@ -178,13 +178,13 @@ def test_the_checks_compiler_options_change_only_rounding():
 
 
 def test_an_xla_without_the_options_compiles_the_check_with_its_defaults(monkeypatch):
+    from barrierplan._jax import OptionsIfKnown
     from barrierplan.barriers import verify
 
     args, static = _small_check_args()
     plain = jax.jit(verify._check, static_argnames=verify._STATIC)
-    bogus = jax.jit(verify._check, static_argnames=verify._STATIC,
-                    compiler_options={"xla_cpu_no_such_option_here": True})
-    monkeypatch.setattr(verify, "_CHECKS", [bogus, plain])
-    out = verify._run_check(*args, **static)
-    assert verify._CHECKS == [plain]
+    bogus = OptionsIfKnown(verify._check, {"xla_cpu_no_such_option_here": True}, static_argnames=verify._STATIC)
+    monkeypatch.setattr(verify, "_CHECK", bogus)
+    out = verify._CHECK(*args, **static)
+    assert len(bogus.jits) == 1  # the options were dropped, once
     np.testing.assert_array_equal(np.asarray(out[2]), np.asarray(plain(*args, **static)[2]))

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from barrierplan._jax import jax, jnp
+from barrierplan._jax import OptionsIfKnown, jax, jnp
 from barrierplan._validate import finite_array, nonnegative
 from barrierplan.barriers.quadrotor import (
     BarrierParams,
@@ -187,21 +187,8 @@ def _check(seed, problem, box, n, n_deg, bounded):
         return out + (in_c, _ends_hold(xs, in_c & ~deg, problem))
 
 
-# jit(_check) with the options, then without, for an XLA that does not know them (they are
-# XLA CPU's debug options, which may go)
-_CHECKS = [jax.jit(_check, static_argnames=_STATIC, compiler_options=_CHECK_COMPILER_OPTIONS),
-           jax.jit(_check, static_argnames=_STATIC)]
-
-
-def _run_check(*args, **static):
-    """Run the compiled leg check, with ``_CHECK_COMPILER_OPTIONS`` unless XLA rejects them."""
-    while True:
-        try:
-            return _CHECKS[0](*args, **static)
-        except jax.errors.JaxRuntimeError as err:
-            if len(_CHECKS) == 1 or "compile option" not in str(err):
-                raise
-            del _CHECKS[0]  # this XLA does not know the options: compile with its defaults
+# with the options, or XLA's defaults for an XLA that does not know them
+_CHECK = OptionsIfKnown(_check, _CHECK_COMPILER_OPTIONS, static_argnames=_STATIC)
 
 
 def _ends_hold(xs, inside, problem):
@@ -447,7 +434,7 @@ def _certify_cached(key, b, system) -> Certificate:
     s_star = degenerate_offset(b)
     n_deg = 256 if (math.isfinite(s_star) and np.allclose(np.asarray(b.norm_weights), 1.0)) else 0
     bounds = {"velocity_bound": vel, "tilt_bound": tilt, "rate_bound": rate}
-    out = _run_check(seed, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
+    out = _CHECK(seed, (b, leg, system, d_max, lower, upper), (s_star if n_deg else 0.0, bounds),
                      n=n, n_deg=n_deg, bounded=bounded)
     ts, xs, margin, gain, h0v, h1v, devs, in_region, deg, in_c, ends = map(np.asarray, out)
     inside = in_c & ~deg
