@@ -140,7 +140,7 @@ def loop_kernels(form: str) -> int:
     S._COMPILED.clear()  # the loop is traced afresh with this form
     try:
         fn = S._compiled(S._config(loop, 10.0, 0.0), False, False, loop)
-        text = fn.lower(jnp.asarray(x0), sup, wind, jnp.asarray(1e-3), jnp.asarray(0.0),
+        text = fn.jits[0].lower(jnp.asarray(x0), sup, wind, jnp.asarray(1e-3), jnp.asarray(0.0),
                         jnp.asarray(True)).compile().as_text()
     finally:
         bq.h1_lie_derivatives = saved

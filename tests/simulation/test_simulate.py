@@ -115,6 +115,24 @@ def test_batch_equals_single_runs():
         np.testing.assert_array_equal(batch.select(i).filter_status, one.filter_status)
 
 
+def test_an_xla_without_the_loops_options_flies_with_its_defaults(monkeypatch):
+    # The loop's XLA options are debug options a jaxlib may not have: the flight must still
+    # fly (with XLA's defaults), to rounding the same as with them.
+    from barrierplan.simulation import simulate as S
+
+    wind = WindModel(profiles=(ConstantWind((1.0, 0.5, 0.0), 10.0),), bound=30.0)
+    x0, sup = make_state((0.2, 0.0, 5.0)), SUP
+    want = simulate(LOOP, sup, wind, x0, 2.0)
+    monkeypatch.setattr(S, "_COMPILED", {})
+    monkeypatch.setattr(S, "_XLA_OPTIONS", dict(S._XLA_OPTIONS, xla_cpu_no_such_option_here=True))
+    S.compile_ahead(LOOP, sup, wind, x0, 2.0)  # compiling ahead falls back as well
+    got = simulate(LOOP, sup, wind, x0, 2.0)
+    (fn,) = S._COMPILED.values()
+    assert len(fn.jits) == 1  # the options were dropped
+    np.testing.assert_allclose(got.position, want.position, atol=1e-12)
+    np.testing.assert_array_equal(got.filter_status, want.filter_status)
+
+
 @pytest.mark.parametrize("kwargs,key", [
     (dict(dt=0.0), "dt"),
     (dict(log_every=10, control_every=3), "log_every"),

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from barrierplan._jax import jax, jnp
+from barrierplan._jax import OptionsIfKnown, jax, jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan.barriers.barrier import isolated, materialize
 from barrierplan.barriers.quadrotor import barrier_constraint, h0_axis
@@ -432,7 +432,8 @@ _SMALL_BUFFER = 512
 
 _COMPILED: dict = {}
 
-#: XLA options of the loop's compilation (this computation only; nothing else in the process).
+#: XLA options of the loop's compilation (this computation only; nothing else in the process;
+#: an XLA that does not know them compiles with its defaults, :class:`~barrierplan._jax.OptionsIfKnown`).
 #: Region analysis lets copy insertion see that a conditional's branches and the loop bodies
 #: may write their results over their operands, which removes copy kernels of the carry: a
 #: single flight of the paper's mission 87.1 -> 82.6 kernels per control update, the same
@@ -505,7 +506,7 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
 
         if batched:
             run = _chunked_vmap(run, batch_supervisor)
-        fn = jax.jit(run, compiler_options=_XLA_OPTIONS)
+        fn = OptionsIfKnown(run, _XLA_OPTIONS)
         _COMPILED[key] = fn
     return fn
 
@@ -605,8 +606,8 @@ def compile_ahead(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: f
     _check_inputs(loop, x0, wind)
     fn = _compiled(_config(loop, duration, t0), False, False, loop)
     scalar = jax.ShapeDtypeStruct((), jnp.float64)
-    fn.lower(jnp.asarray(x0, jnp.float64), supervisor, wind, scalar, scalar,
-             jax.ShapeDtypeStruct((), jnp.bool_)).compile()
+    fn.compile(jnp.asarray(x0, jnp.float64), supervisor, wind, scalar, scalar,
+               jax.ShapeDtypeStruct((), jnp.bool_))
 
 
 def _batch_x0(who, loop, x0, wind):
