@@ -39,7 +39,13 @@ from barrierplan.barriers.reference import Leg, reference, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
 from barrierplan.systems.protocol import Kinematics
-from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, rotation, thrust_axis
+from barrierplan.systems.quadrotor import (
+    Quadrotor,
+    QuadrotorParams,
+    per_axis,
+    rotation,
+    thrust_axis,
+)
 
 
 @pytree_dataclass
@@ -359,7 +365,8 @@ def h0_position_gradient(r, axis, r0, b: BarrierParams):
     array, shape (3,)
         The gradient, m (h0 is in m², r in m).
     """
-    e, w = r - r0, jnp.asarray(b.norm_weights)
+    e = r - r0
+    w = per_axis(b.norm_weights, e)
     return -2.0 * w * e - _slope(b.a2 * _dot(e, axis) + b.a3, b) * axis
 
 
@@ -394,8 +401,9 @@ def closed_form_lie_derivatives(t, k: Kinematics, b: BarrierParams, leg) -> LieD
         :data:`system_h1` (to rounding).
     """
     r0, v0, a0 = reference_derivatives(leg, jnp.asarray(t, jnp.float64))
-    w = jnp.asarray(b.norm_weights)
     e, ed = k.position - r0, k.velocity - v0
+    # per_axis: (3,) for one state, a column for a batch-last batch (3, B) of them
+    w = per_axis(b.norm_weights, e)
     a, ad = k.axis, k.axis_rate
     we = w * e
     p, pd = _dot(e, a), _dot(ed, a) + _dot(e, ad)

@@ -24,7 +24,7 @@ from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.reference import Leg, reference_derivatives
-from barrierplan.systems.quadrotor import QuadrotorParams, rotation_columns
+from barrierplan.systems.quadrotor import QuadrotorParams, per_axis, rotation_columns
 
 
 @pytree_dataclass
@@ -119,7 +119,8 @@ def track(t, x, leg: Leg, gains: TrackerGains, quad: QuadrotorParams):
     r0, v0, a0 = reference_derivatives(leg, t)
     m = quad.mass
     J = jnp.asarray(quad.inertia)
-    F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + jnp.array([0.0, 0.0, m * quad.gravity])
+    # per_axis: x may be a batch-last batch (12, B), gravity's vector then a column
+    F = -gains.kx * (r - r0) - gains.kv * (v - v0) + m * a0 + per_axis(jnp.array([0.0, 0.0, m * quad.gravity]), r)
     r1, r2, r3 = rotation_columns(x[6:9])
     f = (F[0], F[1], F[2])
     fz = _dot(f, r3)

@@ -200,22 +200,24 @@ def filter_input(u_nom, a, c, *, lambda_f=DEFAULT_LAMBDA_F, bounds: InputBounds 
                                   jnp.asarray(bounds.upper), degenerate_tol)
 
 
-def _sum_last(v):
-    """Sum over the last axis, written out when it is short: XLA's CPU backend ends a kernel at
-    each reduction, and the loop's QP has two 4-sums (4 -> 2 kernels per control update)."""
-    n = v.shape[-1]
+def _sum_inputs(v):
+    """Sum over the inputs (axis 0), written out when they are few: XLA's CPU backend ends a
+    kernel at each reduction, and the loop's QP has two 4-sums (4 -> 2 kernels per control
+    update). Axis 0, so that a batch-last batch (m, B) sums each run's own inputs."""
+    n = v.shape[0]
     if n > 8:
-        return jnp.sum(v, axis=-1)
-    out = v[..., 0]
+        return jnp.sum(v, axis=0)
+    out = v[0]
     for k in range(1, n):
-        out = out + v[..., k]
+        out = out + v[k]
     return out
 
 
 def _project_halfspace(u_nom, a, c, w, tol):
-    winv_a = a / w
-    q = _sum_last(a * winv_a)
-    deficit = c - _sum_last(a * u_nom)
+    # u_nom, a: (m,) for one run, or (m, B) batch-last; w is the (m,) metric
+    winv_a = a / jnp.reshape(w, (-1,) + (1,) * (jnp.ndim(a) - 1))
+    q = _sum_inputs(a * winv_a)
+    deficit = c - _sum_inputs(a * u_nom)
     degenerate = q <= tol * tol
     # at a degenerate point a deficit at rounding level (relative FEASIBILITY_TOL) is no violation
     violated = deficit > jnp.where(degenerate, FEASIBILITY_TOL * (1.0 + jnp.abs(c)), 0.0)

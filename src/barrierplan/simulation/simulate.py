@@ -275,8 +275,9 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier, once=None):
 
     def nominal(u_nom, a, c):
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
+        # axis 0: the inputs (a batch-last batch's runs are the trailing axis)
         return FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
-                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+                            slack=jnp.maximum(c - jnp.sum(a * u, axis=0), 0.0), multiplier=jnp.asarray(0.0))
 
     # use_barrier is traced: one compiled loop flies both the barrier and the nominal flight
     res = jax.tree_util.tree_map(lambda f, n: jnp.where(use_barrier, f, n),
@@ -398,7 +399,8 @@ def _passed_through(wind, t0, dt, wstate):
     seen = []
 
     def probe(st):
-        _, new = wind.stage_forces(t0, dt, jnp.zeros(3), st)
+        # L_gd h1 of the wind's batch shape: (3,), or (3, B) for a batch-last model
+        _, new = wind.stage_forces(t0, dt, jnp.zeros((3,) + jnp.shape(wind.bound)), st)
         if jax.tree_util.tree_structure(new) == jax.tree_util.tree_structure(st):
             seen.append(tuple(a is b for a, b in zip(jax.tree_util.tree_leaves(new), jax.tree_util.tree_leaves(st))))
         return new
@@ -453,27 +455,32 @@ _UNROLL = 1
 BATCH_CHUNK = 64
 
 
-def _chunked_vmap(run, batch_supervisor):
+def _chunked_vmap(run, batch_supervisor, chunk=None):
     """Return ``run`` vmapped over the leading axis, evaluated :data:`BATCH_CHUNK` runs at a time.
 
     The batch is padded to a multiple of the chunk by repeating its last run (the padding is
     cut off the result), so one compilation serves every batch size in a range.
     """
     in_axes = (0, 0 if batch_supervisor else None, 0, None, None, None)
-    vrun = jax.vmap(run, in_axes=in_axes)
+    return _chunked(jax.vmap(run, in_axes=in_axes), batch_supervisor, chunk)
+
+
+def _chunked(vrun, batch_supervisor, chunk=None):
+    """Return the batched ``vrun`` (leading batch axis in and out) evaluated ``chunk`` runs at a time (``lax.map``)."""
+    size = BATCH_CHUNK if chunk is None else int(chunk)
 
     def batched(x0, supervisor, wind, dt, t0, barrier):
         n = x0.shape[0]
-        if n <= BATCH_CHUNK:
+        if n <= size:
             return vrun(x0, supervisor, wind, dt, t0, barrier)
-        chunks = -(-n // BATCH_CHUNK)
-        pad = chunks * BATCH_CHUNK - n
+        chunks = -(-n // size)
+        pad = chunks * size - n
 
         def split(a):
             a = jnp.asarray(a)
             if pad:
                 a = jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)], axis=0)
-            return a.reshape((chunks, BATCH_CHUNK) + a.shape[1:])
+            return a.reshape((chunks, size) + a.shape[1:])
 
         lanes = (x0, supervisor if batch_supervisor else None, wind)
         lanes = jax.tree_util.tree_map(split, lanes)
@@ -483,12 +490,62 @@ def _chunked_vmap(run, batch_supervisor):
             return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0, barrier)
 
         out = jax.lax.map(chunk, lanes)
-        return jax.tree_util.tree_map(lambda a: a.reshape((chunks * BATCH_CHUNK,) + a.shape[2:])[:n], out)
+        return jax.tree_util.tree_map(lambda a: a.reshape((chunks * size,) + a.shape[2:])[:n], out)
 
     return batched
 
 
-def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
+@pytree_dataclass(static=("runs", "batched"))
+class _Lanes(AbstractSupervisor):
+    """A supervisor for the batch-last loop: ``inner`` vmapped over the runs, its legs batch-last.
+
+    The loop of a batch-last batch hands it the positions (3, B); the inner supervisor's step
+    (and its batching rule for events, ``controllers.hybrid._on_event``) runs vmapped over them,
+    and the leg's (B, 3) leaves come back transposed to (3, B), so that the tracker and the
+    barrier read each component as a row of runs. The carry is the inner one per run (B, ...).
+    """
+
+    inner: object
+    runs: int
+    batched: bool = False
+
+    def init(self):
+        if self.batched:
+            return jax.vmap(lambda s: s.init())(self.inner)
+        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
+                                      self.inner.init())
+
+    def step(self, carry, t, x):
+        step = jax.vmap(lambda s, c, p: s.step(c, t, p), in_axes=(0 if self.batched else None, 0, 1))
+        carry, leg, mode = step(self.inner, carry, x)
+        leg = Leg(r_from=leg.r_from.T, r_to=leg.r_to.T, t_start=leg.t_start, duration=leg.duration)
+        return carry, leg, mode
+
+    def loop_form(self):
+        # a shared supervisor's tables in pieces (HybridSupervisor.loop_form); per-run ones stay whole
+        if self.batched or not hasattr(self.inner, "loop_form"):
+            return self
+        return _Lanes(self.inner.loop_form(), self.runs, self.batched)
+
+
+def _batch_last(run, batch_supervisor):
+    """Return ``run`` (one batch-last batch: x0 (n, B), wind leaves (..., B)) with batch-first arguments and results.
+
+    Each leaf of the wind moves its leading batch axis last (its bound (B,) then names the
+    batch shape); each logged field comes back as (B, N, ...), the time broadcast to (B, N).
+    """
+
+    def lanes(x0, supervisor, wind, dt, t0, barrier):
+        n = x0.shape[0]
+        wind = jax.tree_util.tree_map(lambda a: jnp.moveaxis(jnp.asarray(a), 0, -1), wind)
+        out = run(x0.T, _Lanes(supervisor, n, batch_supervisor), wind, dt, t0, barrier)
+        return {k: (jnp.broadcast_to(v, (n,) + v.shape) if k == "t" else jnp.moveaxis(v, -1, 0))
+                for k, v in out.items()}
+
+    return lanes
+
+
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, layout=None):
     """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
@@ -496,14 +553,17 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     closed loop (and per configuration, pytree structure and shapes); the persistent cache
     keeps them between processes.
     """
-    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key())
+    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key(), layout)
     fn = _COMPILED.get(key)
     if fn is None:
 
         def run(x0, supervisor, wind, dt, t0, barrier):
             return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, reducer)
 
-        if batched:
+        if batched and layout is not None:
+            # layout = ("last", runs per chunk): each chunk flown batch-last (_batch_last)
+            run = _chunked(_batch_last(run, batch_supervisor), batch_supervisor, layout[1])
+        elif batched:
             run = _chunked_vmap(run, batch_supervisor)
         fn = jax.jit(run, compiler_options=_XLA_OPTIONS)
         _COMPILED[key] = fn
@@ -621,7 +681,7 @@ def _batch_x0(who, loop, x0, wind):
 
 def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
                    batch_supervisor: bool = False, use_barrier: bool = True,
-                   t0: float = 0.0) -> Trace:
+                   t0: float = 0.0, layout=None) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
     Parameters
@@ -642,6 +702,10 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
         False: the nominal tracker alone.
     t0 : float
         Start time, s.
+    layout : tuple, optional
+        ``("last", C)``: fly each chunk of C runs batch-last (state (n, C), each component a
+        row of runs; :func:`_batch_last`) instead of vmapped; None: vmapped chunks of
+        :data:`BATCH_CHUNK`. The same trace to rounding.
 
     Returns
     -------
@@ -650,10 +714,20 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     """
     x0 = _batch_x0("simulate_batch", loop, x0, wind)
     cfg = _config(loop, duration, t0)
-    fn = _compiled(cfg, True, batch_supervisor, loop)
+    fn = _compiled(cfg, True, batch_supervisor, loop, layout=_layout(layout))
     records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
                  jnp.asarray(t0, jnp.float64), jnp.asarray(bool(use_barrier)))
     return Trace(**jax.device_get(records))
+
+
+def _layout(layout):
+    """Check ``simulate_batch``'s ``layout``: None or ("last", C) with C a positive int."""
+    if layout is None:
+        return None
+    if not (isinstance(layout, tuple) and len(layout) == 2 and layout[0] == "last"
+            and isinstance(layout[1], int) and not isinstance(layout[1], bool) and layout[1] >= 1):
+        raise ScenarioError(f"simulate_batch: layout must be None or ('last', runs per chunk), got {layout!r}")
+    return layout
 
 
 def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,

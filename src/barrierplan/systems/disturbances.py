@@ -86,7 +86,8 @@ class DisturbanceSet:
         scalar array
             The worst disturbance contribution to :math:`\dot h` (units of h per s; <= 0).
         """
-        return -self.bound * jnp.sum(jnp.abs(jnp.asarray(lgd)))
+        # over the components (axis 0): also B terms at once for a batch-last lgd (3, B)
+        return -self.bound * jnp.sum(jnp.abs(jnp.asarray(lgd)), axis=0)
 
     def clip(self, d):
         """The nearest point of D to the force d (componentwise clip), N.
@@ -482,7 +483,7 @@ class Turbulence:
             modes, the force at t, shape (3,), N.
         """
         p, q = self.scaled_phasors(t)
-        return p, q, jnp.sum(p, axis=-1)
+        return p, q, jnp.sum(p, axis=1)
 
     def stage_forces(self, state):
         """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt.
@@ -503,8 +504,9 @@ class Turbulence:
         ch, sh, cf, sf = rot
         p2, q2 = p * cf + q * sf, q * cf - p * sf
         # the half-step phasor's sine part, summed without being stored
-        half = jnp.sum(p * ch + q * sh, axis=-1)
-        d1 = jnp.sum(p2, axis=-1)
+        # sums over the modes, axis 1: (3, M) phasors, or (3, M, B) in a batch-last batch
+        half = jnp.sum(p * ch + q * sh, axis=1)
+        d1 = jnp.sum(p2, axis=1)
         return (d0, half, d1), ((p2, q2, d1), rot)
 
 
@@ -620,10 +622,14 @@ class WindModel:
             array, shape (3,)
                 World-frame force d(t), N.
         """
-        total = jnp.zeros(3) + 0.0 * t
+        total = self._zero_force(t)
         for prof in self.profiles:
             total = total + prof.force(t, lgd_h1)
         return DisturbanceSet(self.bound).clip(total)
+
+    def _zero_force(self, t):
+        """Zero force, (3,), or (3, B) for a batch-last model (its bound of shape (B,), each leaf's batch axis last)."""
+        return jnp.zeros((3,) + jnp.shape(self.bound)) + 0.0 * t
 
     def loop_state(self, t, dt):
         """Return the simulator's wind state at time t for steps of dt (a pytree; () for stateless profiles).
@@ -684,7 +690,7 @@ class WindModel:
         state : tuple
             The wind state at t + dt.
         """
-        totals = [jnp.zeros(3) + 0.0 * t for _ in range(3)]
+        totals = [self._zero_force(t) for _ in range(3)]
         new = []
         for prof, st in zip(self.profiles, state):
             if isinstance(prof, Turbulence):

@@ -12,7 +12,10 @@ rates :math:`\omega` (rad/s, body frame). Input :math:`u = (f_z, \tau)`: collect
 
 i.e. :math:`\dot x = f(x) + g_u(x) u + g_d(x) d` with :func:`drift`, :func:`input_matrix`
 and :func:`disturbance_matrix`. All functions are pure JAX functions of one state; batch
-them with ``jax.vmap``.
+them with ``jax.vmap``. The simulator's hot path (:func:`dynamics`, :func:`rk4`,
+:func:`rotation_columns`, :func:`thrust_axis`) also broadcasts over trailing batch axes: a
+state of shape (12, B) is B states, each component a contiguous (B,) row (the batch-last
+layout of :mod:`barrierplan.simulation.simulate`).
 """
 
 from __future__ import annotations
@@ -82,6 +85,28 @@ class QuadrotorParams:
             The paper's vehicle.
         """
         return cls(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81)
+
+
+def per_axis(c, like):
+    """Return the constant 3-vector ``c`` shaped to broadcast against ``like`` (3, ...) entrywise.
+
+    For a single state (``like`` of shape (3,)) this is ``c`` itself; for the batch-last
+    layout (3, B) it is the column (3, 1), so a per-axis constant (the inertia, gravity's
+    axis, the barrier's weights) scales each component's row of runs.
+
+    Parameters
+    ----------
+    c : array_like, shape (3,)
+        The constant (any units).
+    like : array, shape (3, ...)
+        The array it multiplies.
+
+    Returns
+    -------
+    array, shape (3,) + (1,) * (like.ndim - 1)
+        ``c``, reshaped.
+    """
+    return jnp.reshape(jnp.asarray(c), (-1,) + (1,) * (jnp.ndim(like) - 1))
 
 
 def _trig(euler):
@@ -331,10 +356,11 @@ def dynamics(x, u, d, p: QuadrotorParams):
 def _dynamics_of(x, u, d, p: QuadrotorParams, trig):
     """:func:`dynamics` with ``trig`` = (cos, sin) of x's Euler angles, each (3,), given."""
     _, v, _, om = split_state(x)
-    J = jnp.asarray(p.inertia)
-    acc = (u[0] * _axis_of(*trig) + d) / p.mass - jnp.array([0.0, 0.0, 1.0]) * p.gravity
+    # per_axis: the same values for one state (12,) and a batch-last batch (12, B)
+    J = per_axis(p.inertia, om)
+    acc = (u[0] * _axis_of(*trig) + d) / p.mass - per_axis(jnp.array([0.0, 0.0, 1.0]), v) * p.gravity
     xidot = _rates_of(*trig, om)
-    omdot = (u[1:4] - jnp.cross(om, J * om)) / J
+    omdot = (u[1:4] - jnp.cross(om, J * om, axis=0)) / J
     return jnp.concatenate([v, acc, xidot, omdot])
 
 
