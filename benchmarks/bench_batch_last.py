@@ -1,7 +1,8 @@
 """The batched closed loop batch-last against vmapped, the whole step, in one process (issue #14, item 1).
 
     .venv/bin/python benchmarks/bench_batch_last.py [--quick] [--runs N] [--duration S]
-                                                    [--chunks 64,256,1000] [--rounds R]
+                                                    [--chunks 64,128,256,1000] [--rounds R]
+                                                    [--without-turbulence]
 
 The campaign's flights as ``bench_loop.py``'s batched row flies them (the built-in
 scenario's plan, ``evidence.flight_for``, ``campaign.draw_runs`` with random and worst-case
@@ -18,7 +19,9 @@ First each variant is compiled and its trace compared with the vmapped one (h0, 
 mode, within 1e-9); then the variants are timed alternating (A B C A B C ...) for ``--rounds``
 rounds, by CPU time of this process, and each round's ratio to the vmapped call of the same
 round is printed with the medians. ns per drone-step = CPU time / (runs x integration steps).
-The load average is printed before and after.
+The load average is printed before and after. ``--without-turbulence`` drops the
+turbulence profile from every run's wind (an ablation: the turbulence's phasors cost both
+layouts about the same, so this shows what the layout does for the rest of the step).
 """
 
 from __future__ import annotations
@@ -39,13 +42,14 @@ from barrierplan import evidence, pipeline, scenario  # noqa: E402
 from barrierplan._jax import jax, jnp  # noqa: E402
 from barrierplan.simulation import campaign as C  # noqa: E402
 from barrierplan.simulation.simulate import BATCH_CHUNK, simulate_batch, stack  # noqa: E402
+from barrierplan.systems.disturbances import Turbulence, WindModel  # noqa: E402
 
 #: The trace fields compared between the layouts, and the largest difference allowed.
 COMPARED = ("h0", "u", "position", "abstract_state")
 TOLERANCE = 1e-9
 
 
-def campaign_batch(n_runs: int, duration: float):
+def campaign_batch(n_runs: int, duration: float, turbulence: bool = True):
     """The flight and ``n_runs`` of the campaign's draws (random and worst-case winds), as simulate_batch takes them."""
     sc = scenario.builtin()
     # a larger planning budget that is not hit gives the same plan (bench_loop.py does the same)
@@ -57,8 +61,11 @@ def campaign_batch(n_runs: int, duration: float):
     spec = C.DrawPlan(runs=n_runs, seed=0, wind="both", chunk=n_runs)
     runs = C.draw_runs(spec, flight, range(n_runs))
     x0 = jnp.asarray(np.array([r.x0 for r in runs], float))
-    winds = stack([r.wind.model(flight.bound) for r in runs])
-    return flight, x0, winds
+    models = [r.wind.model(flight.bound) for r in runs]
+    if not turbulence:
+        models = [WindModel(profiles=tuple(p for p in m.profiles if not isinstance(p, Turbulence)), bound=m.bound)
+                  for m in models]
+    return flight, x0, stack(models)
 
 
 def variants(chunks) -> dict:
@@ -79,14 +86,15 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="128 runs of 1 s, 2 rounds (smoke)")
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--duration", type=float, default=2.0, help="s per flight")
-    ap.add_argument("--chunks", default="64,256,1000", help="batch-last runs per chunk, comma-separated")
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--chunks", default="64,128,256,1000", help="batch-last runs per chunk, comma-separated")
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--without-turbulence", action="store_true", help="ablation: no turbulence in the winds")
     args = ap.parse_args()
     if args.quick:
         args.runs, args.duration, args.rounds, args.chunks = 128, 1.0, 2, "64,128"
     chunks = [int(c) for c in args.chunks.split(",") if c]
     print_load("before")
-    flight, x0, winds = campaign_batch(args.runs, args.duration)
+    flight, x0, winds = campaign_batch(args.runs, args.duration, turbulence=not args.without_turbulence)
     steps = args.runs * flight.steps_per_run
 
     def fly(layout):
@@ -116,8 +124,9 @@ def main() -> int:
                 fly(layout)
             cpu[name].append(c.cpu)
     base = np.array(cpu[next(iter(layouts))])
+    wind = "random + worst-case wind" + (" WITHOUT turbulence" if args.without_turbulence else "")
     print(f"{args.runs} campaign flights of {args.duration:g} s ({steps} drone-steps per call; hybrid "
-          f"controller, random + worst-case wind, QP, trace logged), {args.rounds} rounds alternating, CPU:")
+          f"controller, {wind}, QP, trace logged), {args.rounds} rounds alternating, CPU:")
     for name, times in cpu.items():
         t = np.array(times)
         ns = t / steps * 1e9

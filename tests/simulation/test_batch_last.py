@@ -199,3 +199,15 @@ def test_bad_layout(layout):
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0)
     with pytest.raises(ScenarioError, match="layout"):
         simulate_batch(LOOP, sup, stack(_winds(2)), _x0s(2), 0.1, layout=layout)
+
+
+def test_an_xla_without_the_batch_last_options_gets_its_default_compile(monkeypatch):
+    from barrierplan.simulation import simulate as sim
+
+    sup = ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0)
+    winds, x0s = stack(_winds(2)), _x0s(2)
+    want = simulate_batch(LOOP, sup, winds, x0s, 0.2, layout=("last", 2))
+    monkeypatch.setattr(sim, "_COMPILED", {})
+    monkeypatch.setattr(sim, "_BATCH_LAST_XLA_OPTIONS", {"xla_cpu_no_such_option_here": True})
+    got = simulate_batch(LOOP, sup, winds, x0s, 0.2, layout=("last", 2))
+    np.testing.assert_array_equal(got.u, want.u)

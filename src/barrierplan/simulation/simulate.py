@@ -441,6 +441,34 @@ _COMPILED: dict = {}
 #: traces bit for bit (single and batched), measured alternating in one process.
 _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 
+#: XLA options added for a batch-last batch's loop (``layout=("last", C)``). XLA CPU hands
+#: some reductions and elementwise products (the turbulence's sums over its modes, of
+#: (3, 16, C) phasors) to YNNPACK, one library call each; its own fused loops are faster
+#: there: 256 campaign flights, alternating in one process (6 rounds, load 2.6), 245 -> 224
+#: ns per drone-step batch-last, the same traces bit for bit; the vmapped loop 308 -> 301,
+#: within the noise, so it keeps the defaults.
+_BATCH_LAST_XLA_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": ""}
+
+
+class _Jitted:
+    """``jax.jit(run)`` with XLA ``options``, falling back to ``fallback`` options when this XLA rejects them.
+
+    The options are XLA CPU's debug options, which a later XLA may not know; it then gets
+    the fallback's compile (the same values, maybe slower).
+    """
+
+    def __init__(self, run, options, fallback):
+        self._fns = [jax.jit(run, compiler_options=options), jax.jit(run, compiler_options=fallback)]
+
+    def __call__(self, *args):
+        while True:
+            try:
+                return self._fns[0](*args)
+            except jax.errors.JaxRuntimeError as err:
+                if len(self._fns) == 1 or "compile option" not in str(err):
+                    raise
+                del self._fns[0]
+
 #: Control updates per iteration of the inner loop. Session 2 measured 3 fastest (one core,
 #: µs per closed-loop step: 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3). With the
 #: loop at ~53 kernels per update (session 7, paper's mission, one process alternating,
@@ -565,7 +593,10 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, la
             run = _chunked(_batch_last(run, batch_supervisor), batch_supervisor, layout[1])
         elif batched:
             run = _chunked_vmap(run, batch_supervisor)
-        fn = jax.jit(run, compiler_options=_XLA_OPTIONS)
+        if layout is None:
+            fn = jax.jit(run, compiler_options=_XLA_OPTIONS)
+        else:
+            fn = _Jitted(run, dict(_XLA_OPTIONS, **_BATCH_LAST_XLA_OPTIONS), _XLA_OPTIONS)
         _COMPILED[key] = fn
     return fn
 
