@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_batch_last.py [--quick] [--runs N] [--duration S]
                                                     [--chunks 64,128,256,1000] [--rounds R]
-                                                    [--without-turbulence]
+                                                    [--without-turbulence] [--crazyflow]
 
 The campaign's flights as ``bench_loop.py``'s batched row flies them (the built-in
 scenario's plan, ``evidence.flight_for``, ``campaign.draw_runs`` with random and worst-case
@@ -12,8 +12,9 @@ winds, the hybrid controller, the CBF-QP, the whole trace logged), flown by the 
 * ``vmap``: today's batched path, ``jax.vmap`` of the single flight's loop over chunks of
   ``BATCH_CHUNK`` (64) runs (XLA keeps the batch axis first: a run's 12 states contiguous);
 * ``last C``: the same loop and the same component functions with the batch axis last
-  (``layout=("last", C)``: the state (12, C), each component a contiguous row of C runs;
-  the hybrid controller's step vmapped over the positions and its leg transposed).
+  (``simulate_batch_last`` with ``BatchLast(chunk=C)``: the state (12, C), each component a
+  contiguous row of C runs; the hybrid controller's step vmapped over the positions and its
+  leg transposed).
 
 First each variant is compiled and its trace compared with the vmapped one (h0, u, position,
 mode, within 1e-9); then the variants are timed alternating (A B C A B C ...) for ``--rounds``
@@ -22,6 +23,9 @@ round is printed with the medians. ns per drone-step = CPU time / (runs x integr
 The load average is printed before and after. ``--without-turbulence`` drops the
 turbulence profile from every run's wind (an ablation: the turbulence's phasors cost both
 layouts about the same, so this shows what the layout does for the rest of the step).
+``--crazyflow`` also times crazyflow 0.4.0 with as many worlds as runs, in its own venv
+(``crazyflow_peer.py``, as ``bench_loop.py``'s row 3), before and after the rounds, and
+prints each layout's ratio to it (the issue's target is 1.5x).
 """
 
 from __future__ import annotations
@@ -36,12 +40,19 @@ if __name__ == "__main__" and "BARRIERPLAN_JAX_CACHE" not in os.environ:
     os.environ["BARRIERPLAN_JAX_CACHE"] = tempfile.mkdtemp(prefix="bench_batch_last_cache_")
 
 import numpy as np  # noqa: E402
+from crazyflow_peer import crazyflow_step_times  # noqa: E402
 from timing import Clock, print_load  # noqa: E402
 
 from barrierplan import evidence, pipeline, scenario  # noqa: E402
 from barrierplan._jax import jax, jnp  # noqa: E402
 from barrierplan.simulation import campaign as C  # noqa: E402
-from barrierplan.simulation.simulate import BATCH_CHUNK, simulate_batch, stack  # noqa: E402
+from barrierplan.simulation.simulate import (  # noqa: E402
+    BATCH_CHUNK,
+    BatchLast,
+    simulate_batch,
+    simulate_batch_last,
+    stack,
+)
 from barrierplan.systems.disturbances import Turbulence, WindModel  # noqa: E402
 
 #: The trace fields compared between the layouts, and the largest difference allowed.
@@ -69,9 +80,9 @@ def campaign_batch(n_runs: int, duration: float, turbulence: bool = True):
 
 
 def variants(chunks) -> dict:
-    """``{name: layout}``: the vmapped path (None) first, then batch-last with each chunk size."""
+    """``{name: how}``: the vmapped path (None) first, then batch-last with each chunk size (a BatchLast)."""
     out = {f"vmap {BATCH_CHUNK}": None}
-    out.update({f"last {c}": ("last", c) for c in chunks})
+    out.update({f"last {c}": BatchLast(chunk=c) for c in chunks})
     return out
 
 
@@ -79,6 +90,15 @@ def max_differences(ref, trace) -> dict:
     """The largest absolute difference of each compared field between two batched traces."""
     return {k: float(np.max(np.abs(np.asarray(getattr(ref, k), float) - np.asarray(getattr(trace, k), float))))
             for k in COMPARED}
+
+
+def crazyflow_rate(worlds: int):
+    """crazyflow's drone-steps per CPU-second with ``worlds`` worlds (None, with the reason printed, without its venv)."""
+    rows, why = crazyflow_step_times(worlds=(worlds,), steps=2000)
+    if rows is None:
+        print(f"crazyflow: skipped ({why})")
+        return None
+    return rows[worlds]["drone_steps_per_cpu_s"]
 
 
 def main() -> int:
@@ -89,6 +109,7 @@ def main() -> int:
     ap.add_argument("--chunks", default="64,128,256,1000", help="batch-last runs per chunk, comma-separated")
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--without-turbulence", action="store_true", help="ablation: no turbulence in the winds")
+    ap.add_argument("--crazyflow", action="store_true", help="time crazyflow with as many worlds, before and after")
     args = ap.parse_args()
     if args.quick:
         args.runs, args.duration, args.rounds, args.chunks = 128, 1.0, 2, "64,128"
@@ -97,9 +118,12 @@ def main() -> int:
     flight, x0, winds = campaign_batch(args.runs, args.duration, turbulence=not args.without_turbulence)
     steps = args.runs * flight.steps_per_run
 
-    def fly(layout):
-        return jax.block_until_ready(simulate_batch(flight.loop, flight.supervisor, winds, x0,
-                                                    float(flight.duration), layout=layout))
+    def fly(how):
+        if how is None:
+            return jax.block_until_ready(simulate_batch(flight.loop, flight.supervisor, winds, x0,
+                                                        float(flight.duration)))
+        return jax.block_until_ready(simulate_batch_last(flight.loop, flight.supervisor, winds, x0,
+                                                         float(flight.duration), how))
 
     layouts = variants(chunks)
     ref, ok = None, True
@@ -117,6 +141,7 @@ def main() -> int:
     del ref, trace
     print(f"same traces within {TOLERANCE:g}: {'yes' if ok else 'NO'}")
 
+    peer = [crazyflow_rate(args.runs)] if args.crazyflow else []
     cpu = {name: [] for name in layouts}
     for _ in range(args.rounds):
         for name, layout in layouts.items():
@@ -134,6 +159,15 @@ def main() -> int:
               + " ".join(f"{v:.0f}" for v in ns) + f"), {steps / np.median(t) / 1e6:.2f} M drone-steps "
               f"per CPU-second; speed-up over vmap {np.median(base / t):.2f}x (per round "
               + " ".join(f"{v:.2f}" for v in base / t) + ")")
+    if args.crazyflow:
+        peer.append(crazyflow_rate(args.runs))
+        rates = [r for r in peer if r is not None]
+        if rates:
+            print(f"  crazyflow 0.4.0, {args.runs} worlds (float32, Euler, no controller), before / after the "
+                  "rounds: " + " / ".join(f"{r / 1e6:.2f}" for r in rates) + " M drone-steps per CPU-second")
+            for name, times in cpu.items():
+                ours = steps / np.median(np.array(times))
+                print(f"  {name:>9} / crazyflow: " + " / ".join(f"{ours / r:.2f}x" for r in rates))
     print_load("after")
     return 0 if ok else 1
 

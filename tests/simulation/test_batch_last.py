@@ -1,5 +1,5 @@
 """The batch-last layout: the step's own functions broadcast over a trailing batch axis, and a
-batch flown that way (``simulate_batch(layout=("last", C))``) equals the single flights."""
+batch flown that way (:func:`simulate_batch_last`) equals the single flights."""
 
 from dataclasses import dataclass
 
@@ -14,7 +14,15 @@ from barrierplan.controllers.geometric import TrackerGains
 from barrierplan.controllers.hybrid import build_supervisor
 from barrierplan.controllers.safety_filter import filter_input
 from barrierplan.errors import ScenarioError
-from barrierplan.simulation.simulate import ScheduleSupervisor, simulate, simulate_batch, stack
+from barrierplan.simulation.simulate import (
+    BatchLast,
+    ScheduleSupervisor,
+    simulate,
+    simulate_batch,
+    simulate_batch_last,
+    simulate_batch_last_reduced,
+    stack,
+)
 from barrierplan.systems import quadrotor as quad
 from barrierplan.systems.disturbances import (
     ConstantWind,
@@ -145,7 +153,7 @@ def test_a_batch_last_batch_equals_the_single_flights(chunk):
     winds = _winds(RUNS)
     x0s = _x0s(RUNS)
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (3, 1, 5.5)], max_speed=2.0, max_acceleration=1.5)
-    batch = simulate_batch(LOOP, sup, stack(winds), x0s, 3.0, layout=("last", chunk))
+    batch = simulate_batch_last(LOOP, sup, stack(winds), x0s, 3.0, BatchLast(chunk=chunk))
     assert batch.is_batched and batch.position.shape == (RUNS, 301, 3) and batch.t.shape == (RUNS, 301)
     singles = [simulate(LOOP, sup, winds[b], x0s[b], 3.0) for b in range(RUNS)]
     _assert_same_flights(batch, singles, 1e-9)
@@ -176,7 +184,7 @@ def test_a_batch_last_batch_of_the_hybrid_controller_equals_the_single_flights()
     sup = _hybrid()
     winds = _winds(3)
     x0s = _x0s(3) - jnp.asarray([0.5, 0, 0] + [0.0] * 9)
-    batch = simulate_batch(LOOP, sup, stack(winds), x0s, 3.0, layout=("last", 2))
+    batch = simulate_batch_last(LOOP, sup, stack(winds), x0s, 3.0, BatchLast(chunk=2))
     vmapped = simulate_batch(LOOP, sup, stack(winds), x0s, 3.0)
     singles = [simulate(LOOP, sup, winds[b], x0s[b], 3.0) for b in range(3)]
     _assert_same_flights(batch, singles, 1e-9)
@@ -189,16 +197,26 @@ def test_a_batch_last_batch_with_a_batched_supervisor():
             for i in range(3)]
     winds = _winds(3)
     x0s = _x0s(3)
-    batch = simulate_batch(LOOP, stack(sups), stack(winds), x0s, 2.0, batch_supervisor=True, layout=("last", 4))
+    batch = simulate_batch_last(LOOP, stack(sups), stack(winds), x0s, 2.0, BatchLast(chunk=4, batch_supervisor=True))
     singles = [simulate(LOOP, sups[b], winds[b], x0s[b], 2.0) for b in range(3)]
     _assert_same_flights(batch, singles, 1e-9)
 
 
-@pytest.mark.parametrize("layout", [("first", 4), ("last", 0), ("last", 2.0), "last"])
-def test_bad_layout(layout):
+@pytest.mark.parametrize("chunk", [0, -3, 2.0, True, "64"])
+def test_bad_chunk(chunk):
+    with pytest.raises(ScenarioError, match="chunk"):
+        BatchLast(chunk=chunk)
+
+
+def test_bad_batch_last_arguments():
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0)
-    with pytest.raises(ScenarioError, match="layout"):
-        simulate_batch(LOOP, sup, stack(_winds(2)), _x0s(2), 0.1, layout=layout)
+    winds, x0s = stack(_winds(2)), _x0s(2)
+    with pytest.raises(ScenarioError, match="BatchLast"):
+        simulate_batch_last(LOOP, sup, winds, x0s, 0.1, dict(chunk=2))
+    with pytest.raises(ScenarioError, match="shared"):
+        simulate_batch_last_reduced(LOOP, sup, winds, x0s, 0.1, _Folds(), BatchLast(batch_supervisor=True))
+    with pytest.raises(ScenarioError, match=r"simulate_batch_last: x0 must have shape \(B, 12\)"):
+        simulate_batch_last(LOOP, sup, winds, x0s[0], 0.1)
 
 
 def test_an_xla_without_the_batch_last_options_gets_its_default_compile(monkeypatch):
@@ -206,8 +224,42 @@ def test_an_xla_without_the_batch_last_options_gets_its_default_compile(monkeypa
 
     sup = ScheduleSupervisor.from_waypoints([(0, 0, 5)], max_speed=1.0, max_acceleration=1.0)
     winds, x0s = stack(_winds(2)), _x0s(2)
-    want = simulate_batch(LOOP, sup, winds, x0s, 0.2, layout=("last", 2))
+    want = simulate_batch_last(LOOP, sup, winds, x0s, 0.2, BatchLast(chunk=2))
     monkeypatch.setattr(sim, "_COMPILED", {})
     monkeypatch.setattr(sim, "_BATCH_LAST_XLA_OPTIONS", {"xla_cpu_no_such_option_here": True})
-    got = simulate_batch(LOOP, sup, winds, x0s, 0.2, layout=("last", 2))
+    got = simulate_batch_last(LOOP, sup, winds, x0s, 0.2, BatchLast(chunk=2))
     np.testing.assert_array_equal(got.u, want.u)
+
+
+class _Folds:
+    """A small reducer: min h0, its time, the sum of u, the last mode (one run's samples at a time)."""
+
+    def init(self):
+        return dict(min_h0=jnp.inf, t_min=0.0, sum_u=jnp.zeros(4), mode=jnp.int32(0))
+
+    def update(self, s, rec):
+        lower = rec["h0"] < s["min_h0"]
+        return dict(min_h0=jnp.where(lower, rec["h0"], s["min_h0"]), t_min=jnp.where(lower, rec["t"], s["t_min"]),
+                    sum_u=s["sum_u"] + rec["u"], mode=rec["abstract_state"])
+
+    def finish(self, s):
+        return s
+
+    def key(self):
+        return ("test-folds",)
+
+
+def test_a_reduced_batch_last_batch_folds_each_runs_own_samples():
+    from barrierplan.simulation.simulate import simulate_batch_reduced
+
+    sup = _hybrid()
+    winds, x0s = _winds(3), _x0s(3) - jnp.asarray([0.5, 0, 0] + [0.0] * 9)
+    got = simulate_batch_last_reduced(LOOP, sup, stack(winds), x0s, 2.0, _Folds(), BatchLast(chunk=2))
+    vmapped = simulate_batch_reduced(LOOP, sup, stack(winds), x0s, 2.0, _Folds())
+    for b in range(3):
+        one = simulate(LOOP, sup, winds[b], x0s[b], 2.0)
+        k = int(np.argmin(one.h0))
+        want = dict(min_h0=one.h0[k], t_min=one.t[k], sum_u=one.u.sum(axis=0), mode=one.abstract_state[-1])
+        for name, value in want.items():
+            np.testing.assert_allclose(got[name][b], value, rtol=0, atol=1e-9, err_msg=name)
+            np.testing.assert_allclose(got[name][b], vmapped[name][b], rtol=0, atol=1e-9, err_msg=name)

@@ -17,6 +17,7 @@ between processes.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -441,7 +442,7 @@ _COMPILED: dict = {}
 #: traces bit for bit (single and batched), measured alternating in one process.
 _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 
-#: XLA options added for a batch-last batch's loop (``layout=("last", C)``). XLA CPU hands
+#: XLA options added for a batch-last batch's loop (:func:`simulate_batch_last`). XLA CPU hands
 #: some reductions and elementwise products (the turbulence's sums over its modes, of
 #: (3, 16, C) phasors) to YNNPACK, one library call each; its own fused loops are faster
 #: there: 256 campaign flights, alternating in one process (6 rounds, load 2.6), 245 -> 224
@@ -483,14 +484,14 @@ _UNROLL = 1
 BATCH_CHUNK = 64
 
 
-def _chunked_vmap(run, batch_supervisor, chunk=None):
+def _chunked_vmap(run, batch_supervisor):
     """Return ``run`` vmapped over the leading axis, evaluated :data:`BATCH_CHUNK` runs at a time.
 
     The batch is padded to a multiple of the chunk by repeating its last run (the padding is
     cut off the result), so one compilation serves every batch size in a range.
     """
     in_axes = (0, 0 if batch_supervisor else None, 0, None, None, None)
-    return _chunked(jax.vmap(run, in_axes=in_axes), batch_supervisor, chunk)
+    return _chunked(jax.vmap(run, in_axes=in_axes), batch_supervisor)
 
 
 def _chunked(vrun, batch_supervisor, chunk=None):
@@ -556,17 +557,44 @@ class _Lanes(AbstractSupervisor):
         return _Lanes(self.inner.loop_form(), self.runs, self.batched)
 
 
-def _batch_last(run, batch_supervisor):
+@dataclass(frozen=True, eq=False)
+class _LanesReducer:
+    """A reducer for the batch-last loop: ``inner``'s state per run (B, ...), each record's runs on its trailing axis.
+
+    The loop hands it records whose batched fields are (..., B) and whose time is shared;
+    the inner reducer folds each run's own sample (vmapped), so it sees the same records as
+    in a single flight, and ``finish`` gives its outputs with a leading batch axis B.
+    """
+
+    inner: object
+    runs: int
+
+    def init(self):
+        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
+                                      self.inner.init())
+
+    def update(self, state, record):
+        axes = {k: (None if k == "t" else -1) for k in record}
+        return jax.vmap(self.inner.update, in_axes=(0, axes))(state, record)
+
+    def finish(self, state):
+        return jax.vmap(self.inner.finish)(state)
+
+
+def _batch_last(run, batch_supervisor, reduced):
     """Return ``run`` (one batch-last batch: x0 (n, B), wind leaves (..., B)) with batch-first arguments and results.
 
     Each leaf of the wind moves its leading batch axis last (its bound (B,) then names the
-    batch shape); each logged field comes back as (B, N, ...), the time broadcast to (B, N).
+    batch shape); each logged field comes back as (B, N, ...), the time broadcast to (B, N);
+    a reducer's outputs (``reduced``) come back as :class:`_LanesReducer` gives them, (B, ...).
     """
 
     def lanes(x0, supervisor, wind, dt, t0, barrier):
         n = x0.shape[0]
         wind = jax.tree_util.tree_map(lambda a: jnp.moveaxis(jnp.asarray(a), 0, -1), wind)
-        out = run(x0.T, _Lanes(supervisor, n, batch_supervisor), wind, dt, t0, barrier)
+        out = run(x0.T, _Lanes(supervisor, n, batch_supervisor), wind, dt, t0, barrier, lanes=n)
+        if reduced:
+            return out
         return {k: (jnp.broadcast_to(v, (n,) + v.shape) if k == "t" else jnp.moveaxis(v, -1, 0))
                 for k, v in out.items()}
 
@@ -585,12 +613,14 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, la
     fn = _COMPILED.get(key)
     if fn is None:
 
-        def run(x0, supervisor, wind, dt, t0, barrier):
-            return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, reducer)
+        def run(x0, supervisor, wind, dt, t0, barrier, lanes=None):
+            # lanes: the runs of a batch-last batch, whose reducer folds each run's own samples
+            fold = reducer if lanes is None or reducer is None else _LanesReducer(reducer, lanes)
+            return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, fold)
 
         if batched and layout is not None:
             # layout = ("last", runs per chunk): each chunk flown batch-last (_batch_last)
-            run = _chunked(_batch_last(run, batch_supervisor), batch_supervisor, layout[1])
+            run = _chunked(_batch_last(run, batch_supervisor, reducer is not None), batch_supervisor, layout[1])
         elif batched:
             run = _chunked_vmap(run, batch_supervisor)
         if layout is None:
@@ -712,7 +742,7 @@ def _batch_x0(who, loop, x0, wind):
 
 def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
                    batch_supervisor: bool = False, use_barrier: bool = True,
-                   t0: float = 0.0, layout=None) -> Trace:
+                   t0: float = 0.0) -> Trace:
     """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
 
     Parameters
@@ -733,32 +763,128 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
         False: the nominal tracker alone.
     t0 : float
         Start time, s.
-    layout : tuple, optional
-        ``("last", C)``: fly each chunk of C runs batch-last (state (n, C), each component a
-        row of runs; :func:`_batch_last`) instead of vmapped; None: vmapped chunks of
-        :data:`BATCH_CHUNK`. The same trace to rounding.
 
     Returns
     -------
     Trace
         Batched: arrays (B, N, ...).
     """
-    x0 = _batch_x0("simulate_batch", loop, x0, wind)
-    cfg = _config(loop, duration, t0)
-    fn = _compiled(cfg, True, batch_supervisor, loop, layout=_layout(layout))
-    records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
-                 jnp.asarray(t0, jnp.float64), jnp.asarray(bool(use_barrier)))
-    return Trace(**jax.device_get(records))
+    return _fly_batch(loop, supervisor, wind, x0, duration,
+                      BatchLast(batch_supervisor=batch_supervisor, use_barrier=use_barrier, t0=t0), None)
 
 
-def _layout(layout):
-    """Check ``simulate_batch``'s ``layout``: None or ("last", C) with C a positive int."""
-    if layout is None:
-        return None
-    if not (isinstance(layout, tuple) and len(layout) == 2 and layout[0] == "last"
-            and isinstance(layout[1], int) and not isinstance(layout[1], bool) and layout[1] >= 1):
-        raise ScenarioError(f"simulate_batch: layout must be None or ('last', runs per chunk), got {layout!r}")
-    return layout
+#: Runs per chunk of :func:`simulate_batch_last` by default (``bench_batch_last.py``: 64 to
+#: 1000 within the noise of each other; 256 runs of 2.3 KB of turbulence state fit L2).
+BATCH_LAST_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class BatchLast:
+    """How :func:`simulate_batch_last` flies a batch: chunks of ``chunk`` runs with the batch axis last.
+
+    Attributes
+    ----------
+    chunk : int
+        Runs per chunk (>= 1), each flown with the state (n, chunk): every component a
+        contiguous row of runs, so XLA's elementwise kernels vectorise across them.
+    batch_supervisor : bool
+        Whether the supervisor is batched (leading axis B on every leaf).
+    use_barrier : bool
+        False: the nominal tracker alone.
+    t0 : float
+        Start time, s.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``chunk`` is not a positive integer.
+    """
+
+    chunk: int = BATCH_LAST_CHUNK
+    batch_supervisor: bool = False
+    use_barrier: bool = True
+    t0: float = 0.0
+
+    def __post_init__(self):
+        if isinstance(self.chunk, bool) or not isinstance(self.chunk, int | np.integer) or self.chunk < 1:
+            raise ScenarioError(f"batch-last: chunk must be a positive integer (runs), got {self.chunk!r}")
+        object.__setattr__(self, "chunk", int(self.chunk))
+
+
+def _fly_batch(loop, supervisor, wind, x0, duration, how: BatchLast, layout, reducer=None):
+    """Fly a batch vmapped (``layout`` None) or batch-last (``("last", C)``); records or the reducer's outputs."""
+    who = "simulate_batch" if layout is None else "simulate_batch_last"
+    x0 = _batch_x0(who + ("_reduced" if reducer is not None else ""), loop, x0, wind)
+    cfg = _config(loop, duration, how.t0)
+    fn = _compiled(cfg, True, how.batch_supervisor, loop, reducer, layout=layout)
+    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
+             jnp.asarray(how.t0, jnp.float64), jnp.asarray(bool(how.use_barrier)))
+    out = jax.device_get(out)
+    return Trace(**out) if reducer is None else {k: np.asarray(v) for k, v in out.items()}
+
+
+def simulate_batch_last(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                        how: BatchLast = BatchLast()) -> Trace:
+    """Fly a batch like :func:`simulate_batch`, each chunk with the batch axis last; the same Trace to rounding.
+
+    The same functions of the step (dynamics, barrier, tracker, QP, wind) broadcast over a
+    trailing batch axis; the supervisor's step runs vmapped on the runs' positions. Traces
+    agree with :func:`simulate_batch` to ~1e-12 (XLA fuses the two layouts differently).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        As for :func:`simulate`.
+    supervisor : AbstractSupervisor
+        Shared, or batched when ``how.batch_supervisor``.
+    wind : WindModel
+        Every leaf with a leading batch axis B (:func:`stack`).
+    x0 : array, shape (B, n)
+        Initial states of the plant.
+    duration : float
+        s, as for :func:`simulate`.
+    how : BatchLast
+        Runs per chunk, whether the supervisor is batched, use_barrier, t0 (s).
+
+    Returns
+    -------
+    Trace
+        Batched: arrays (B, N, ...).
+    """
+    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), ("last", how.chunk))
+
+
+def simulate_batch_last_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                                reducer, how: BatchLast = BatchLast()) -> dict:
+    """Fly a batch like :func:`simulate_batch_reduced`, each chunk with the batch axis last.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration, reducer
+        As for :func:`simulate_batch_reduced` (duration in s); the supervisor is shared.
+    how : BatchLast
+        Runs per chunk, use_barrier, t0 (s); ``batch_supervisor`` must be False.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``reducer.finish`` per run, each with a leading batch axis B.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``how`` is not a BatchLast or asks for a batched supervisor.
+    """
+    how = _checked(how)
+    if how.batch_supervisor:
+        raise ScenarioError("simulate_batch_last_reduced: the supervisor is shared (batch_supervisor=False)")
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, ("last", how.chunk), reducer)
+
+
+def _checked(how):
+    if not isinstance(how, BatchLast):
+        raise ScenarioError(f"simulate_batch_last: how must be a BatchLast, got {type(how).__name__}")
+    return how
 
 
 def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
@@ -796,12 +922,7 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
     dict of numpy.ndarray
         ``reducer.finish`` per run, each with a leading batch axis B.
     """
-    x0 = _batch_x0("simulate_batch_reduced", loop, x0, wind)
-    cfg = _config(loop, duration, t0)
-    fn = _compiled(cfg, True, False, loop, reducer)
-    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
-             jnp.asarray(bool(use_barrier)))
-    return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
+    return _fly_batch(loop, supervisor, wind, x0, duration, BatchLast(use_barrier=use_barrier, t0=t0), None, reducer)
 
 
 def stack(trees):
