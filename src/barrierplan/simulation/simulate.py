@@ -5,7 +5,7 @@ Per control update (every ``control_every`` integration steps): the supervisor p
 (the quadrotor's SE(3) tracker), autodiff gives h1 and its Lie derivatives along the plant,
 the safety filter gives u (held until the next update) in the plant's QP metric, and the wind
 model gives d. Per integration step: classical RK4 of the plant's dynamics (eq. 12) with u held and the wind's time
-profile evaluated at the stage times (turbulence by rotating its phasors; a :class:`~barrierplan.systems.disturbances.WorstCase`
+profile evaluated at the stage times (turbulence by a recurrence of its modes' sines; a :class:`~barrierplan.systems.disturbances.WorstCase`
 adversary reacts to :math:`L_{g_d}h_1` of the last control update). Every ``log_every`` steps
 the state, reference, h0, h1, inputs, wind, mode, filter status and slack are logged.
 
@@ -352,7 +352,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         if layout is None:
             x, wstate, record = isolated(t0, fly, t, x, leg, mode, i, wstate)
         else:
-            # The wind's constant leaves (the turbulence's half-step rotation) enter the
+            # The wind's constant leaves (the turbulence's per-step constants) enter the
             # branch as operands only: returned from it, each cost a copy kernel per update
             # (89.3 -> 87.1 kernels per update in a single flight; bit for bit the same).
             changing, fixed = _split(wstate, layout)
@@ -395,7 +395,7 @@ def _passed_through(wind, t0, dt, wstate):
     """Which leaves of the wind's loop state ``stage_forces`` returns unchanged, as a tuple of bools (None: none).
 
     Found by tracing it once: a leaf passed through is the very tracer it was given. (The
-    turbulence's half-step rotation is computed once per flight and carried unchanged.)
+    turbulence's per-step constants are computed once per flight and carried unchanged.)
     """
     seen = []
 

@@ -400,17 +400,24 @@ class Turbulence:
         return self.amplitude * jnp.sum(jnp.asarray(self.weights) * s, axis=1)
 
     def loop_state(self, t, dt):
-        """The scaled phasors at t, their force and the step's rotation: ``((p, q, force), (cos_half, sin_half, cos_full, sin_full))``.
+        r"""The modes' sine phasors at t and t - dt, their force, and the step's constants: ``((p, p_prev, force), (k, m, cos_full, sin_full))``.
 
-        The simulator advances the modes by rotating their phasors (angle addition) instead
-        of evaluating 48 sines at every RK4 stage, which made the wind most of a batched
-        step's cost; it re-anchors them exactly at every logged sample
-        (:meth:`WindModel.reanchor`), the rotation being computed once. The phasors carry
-        the modes' weights and the amplitude (``p = a w sin``, ``q = a w cos``; the rotation
-        is linear), the half-step force is read off the phasors at t with the half-step
-        rotation and the state advances by one full-step rotation: 12 instead of 18
-        floating-point operations per mode and step. In a batch of the campaign's flights
-        the turbulence was ~37% of a step (ablation, alternating in one process).
+        The simulator advances the modes by a recurrence instead of evaluating 48 sines at
+        every RK4 stage, which made the wind most of a batched step's cost; it re-anchors
+        them exactly at every logged sample (:meth:`WindModel.reanchor`), the constants
+        being computed once. The phasors carry the modes' weights and the amplitude
+        (``p = a w sin``; the recurrence is linear). A step is the three-term recurrence of
+        the sine, :math:`s_{n+1} = 2\cos(\Omega\,dt)\, s_n - s_{n-1}`, and the half-step
+        force :math:`\sum_k (s_n + s_{n+1}) / (2\cos(\Omega\,dt/2))` (the sum of two sines):
+        per mode three arrays read (p, p_prev, k) where the rotation of (sin, cos) phasors
+        read four and wrote two, a memory-bound kernel in a batch (the turbulence was a third
+        of a batched step). Against the rotation, one process alternating, 1000 campaign
+        flights x 2 s, 6 rounds, load 0.9-1.0: vmapped 408 -> 358 ns per drone-step,
+        batch-last (chunks of 1000) 314 -> 250; the paper's 300 s flight 1.95 -> 1.80 us per
+        step (7 rounds; no slower). Over a logging interval (10 steps of 1 ms) the forces
+        agree with :meth:`force` to 6e-14 N for a 30 N turbulence at any correlation time
+        from 0.3 to 600 s; the paper's trace moved by at most 5.7e-14 N in u. The force at a
+        step's end is carried as the next step's force at its start (one sum per step fewer).
 
         Parameters
         ----------
@@ -422,14 +429,37 @@ class Turbulence:
         Returns
         -------
         tuple
-            ``((p, q, force), (cos_half, sin_half, cos_full, sin_full))``: p, q (3, M) and
-            the force (3,) in N (:meth:`anchor`), the rotation's cosines and sines of Ω dt/2
-            and Ω dt, (3, M).
+            ``((p, p_prev, force), (k, m, cos_full, sin_full))``: the sine phasors at t and
+            t - dt (3, M), N, and their force at t (3,), N (:meth:`anchored`); per mode
+            :math:`k = 2\cos(\Omega\,dt)`, :math:`m = 1 / (2\cos(\Omega\,dt/2))` and the
+            full step's cosine and sine (read only when re-anchoring), (3, M).
         """
         omegas = jnp.asarray(self.omegas)
-        sh, ch = sin_cos(0.5 * dt * omegas)
+        _, ch = sin_cos(0.5 * dt * omegas)
         sf, cf = sin_cos(dt * omegas)
-        return (self.anchor(t), (ch, sh, cf, sf))
+        steps = (2.0 * cf, 0.5 / ch, cf, sf)
+        return (self.anchored(t, steps), steps)
+
+    def anchored(self, t, steps):
+        """Return the loop's state at t from :meth:`loop_state`'s constants ``steps``: ``(p, p_prev, force)``.
+
+        Parameters
+        ----------
+        t : float
+            Time t, s.
+        steps : tuple
+            ``(k, m, cos_full, sin_full)`` of :meth:`loop_state`, each (3, M).
+
+        Returns
+        -------
+        tuple
+            The sine phasors at t and t - dt, each (3, M), N (``p_prev`` by rotating the
+            phasors at t back by one step), and their sum over the modes, the force at t,
+            (3,), N.
+        """
+        p, q = self.scaled_phasors(t)
+        _, _, cf, sf = steps
+        return p, p * cf - q * sf, jnp.sum(p, axis=1)
 
     def phasors(self, t):
         r"""Return ``(sin, cos)`` of the modes' phases at t, each (3, M).
@@ -464,50 +494,29 @@ class Turbulence:
         scale = self.amplitude * jnp.asarray(self.weights)
         return scale * s, scale * c
 
-    def anchor(self, t):
-        """Return the loop's phasors at t with the force they sum to: ``(p, q, force)``.
-
-        The force at the end of a step is the next step's force at its start: carried, it is
-        summed once per step instead of twice (a batched step 2.76 -> 2.93 M drone-steps per
-        CPU-second, 256 campaign flights, alternating in one process, load 2.5).
-
-        Parameters
-        ----------
-        t : float
-            Time t, s.
-
-        Returns
-        -------
-        tuple
-            ``(p, q)`` of :meth:`scaled_phasors`, each (3, M), N, and their sum over the
-            modes, the force at t, shape (3,), N.
-        """
-        p, q = self.scaled_phasors(t)
-        return p, q, jnp.sum(p, axis=1)
-
     def stage_forces(self, state):
         """Return the forces at t, t + dt/2 and t + dt from :meth:`loop_state` ``state``, and the state at t + dt.
 
         Parameters
         ----------
         state : tuple
-            The scaled phasors at t with their force, and the rotation, as :meth:`loop_state` returns them.
+            The sine phasors at t and t - dt with the force at t, and the step's constants,
+            as :meth:`loop_state` returns them.
 
         Returns
         -------
         forces : tuple of 3 arrays, shape (3,)
             Forces at RK4's stage times t, t + dt/2, t + dt, N.
         state : tuple
-            The state at t + dt (phasors rotated by a full step, with the force at t + dt).
+            The state at t + dt (the phasors at t + dt and t, with the force at t + dt).
         """
-        (p, q, d0), rot = state
-        ch, sh, cf, sf = rot
-        p2, q2 = p * cf + q * sf, q * cf - p * sf
-        # the half-step phasor's sine part, summed without being stored
+        (p, p_prev, d0), steps = state
+        k, m = steps[0], steps[1]
+        p2 = k * p - p_prev
         # sums over the modes, axis 1: (3, M) phasors, or (3, M, B) in a batch-last batch
-        half = jnp.sum(p * ch + q * sh, axis=1)
+        half = jnp.sum(m * (p + p2), axis=1)
         d1 = jnp.sum(p2, axis=1)
-        return (d0, half, d1), ((p2, q2, d1), rot)
+        return (d0, half, d1), ((p2, p, d1), steps)
 
 
 @pytree_dataclass
@@ -661,9 +670,9 @@ class WindModel:
         Returns
         -------
         tuple
-            The same structure, free of the rotations' accumulated rounding.
+            The same structure, free of the recurrence's accumulated rounding.
         """
-        return tuple((p.anchor(t), st[1]) if isinstance(p, Turbulence) else st
+        return tuple((p.anchored(t, st[1]), st[1]) if isinstance(p, Turbulence) else st
                      for p, st in zip(self.profiles, state))
 
     def stage_forces(self, t, dt, lgd_h1, state):
