@@ -49,8 +49,8 @@ from barrierplan.simulation import campaign as C  # noqa: E402
 from barrierplan.simulation.simulate import (  # noqa: E402
     BATCH_CHUNK,
     BatchLast,
-    simulate_batch,
     simulate_batch_last,
+    simulate_batch_vmapped,
     stack,
 )
 from barrierplan.systems.disturbances import Turbulence, WindModel  # noqa: E402
@@ -120,8 +120,8 @@ def main() -> int:
 
     def fly(how):
         if how is None:
-            return jax.block_until_ready(simulate_batch(flight.loop, flight.supervisor, winds, x0,
-                                                        float(flight.duration)))
+            return jax.block_until_ready(simulate_batch_vmapped(flight.loop, flight.supervisor, winds, x0,
+                                                                float(flight.duration)))
         return jax.block_until_ready(simulate_batch_last(flight.loop, flight.supervisor, winds, x0,
                                                          float(flight.duration), how))
 

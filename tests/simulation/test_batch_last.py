@@ -21,6 +21,7 @@ from barrierplan.simulation.simulate import (
     simulate_batch,
     simulate_batch_last,
     simulate_batch_last_reduced,
+    simulate_batch_vmapped,
     stack,
 )
 from barrierplan.systems import quadrotor as quad
@@ -185,7 +186,7 @@ def test_a_batch_last_batch_of_the_hybrid_controller_equals_the_single_flights()
     winds = _winds(3)
     x0s = _x0s(3) - jnp.asarray([0.5, 0, 0] + [0.0] * 9)
     batch = simulate_batch_last(LOOP, sup, stack(winds), x0s, 3.0, BatchLast(chunk=2))
-    vmapped = simulate_batch(LOOP, sup, stack(winds), x0s, 3.0)
+    vmapped = simulate_batch_vmapped(LOOP, sup, stack(winds), x0s, 3.0)
     singles = [simulate(LOOP, sup, winds[b], x0s[b], 3.0) for b in range(3)]
     _assert_same_flights(batch, singles, 1e-9)
     _assert_same_flights(batch, [vmapped.select(b) for b in range(3)], 1e-9)
@@ -215,7 +216,7 @@ def test_bad_batch_last_arguments():
         simulate_batch_last(LOOP, sup, winds, x0s, 0.1, dict(chunk=2))
     with pytest.raises(ScenarioError, match="shared"):
         simulate_batch_last_reduced(LOOP, sup, winds, x0s, 0.1, _Folds(), BatchLast(batch_supervisor=True))
-    with pytest.raises(ScenarioError, match=r"simulate_batch_last: x0 must have shape \(B, 12\)"):
+    with pytest.raises(ScenarioError, match=r"simulate_batch: x0 must have shape \(B, 12\)"):
         simulate_batch_last(LOOP, sup, winds, x0s[0], 0.1)
 
 
@@ -263,3 +264,12 @@ def test_a_reduced_batch_last_batch_folds_each_runs_own_samples():
         for name, value in want.items():
             np.testing.assert_allclose(got[name][b], value, rtol=0, atol=1e-9, err_msg=name)
             np.testing.assert_allclose(got[name][b], vmapped[name][b], rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_simulate_batch_flies_batch_last():
+    sup = ScheduleSupervisor.from_waypoints([(0, 0, 5), (2, 0, 5)], max_speed=1.0, max_acceleration=1.0)
+    winds, x0s = stack(_winds(3)), _x0s(3)
+    got = simulate_batch(LOOP, sup, winds, x0s, 1.0)
+    want = simulate_batch_last(LOOP, sup, winds, x0s, 1.0)
+    for name in COMPARED:
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)

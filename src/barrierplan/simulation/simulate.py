@@ -478,7 +478,7 @@ class _Jitted:
 #: CPU with 1 against 4.2-4.9 s with 2-3 (cold, twice each): 1.
 _UNROLL = 1
 
-#: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
+#: Runs per vmapped chunk in :func:`simulate_batch_vmapped`, flown chunk after chunk (``lax.map``).
 #: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
 #: 3.4 at 16, 2.8 at 32, 2.4-3.0 at 64, 3.1-3.6 at 128-256 (larger batches leave the cache).
 BATCH_CHUNK = 64
@@ -743,7 +743,7 @@ def _batch_x0(who, loop, x0, wind):
 def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
                    batch_supervisor: bool = False, use_barrier: bool = True,
                    t0: float = 0.0) -> Trace:
-    """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
+    """Fly a batch of runs, batch-last (:func:`simulate_batch_last`, chunks of :data:`BATCH_LAST_CHUNK`); arrays of the Trace are (B, N, ...).
 
     Parameters
     ----------
@@ -769,12 +769,14 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     Trace
         Batched: arrays (B, N, ...).
     """
-    return _fly_batch(loop, supervisor, wind, x0, duration,
-                      BatchLast(batch_supervisor=batch_supervisor, use_barrier=use_barrier, t0=t0), None)
+    how = BatchLast(batch_supervisor=batch_supervisor, use_barrier=use_barrier, t0=t0)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, ("last", how.chunk))
 
 
-#: Runs per chunk of :func:`simulate_batch_last` by default (``bench_batch_last.py``: 64 to
-#: 1000 within the noise of each other; 256 runs of 2.3 KB of turbulence state fit L2).
+#: Runs per chunk of :func:`simulate_batch` and :func:`simulate_batch_last` by default.
+#: ``bench_batch_last.py``, 1000 campaign flights, speed-up over the vmapped batch by runs
+#: per chunk (7 rounds, load 1.0-1.1): 64 1.24x, 128 1.40x, 256 1.33x, 1000 1.56x (one
+#: round of 1000 at 1.07x); 256 runs' turbulence state (1.5 KB a run) fits a core's L2.
 BATCH_LAST_CHUNK = 256
 
 
@@ -813,8 +815,7 @@ class BatchLast:
 
 def _fly_batch(loop, supervisor, wind, x0, duration, how: BatchLast, layout, reducer=None):
     """Fly a batch vmapped (``layout`` None) or batch-last (``("last", C)``); records or the reducer's outputs."""
-    who = "simulate_batch" if layout is None else "simulate_batch_last"
-    x0 = _batch_x0(who + ("_reduced" if reducer is not None else ""), loop, x0, wind)
+    x0 = _batch_x0("simulate_batch" + ("_reduced" if reducer is not None else ""), loop, x0, wind)
     cfg = _config(loop, duration, how.t0)
     fn = _compiled(cfg, True, how.batch_supervisor, loop, reducer, layout=layout)
     out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
@@ -887,9 +888,31 @@ def _checked(how):
     return how
 
 
+def simulate_batch_vmapped(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                           how: BatchLast = BatchLast()) -> Trace:
+    """Fly a batch with ``jax.vmap`` of :func:`simulate`'s loop, :data:`BATCH_CHUNK` runs per vmap (the reference of ``bench_batch_last.py``).
+
+    :func:`simulate_batch` flew this way before the batch-last layout, which is faster
+    (``bench_batch_last.py``); the two agree to ~1e-12.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration
+        As for :func:`simulate_batch` (duration in s).
+    how : BatchLast
+        ``batch_supervisor``, ``use_barrier`` and ``t0`` (s); ``chunk`` is not read.
+
+    Returns
+    -------
+    Trace
+        Batched: arrays (B, N, ...).
+    """
+    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), None)
+
+
 def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
                            reducer, *, use_barrier: bool = True, t0: float = 0.0) -> dict:
-    """Fly a batch like :func:`simulate_batch`, folding each run's samples into ``reducer`` as it flies.
+    """Fly a batch like :func:`simulate_batch` (batch-last), folding each run's samples into ``reducer`` as it flies.
 
     No per-sample array is kept: the loop carries the reducer's state (one per run) and
     returns only what ``reducer.finish`` makes of it, so memory does not grow with the
@@ -922,7 +945,8 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
     dict of numpy.ndarray
         ``reducer.finish`` per run, each with a leading batch axis B.
     """
-    return _fly_batch(loop, supervisor, wind, x0, duration, BatchLast(use_barrier=use_barrier, t0=t0), None, reducer)
+    how = BatchLast(use_barrier=use_barrier, t0=t0)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, ("last", how.chunk), reducer)
 
 
 def stack(trees):
