@@ -6,7 +6,7 @@ Measures (medians of a few repeats; the machine drifts, compare only within one 
 1. compile time of the closed loop, cold (empty persistent cache) and warm (a second process);
 2. one closed-loop step (supervisor + tracker + h1 Lie derivatives + CBF-QP + wind + RK4 +
    logging) in µs, from 300 s at 1 kHz; also without the barrier;
-3. batched closed-loop steps per second (vmap over runs with different winds);
+3. batched closed-loop steps per second (``simulate_batch`` over runs with different winds);
 4. RotorPy 3.0.0 Multirotor + SE3Control at 1 kHz (skipped with a message if not installed);
 5. the safety filter's solve time against daqp on the same QPs: the 10-constraint QPs are
    built around a known interior point (feasible by construction, and checked by daqp); the
@@ -41,7 +41,7 @@ from barrierplan.controllers.closed_loop import ClosedLoop, FilterSettings  # no
 from barrierplan.controllers.geometric import TrackerGains  # noqa: E402
 from barrierplan.controllers.safety_filter import InputBounds, filter_input, solve_qp  # noqa: E402
 from barrierplan.simulation.simulate import (  # noqa: E402
-    BATCH_CHUNK,
+    BATCH_LAST_CHUNK,
     ScheduleSupervisor,
     simulate,
     simulate_batch,
@@ -328,7 +328,7 @@ def main():
           f"(CPU {cl['us_nominal_cpu']:.2f} us/step)")
     n_runs = 64 if args.quick else 128
     rate, rate_cpu = bench_batch(n_runs, 2.0 if args.quick else 5.0)
-    print(f"batched ({n_runs} runs, vmap in chunks of {BATCH_CHUNK}, one process): {rate / 1e6:.3f} M closed-loop "
+    print(f"batched ({n_runs} runs, simulate_batch: batch-last in chunks of {BATCH_LAST_CHUNK}, one process): {rate / 1e6:.3f} M closed-loop "
           f"steps/s wall, {rate_cpu / 1e6:.3f} M per CPU-second (target >= 1 M/s on 2 cores)")
     b2 = bench_batch_processes(n_runs, 2.0 if args.quick else 5.0)
     _pin(0)

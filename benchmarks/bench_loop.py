@@ -12,7 +12,7 @@ ratio, the target and PASS/FAIL:
    in a ``lax.scan`` (target: >= 2x faster);
 3. batched drone-steps per CPU-second of the campaign's flights (the hybrid controller, the
    campaign's random and worst-case winds, the CBF-QP, the trace logged; 1000 runs by
-   ``simulate_batch``, 64 per vmap) against crazyflow with 1000 worlds (target: >= 1.5x);
+   ``simulate_batch``, batch-last in chunks of 256) against crazyflow with 1000 worlds (target: >= 1.5x);
    the float64 RK4 of the 12-state model alone over 1000 runs is printed as that row's floor.
 
 Ratios are by CPU time (wall time includes waiting for one of the 2 shared cores; both are

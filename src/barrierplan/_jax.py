@@ -67,27 +67,26 @@ XLA_POOL = _one_thread_pool()
 
 
 class OptionsIfKnown:
-    """``jax.jit(fun, compiler_options=options)``, falling back to ``jax.jit(fun)`` when XLA rejects an option.
+    """``jax.jit(fun, compiler_options=options[0])``, falling back along ``options`` to ``jax.jit(fun)`` when XLA rejects one.
 
     The options tuned here are XLA CPU's debug options, which come and go between jaxlib
     releases; an XLA that does not know one refuses the whole compilation ("No such compile
-    option"). The first such refusal drops the options for the rest of the process: the
-    computation then compiles with XLA's defaults, the same values to rounding, only slower
-    or slower to compile.
+    option"). Each such refusal drops that set for the rest of the process and tries the
+    next (then XLA's defaults): the same values to rounding, only slower or slower to compile.
 
     Parameters
     ----------
     fun : callable
         The function to jit.
-    options : dict
-        XLA compiler options (``jax.jit``'s ``compiler_options``).
+    *options : dict
+        XLA compiler option sets (``jax.jit``'s ``compiler_options``), the preferred first.
     **jit_kwargs
         Further ``jax.jit`` arguments (e.g. ``static_argnames``).
 
     Attributes
     ----------
     jits : list
-        The jitted forms still to try: with the options first, then without.
+        The jitted forms still to try: with each option set in turn, then without.
 
     Examples
     --------
@@ -98,8 +97,8 @@ class OptionsIfKnown:
     1
     """
 
-    def __init__(self, fun, options: dict, **jit_kwargs):
-        self.jits = [jax.jit(fun, compiler_options=options, **jit_kwargs), jax.jit(fun, **jit_kwargs)]
+    def __init__(self, fun, *options: dict, **jit_kwargs):
+        self.jits = [jax.jit(fun, compiler_options=o, **jit_kwargs) for o in options] + [jax.jit(fun, **jit_kwargs)]
 
     def __call__(self, *args, **kwargs):
         """Call the jitted function (compiling on first use, as ``jax.jit`` does)."""

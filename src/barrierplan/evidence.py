@@ -343,7 +343,7 @@ class CampaignConfig:
     duration : float, optional
         Seconds per flight (default: the scenario's).
     chunk : int
-        Runs per vmapped batch.
+        Runs per batch.
     seed : int, optional
         Campaign seed (default: the scenario's).
     falsify_budget : int, optional

@@ -71,6 +71,8 @@ class QuadrotorSystem(SystemBase):
     state_dim = quadrotor.STATE_DIM
     input_dim = quadrotor.INPUT_DIM
     input_labels = QUADROTOR_INPUT_LABELS
+    # its functions broadcast over a trailing batch axis: batches fly batch-last (simulate.broadcasts)
+    batch_last = True
 
     def __post_init__(self):
         for name, cls in (("params", QuadrotorParams), ("gains", TrackerGains)):

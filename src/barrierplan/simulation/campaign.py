@@ -5,8 +5,8 @@ on the 12-D model (eq. 12) with the CBF-QP of Section IV. Run ``i`` is drawn fro
 ``SeedSequence([seed, i])``, so a run's wind and initial state do not depend on the chunking,
 the executor, or on which chunks were already done when a campaign is resumed.
 
-Runs are grouped into chunks of fixed size K; a chunk is one ``jax.vmap``-ed batch of the
-simulation loop (:mod:`barrierplan.simulation.simulate`) *fused with the per-run reductions*
+Runs are grouped into chunks of fixed size K; a chunk is one batch of the
+simulation loop (flown batch-last: the state (12, K), see ``simulate_batch_reduced``) (:mod:`barrierplan.simulation.simulate`) *fused with the per-run reductions*
 (one jitted XLA computation): the loop folds every logged sample into each run's reduction
 state as it flies (:class:`RunReducer`) and holds no trace, so a chunk's memory does not grow
 with the flights' length, and only a few numbers per run ever leave it: min h0 (and when),
@@ -587,7 +587,7 @@ class DrawPlan:
     wind : str
         ``random``, ``worst-case`` or ``both`` (even runs random, odd runs worst case).
     chunk : int
-        Runs per vmapped batch (K); the last chunk is padded. A campaign of fewer runs uses
+        Runs per batch (K); the last chunk is padded. A campaign of fewer runs uses
         K = runs (a batch is never padded beyond the campaign).
     position_radius : float
         Initial position offsets are uniform in the ball of this radius times ε around the
@@ -966,7 +966,7 @@ class RunReducer:
 
 
 def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None = None) -> dict:
-    """Fly runs as one vmapped batch and return their reductions as columns (NumPy arrays).
+    """Fly runs as one batch and return their reductions as columns (NumPy arrays).
 
     The reductions are folded into the flight loop as it flies (:class:`RunReducer`): no
     per-sample trace is held, so memory does not grow with the duration. ``pad_to`` pads the
@@ -1013,11 +1013,11 @@ def fly_chunk(flight: CampaignSetup, runs: Sequence[RunDraw], pad_to: int | None
     return cols
 
 
-#: Runs per call of the compiled loop inside a chunk (a multiple of its vmapped batch). The
+#: Runs per call of the compiled loop inside a chunk (the batch-last loop's chunk of runs). The
 #: loop returns each run's label-event columns at their full capacity (``max_events`` slots,
 #: 98 kB a run); cutting them after every call to the longest word flown keeps a chunk's
 #: memory from growing with ``--chunk`` (1,024 runs held 84 MB per copy of those columns).
-SUB_BATCH = 4 * _sim.BATCH_CHUNK
+SUB_BATCH = _sim.BATCH_LAST_CHUNK
 
 #: The label-event columns: one slot per change of (label set, mode), -1 beyond ``n_events``.
 EVENT_COLUMNS = ("ev_sample", "ev_bits", "ev_mode")

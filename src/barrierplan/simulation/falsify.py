@@ -6,7 +6,7 @@ for the bad ones. The search space is a vector :math:`\theta \in [0, 1]^{18}` ma
 :class:`~barrierplan.simulation.campaign.WindDraw` (turbulence + gust + sinusoid + constant +
 the worst-case adversary) whose amplitudes add up to at most d_max, so every candidate is
 inside D by construction (no clipping). The objective is the flight's min h0 (eq. 13) from
-hover at the start; each generation of candidates is one vmapped batch.
+hover at the start; each generation of candidates is one batch.
 
 Two optimizers: CMA-ES from the ``cma`` package (Hansen's reference implementation, used with
 box bounds [0, 1]), and random search followed by a local refinement (Gaussian steps around
@@ -185,7 +185,7 @@ def falsify(flight: CampaignSetup, *, budget: int = 64, popsize: int = 8, seed: 
     budget : int
         Flights to fly in all (rounded up to whole generations).
     popsize : int
-        Candidates per generation (one vmapped batch).
+        Candidates per generation (one batch).
     seed : int
         Seeds the optimizer (the same seed gives the same search).
     method : {"cma", "random"}

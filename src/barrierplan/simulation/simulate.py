@@ -5,7 +5,7 @@ Per control update (every ``control_every`` integration steps): the supervisor p
 (the quadrotor's SE(3) tracker), autodiff gives h1 and its Lie derivatives along the plant,
 the safety filter gives u (held until the next update) in the plant's QP metric, and the wind
 model gives d. Per integration step: classical RK4 of the plant's dynamics (eq. 12) with u held and the wind's time
-profile evaluated at the stage times (turbulence by rotating its phasors; a :class:`~barrierplan.systems.disturbances.WorstCase`
+profile evaluated at the stage times (turbulence by a recurrence of its modes' sines; a :class:`~barrierplan.systems.disturbances.WorstCase`
 adversary reacts to :math:`L_{g_d}h_1` of the last control update). Every ``log_every`` steps
 the state, reference, h0, h1, inputs, wind, mode, filter status and slack are logged.
 
@@ -17,6 +17,7 @@ between processes.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -275,8 +276,9 @@ def _control(t, x, leg, mode, loop: ClosedLoop, use_barrier, once=None):
 
     def nominal(u_nom, a, c):
         u = u_nom if bounds is None else jnp.clip(u_nom, bounds.lower, bounds.upper)
+        # axis 0: the inputs (a batch-last batch's runs are the trailing axis)
         return FilterResult(u=u, status=jnp.int32(FilterStatus.INACTIVE),
-                            slack=jnp.maximum(c - jnp.sum(a * u), 0.0), multiplier=jnp.asarray(0.0))
+                            slack=jnp.maximum(c - jnp.sum(a * u, axis=0), 0.0), multiplier=jnp.asarray(0.0))
 
     # use_barrier is traced: one compiled loop flies both the barrier and the nominal flight
     res = jax.tree_util.tree_map(lambda f, n: jnp.where(use_barrier, f, n),
@@ -350,7 +352,7 @@ def _run(cfg, x0, supervisor, wind, loop: ClosedLoop, dt, t0, reducer=None):
         if layout is None:
             x, wstate, record = isolated(t0, fly, t, x, leg, mode, i, wstate)
         else:
-            # The wind's constant leaves (the turbulence's half-step rotation) enter the
+            # The wind's constant leaves (the turbulence's per-step constants) enter the
             # branch as operands only: returned from it, each cost a copy kernel per update
             # (89.3 -> 87.1 kernels per update in a single flight; bit for bit the same).
             changing, fixed = _split(wstate, layout)
@@ -393,12 +395,13 @@ def _passed_through(wind, t0, dt, wstate):
     """Which leaves of the wind's loop state ``stage_forces`` returns unchanged, as a tuple of bools (None: none).
 
     Found by tracing it once: a leaf passed through is the very tracer it was given. (The
-    turbulence's half-step rotation is computed once per flight and carried unchanged.)
+    turbulence's per-step constants are computed once per flight and carried unchanged.)
     """
     seen = []
 
     def probe(st):
-        _, new = wind.stage_forces(t0, dt, jnp.zeros(3), st)
+        # L_gd h1 of the wind's batch shape: (3,), or (3, B) for a batch-last model
+        _, new = wind.stage_forces(t0, dt, jnp.zeros((3,) + jnp.shape(wind.bound)), st)
         if jax.tree_util.tree_structure(new) == jax.tree_util.tree_structure(st):
             seen.append(tuple(a is b for a, b in zip(jax.tree_util.tree_leaves(new), jax.tree_util.tree_leaves(st))))
         return new
@@ -440,6 +443,15 @@ _COMPILED: dict = {}
 #: traces bit for bit (single and batched), measured alternating in one process.
 _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 
+#: XLA options added for a batch-last batch's loop (:func:`simulate_batch_last`). XLA CPU hands
+#: some reductions and elementwise products (the turbulence's sums over its modes, of
+#: (3, 16, C) phasors) to YNNPACK, one library call each; its own fused loops are faster
+#: there: 256 campaign flights, alternating in one process (6 rounds, load 2.6), 245 -> 224
+#: ns per drone-step batch-last, the same traces bit for bit; the vmapped loop 308 -> 301,
+#: within the noise, so it keeps the defaults.
+_BATCH_LAST_XLA_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": ""}
+
+
 #: Control updates per iteration of the inner loop. Session 2 measured 3 fastest (one core,
 #: µs per closed-loop step: 5.9/5.8/5.7 with 1, 5.5 with 2, 5.2/4.8/5.1 with 3). With the
 #: loop at ~53 kernels per update (session 7, paper's mission, one process alternating,
@@ -448,7 +460,7 @@ _XLA_OPTIONS = {"xla_cpu_copy_insertion_use_region_analysis": True}
 #: CPU with 1 against 4.2-4.9 s with 2-3 (cold, twice each): 1.
 _UNROLL = 1
 
-#: Runs per vmapped chunk in :func:`simulate_batch`, flown chunk after chunk (``lax.map``).
+#: Runs per vmapped chunk in :func:`simulate_batch_vmapped`, flown chunk after chunk (``lax.map``).
 #: Measured on the built-in mission's campaign chunks (one core, µs per run-step): 4.5 at 8,
 #: 3.4 at 16, 2.8 at 32, 2.4-3.0 at 64, 3.1-3.6 at 128-256 (larger batches leave the cache).
 BATCH_CHUNK = 64
@@ -461,20 +473,25 @@ def _chunked_vmap(run, batch_supervisor):
     cut off the result), so one compilation serves every batch size in a range.
     """
     in_axes = (0, 0 if batch_supervisor else None, 0, None, None, None)
-    vrun = jax.vmap(run, in_axes=in_axes)
+    return _chunked(jax.vmap(run, in_axes=in_axes), batch_supervisor)
+
+
+def _chunked(vrun, batch_supervisor, chunk=None):
+    """Return the batched ``vrun`` (leading batch axis in and out) evaluated ``chunk`` runs at a time (``lax.map``)."""
+    size = BATCH_CHUNK if chunk is None else int(chunk)
 
     def batched(x0, supervisor, wind, dt, t0, barrier):
         n = x0.shape[0]
-        if n <= BATCH_CHUNK:
+        if n <= size:
             return vrun(x0, supervisor, wind, dt, t0, barrier)
-        chunks = -(-n // BATCH_CHUNK)
-        pad = chunks * BATCH_CHUNK - n
+        chunks = -(-n // size)
+        pad = chunks * size - n
 
         def split(a):
             a = jnp.asarray(a)
             if pad:
                 a = jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)], axis=0)
-            return a.reshape((chunks, BATCH_CHUNK) + a.shape[1:])
+            return a.reshape((chunks, size) + a.shape[1:])
 
         lanes = (x0, supervisor if batch_supervisor else None, wind)
         lanes = jax.tree_util.tree_map(split, lanes)
@@ -484,12 +501,89 @@ def _chunked_vmap(run, batch_supervisor):
             return vrun(x, sup if batch_supervisor else supervisor, w, dt, t0, barrier)
 
         out = jax.lax.map(chunk, lanes)
-        return jax.tree_util.tree_map(lambda a: a.reshape((chunks * BATCH_CHUNK,) + a.shape[2:])[:n], out)
+        return jax.tree_util.tree_map(lambda a: a.reshape((chunks * size,) + a.shape[2:])[:n], out)
 
     return batched
 
 
-def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
+@pytree_dataclass(static=("runs", "batched"))
+class _Lanes(AbstractSupervisor):
+    """A supervisor for the batch-last loop: ``inner`` vmapped over the runs, its legs batch-last.
+
+    The loop of a batch-last batch hands it the positions (3, B); the inner supervisor's step
+    (and its batching rule for events, ``controllers.hybrid._on_event``) runs vmapped over them,
+    and the leg's (B, 3) leaves come back transposed to (3, B), so that the tracker and the
+    barrier read each component as a row of runs. The carry is the inner one per run (B, ...).
+    """
+
+    inner: object
+    runs: int
+    batched: bool = False
+
+    def init(self):
+        if self.batched:
+            return jax.vmap(lambda s: s.init())(self.inner)
+        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
+                                      self.inner.init())
+
+    def step(self, carry, t, x):
+        step = jax.vmap(lambda s, c, p: s.step(c, t, p), in_axes=(0 if self.batched else None, 0, 1))
+        carry, leg, mode = step(self.inner, carry, x)
+        leg = Leg(r_from=leg.r_from.T, r_to=leg.r_to.T, t_start=leg.t_start, duration=leg.duration)
+        return carry, leg, mode
+
+    def loop_form(self):
+        # a shared supervisor's tables in pieces (HybridSupervisor.loop_form); per-run ones stay whole
+        if self.batched or not hasattr(self.inner, "loop_form"):
+            return self
+        return _Lanes(self.inner.loop_form(), self.runs, self.batched)
+
+
+@dataclass(frozen=True, eq=False)
+class _LanesReducer:
+    """A reducer for the batch-last loop: ``inner``'s state per run (B, ...), each record's runs on its trailing axis.
+
+    The loop hands it records whose batched fields are (..., B) and whose time is shared;
+    the inner reducer folds each run's own sample (vmapped), so it sees the same records as
+    in a single flight, and ``finish`` gives its outputs with a leading batch axis B.
+    """
+
+    inner: object
+    runs: int
+
+    def init(self):
+        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
+                                      self.inner.init())
+
+    def update(self, state, record):
+        axes = {k: (None if k == "t" else -1) for k in record}
+        return jax.vmap(self.inner.update, in_axes=(0, axes))(state, record)
+
+    def finish(self, state):
+        return jax.vmap(self.inner.finish)(state)
+
+
+def _batch_last(run, batch_supervisor, reduced):
+    """Return ``run`` (one batch-last batch: x0 (n, B), wind leaves (..., B)) with batch-first arguments and results.
+
+    Each leaf of the wind moves its leading batch axis last (its bound (B,) then names the
+    batch shape); each logged field comes back as (B, N, ...), the time broadcast to (B, N);
+    a reducer's outputs (``reduced``) come back as :class:`_LanesReducer` gives them, (B, ...).
+    """
+
+    def lanes(x0, supervisor, wind, dt, t0, barrier):
+        n = x0.shape[0]
+        wind = jax.tree_util.tree_map(lambda a: jnp.moveaxis(jnp.asarray(a), 0, -1), wind)
+        out = run(x0.T, _Lanes(supervisor, n, batch_supervisor), wind, dt, t0, barrier, lanes=n)
+        if reduced:
+            return out
+        return {k: (jnp.broadcast_to(v, (n,) + v.shape) if k == "t" else jnp.moveaxis(v, -1, 0))
+                for k, v in out.items()}
+
+    return lanes
+
+
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, layout=None):
     """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
@@ -497,16 +591,24 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None):
     closed loop (and per configuration, pytree structure and shapes); the persistent cache
     keeps them between processes.
     """
-    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key())
+    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key(), layout)
     fn = _COMPILED.get(key)
     if fn is None:
 
-        def run(x0, supervisor, wind, dt, t0, barrier):
-            return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, reducer)
+        def run(x0, supervisor, wind, dt, t0, barrier, lanes=None):
+            # lanes: the runs of a batch-last batch, whose reducer folds each run's own samples
+            fold = reducer if lanes is None or reducer is None else _LanesReducer(reducer, lanes)
+            return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, fold)
 
-        if batched:
+        if batched and layout is not None:
+            # layout = ("last", runs per chunk): each chunk flown batch-last (_batch_last)
+            run = _chunked(_batch_last(run, batch_supervisor, reducer is not None), batch_supervisor, layout[1])
+        elif batched:
             run = _chunked_vmap(run, batch_supervisor)
-        fn = OptionsIfKnown(run, _XLA_OPTIONS)
+        if layout is None:
+            fn = OptionsIfKnown(run, _XLA_OPTIONS)
+        else:
+            fn = OptionsIfKnown(run, dict(_XLA_OPTIONS, **_BATCH_LAST_XLA_OPTIONS), _XLA_OPTIONS)
         _COMPILED[key] = fn
     return fn
 
@@ -623,7 +725,7 @@ def _batch_x0(who, loop, x0, wind):
 def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float, *,
                    batch_supervisor: bool = False, use_barrier: bool = True,
                    t0: float = 0.0) -> Trace:
-    """Fly a batch of runs with ``jax.vmap`` of :func:`simulate`'s loop; arrays of the Trace are (B, N, ...).
+    """Fly a batch of runs, batch-last when the plant broadcasts (:func:`broadcasts`), else vmapped; arrays of the Trace are (B, N, ...).
 
     Parameters
     ----------
@@ -649,17 +751,185 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
     Trace
         Batched: arrays (B, N, ...).
     """
-    x0 = _batch_x0("simulate_batch", loop, x0, wind)
-    cfg = _config(loop, duration, t0)
-    fn = _compiled(cfg, True, batch_supervisor, loop)
-    records = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
-                 jnp.asarray(t0, jnp.float64), jnp.asarray(bool(use_barrier)))
-    return Trace(**jax.device_get(records))
+    how = BatchLast(batch_supervisor=batch_supervisor, use_barrier=use_barrier, t0=t0)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, _layout(loop, how))
+
+
+#: Runs per chunk of :func:`simulate_batch` and :func:`simulate_batch_last` by default.
+#: ``bench_batch_last.py``, 1000 campaign flights, speed-up over the vmapped batch by runs
+#: per chunk (7 rounds, load 1.0-1.1): 64 1.24x, 128 1.40x, 256 1.33x, 1000 1.56x (one
+#: round of 1000 at 1.07x); 256 runs' turbulence state (1.5 KB a run) fits a core's L2.
+BATCH_LAST_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class BatchLast:
+    """How :func:`simulate_batch_last` flies a batch: chunks of ``chunk`` runs with the batch axis last.
+
+    Attributes
+    ----------
+    chunk : int
+        Runs per chunk (>= 1), each flown with the state (n, chunk): every component a
+        contiguous row of runs, so XLA's elementwise kernels vectorise across them.
+    batch_supervisor : bool
+        Whether the supervisor is batched (leading axis B on every leaf).
+    use_barrier : bool
+        False: the nominal tracker alone.
+    t0 : float
+        Start time, s.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``chunk`` is not a positive integer.
+    """
+
+    chunk: int = BATCH_LAST_CHUNK
+    batch_supervisor: bool = False
+    use_barrier: bool = True
+    t0: float = 0.0
+
+    def __post_init__(self):
+        if isinstance(self.chunk, bool) or not isinstance(self.chunk, int | np.integer) or self.chunk < 1:
+            raise ScenarioError(f"batch-last: chunk must be a positive integer (runs), got {self.chunk!r}")
+        object.__setattr__(self, "chunk", int(self.chunk))
+
+
+def broadcasts(plant) -> bool:
+    """Whether ``plant``'s functions broadcast over a trailing batch axis (state (n, B)), so batches fly batch-last.
+
+    The quadrotor's do (tested against one run at a time). A
+    :class:`~barrierplan.systems.protocol.System` says so with ``batch_last = True``; one
+    written for a single state (n,), as most are, is flown vmapped instead
+    (:func:`simulate_batch_vmapped`): batch-last, a ``jnp.concatenate`` of its components or
+    a ``jnp.cross`` over the last axis would fail or, worse, mix the runs.
+
+    Parameters
+    ----------
+    plant : System or QuadrotorParams
+        The closed loop's plant.
+
+    Returns
+    -------
+    bool
+    """
+    return isinstance(plant, QuadrotorParams) or getattr(plant, "batch_last", False) is True
+
+
+def _layout(loop, how):
+    """``("last", chunk)`` for a plant that broadcasts (:func:`broadcasts`), else None (vmapped)."""
+    return ("last", how.chunk) if broadcasts(loop.plant) else None
+
+
+def _batch_last_plant(who, loop):
+    if isinstance(loop, ClosedLoop) and not broadcasts(loop.plant):
+        raise ScenarioError(f"{who}: the plant {type(loop.plant).__name__} does not declare batch_last = True "
+                            "(its functions must broadcast over a trailing batch axis); fly it with "
+                            "simulate_batch, which vmaps such a plant")
+
+
+def _fly_batch(loop, supervisor, wind, x0, duration, how: BatchLast, layout, reducer=None):
+    """Fly a batch vmapped (``layout`` None) or batch-last (``("last", C)``); records or the reducer's outputs."""
+    x0 = _batch_x0("simulate_batch" + ("_reduced" if reducer is not None else ""), loop, x0, wind)
+    cfg = _config(loop, duration, how.t0)
+    fn = _compiled(cfg, True, how.batch_supervisor, loop, reducer, layout=layout)
+    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
+             jnp.asarray(how.t0, jnp.float64), jnp.asarray(bool(how.use_barrier)))
+    out = jax.device_get(out)
+    return Trace(**out) if reducer is None else {k: np.asarray(v) for k, v in out.items()}
+
+
+def simulate_batch_last(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                        how: BatchLast = BatchLast()) -> Trace:
+    """Fly a batch like :func:`simulate_batch`, each chunk with the batch axis last; the same Trace to rounding.
+
+    The same functions of the step (dynamics, barrier, tracker, QP, wind) broadcast over a
+    trailing batch axis; the supervisor's step runs vmapped on the runs' positions. Traces
+    agree with :func:`simulate_batch` to ~1e-12 (XLA fuses the two layouts differently).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        As for :func:`simulate`.
+    supervisor : AbstractSupervisor
+        Shared, or batched when ``how.batch_supervisor``.
+    wind : WindModel
+        Every leaf with a leading batch axis B (:func:`stack`).
+    x0 : array, shape (B, n)
+        Initial states of the plant.
+    duration : float
+        s, as for :func:`simulate`.
+    how : BatchLast
+        Runs per chunk, whether the supervisor is batched, use_barrier, t0 (s).
+
+    Returns
+    -------
+    Trace
+        Batched: arrays (B, N, ...).
+    """
+    _batch_last_plant("simulate_batch_last", loop)
+    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), ("last", how.chunk))
+
+
+def simulate_batch_last_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                                reducer, how: BatchLast = BatchLast()) -> dict:
+    """Fly a batch like :func:`simulate_batch_reduced`, each chunk with the batch axis last.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration, reducer
+        As for :func:`simulate_batch_reduced` (duration in s); the supervisor is shared.
+    how : BatchLast
+        Runs per chunk, use_barrier, t0 (s); ``batch_supervisor`` must be False.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``reducer.finish`` per run, each with a leading batch axis B.
+
+    Raises
+    ------
+    barrierplan.errors.ScenarioError
+        ``how`` is not a BatchLast or asks for a batched supervisor.
+    """
+    how = _checked(how)
+    _batch_last_plant("simulate_batch_last_reduced", loop)
+    if how.batch_supervisor:
+        raise ScenarioError("simulate_batch_last_reduced: the supervisor is shared (batch_supervisor=False)")
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, ("last", how.chunk), reducer)
+
+
+def _checked(how):
+    if not isinstance(how, BatchLast):
+        raise ScenarioError(f"simulate_batch_last: how must be a BatchLast, got {type(how).__name__}")
+    return how
+
+
+def simulate_batch_vmapped(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
+                           how: BatchLast = BatchLast()) -> Trace:
+    """Fly a batch with ``jax.vmap`` of :func:`simulate`'s loop, :data:`BATCH_CHUNK` runs per vmap (the reference of ``bench_batch_last.py``).
+
+    :func:`simulate_batch` flew this way before the batch-last layout, which is faster
+    (``bench_batch_last.py``); the two agree to ~1e-12.
+
+    Parameters
+    ----------
+    loop, supervisor, wind, x0, duration
+        As for :func:`simulate_batch` (duration in s).
+    how : BatchLast
+        ``batch_supervisor``, ``use_barrier`` and ``t0`` (s); ``chunk`` is not read.
+
+    Returns
+    -------
+    Trace
+        Batched: arrays (B, N, ...).
+    """
+    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), None)
 
 
 def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
                            reducer, *, use_barrier: bool = True, t0: float = 0.0) -> dict:
-    """Fly a batch like :func:`simulate_batch`, folding each run's samples into ``reducer`` as it flies.
+    """Fly a batch like :func:`simulate_batch` (batch-last when the plant broadcasts), folding each run's samples into ``reducer`` as it flies.
 
     No per-sample array is kept: the loop carries the reducer's state (one per run) and
     returns only what ``reducer.finish`` makes of it, so memory does not grow with the
@@ -692,12 +962,8 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
     dict of numpy.ndarray
         ``reducer.finish`` per run, each with a leading batch axis B.
     """
-    x0 = _batch_x0("simulate_batch_reduced", loop, x0, wind)
-    cfg = _config(loop, duration, t0)
-    fn = _compiled(cfg, True, False, loop, reducer)
-    out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64), jnp.asarray(t0, jnp.float64),
-             jnp.asarray(bool(use_barrier)))
-    return {k: np.asarray(v) for k, v in jax.device_get(out).items()}
+    how = BatchLast(use_barrier=use_barrier, t0=t0)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, _layout(loop, how), reducer)
 
 
 def stack(trees):

@@ -340,10 +340,14 @@ class SystemBase:
     A subclass (a :func:`barrierplan.pytree_dataclass`) sets ``state_dim``, ``input_dim`` and
     ``input_labels`` and defines ``drift``, ``input_matrix``, ``disturbance_matrix`` and
     ``track``; it overrides the rest where its plant differs (an attitude, a weighted QP, a
-    hover input that is not zero).
+    hover input that is not zero). A subclass whose functions also broadcast over a trailing
+    batch axis (state (n, B), each component a row of runs) may set ``batch_last = True``:
+    batches then fly batch-last, which is faster; by default they are vmapped
+    (:func:`barrierplan.simulation.simulate.broadcasts`).
     """
 
     input_labels: tuple[str, ...] = ()
+    batch_last = False
 
     def dynamics(self, x, u, d):
         r"""Return :math:`f(x) + g_u(x) u + g_d(x) d`, shape (n,).
