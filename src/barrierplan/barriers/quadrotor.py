@@ -38,14 +38,8 @@ from barrierplan.barriers.barrier import (
 from barrierplan.barriers.reference import Leg, reference, reference_derivatives
 from barrierplan.errors import ScenarioError
 from barrierplan.systems.disturbances import DisturbanceSet
-from barrierplan.systems.protocol import Kinematics
-from barrierplan.systems.quadrotor import (
-    Quadrotor,
-    QuadrotorParams,
-    per_axis,
-    rotation,
-    thrust_axis,
-)
+from barrierplan.systems.protocol import Kinematics, per_axis
+from barrierplan.systems.quadrotor import Quadrotor, QuadrotorParams, rotation, thrust_axis
 
 
 @pytree_dataclass

@@ -24,7 +24,8 @@ from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import is_concrete, positive
 from barrierplan.barriers.reference import Leg, reference_derivatives
-from barrierplan.systems.quadrotor import QuadrotorParams, per_axis, rotation_columns
+from barrierplan.systems.protocol import per_axis
+from barrierplan.systems.quadrotor import QuadrotorParams, rotation_columns
 
 
 @pytree_dataclass

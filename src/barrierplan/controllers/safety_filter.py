@@ -38,6 +38,7 @@ import enum
 from barrierplan._jax import jax, jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import finite_array, is_concrete
+from barrierplan.systems.protocol import per_axis
 
 DEFAULT_LAMBDA_F = 1.0
 #: |L_gu h1| below this (per unit of the W^{-1} metric) counts as degenerate (footnote 3).
@@ -215,7 +216,7 @@ def _sum_inputs(v):
 
 def _project_halfspace(u_nom, a, c, w, tol):
     # u_nom, a: (m,) for one run, or (m, B) batch-last; w is the (m,) metric
-    winv_a = a / jnp.reshape(w, (-1,) + (1,) * (jnp.ndim(a) - 1))
+    winv_a = a / per_axis(w, a)
     q = _sum_inputs(a * winv_a)
     deficit = c - _sum_inputs(a * u_nom)
     degenerate = q <= tol * tol

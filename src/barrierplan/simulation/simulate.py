@@ -506,6 +506,11 @@ def _chunked(vrun, batch_supervisor, chunk=None):
     return batched
 
 
+def _per_run(tree, runs):
+    """``tree`` (one run's state) repeated for each of ``runs`` runs along a new leading axis."""
+    return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (runs,) + jnp.shape(a)), tree)
+
+
 @pytree_dataclass(static=("runs", "batched"))
 class _Lanes(AbstractSupervisor):
     """A supervisor for the batch-last loop: ``inner`` vmapped over the runs, its legs batch-last.
@@ -523,8 +528,7 @@ class _Lanes(AbstractSupervisor):
     def init(self):
         if self.batched:
             return jax.vmap(lambda s: s.init())(self.inner)
-        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
-                                      self.inner.init())
+        return _per_run(self.inner.init(), self.runs)
 
     def step(self, carry, t, x):
         step = jax.vmap(lambda s, c, p: s.step(c, t, p), in_axes=(0 if self.batched else None, 0, 1))
@@ -552,8 +556,7 @@ class _LanesReducer:
     runs: int
 
     def init(self):
-        return jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (self.runs,) + jnp.shape(a)),
-                                      self.inner.init())
+        return _per_run(self.inner.init(), self.runs)
 
     def update(self, state, record):
         axes = {k: (None if k == "t" else -1) for k in record}
@@ -583,15 +586,16 @@ def _batch_last(run, batch_supervisor, reduced):
     return lanes
 
 
-def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, layout=None):
+def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, last_chunk=None):
     """Return the jitted loop with the closed loop's parameters baked in as constants.
 
     Constant parameters let XLA fold them (1/J, ε², the products of eq. 13): the closed-loop
     step is about 2x cheaper than with traced parameters. One compilation per distinct
     closed loop (and per configuration, pytree structure and shapes); the persistent cache
-    keeps them between processes.
+    keeps them between processes. A batch is vmapped, or flown batch-last in chunks of
+    ``last_chunk`` runs.
     """
-    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key(), layout)
+    key = (cfg, batched, batch_supervisor, loop.key(), None if reducer is None else reducer.key(), last_chunk)
     fn = _COMPILED.get(key)
     if fn is None:
 
@@ -600,12 +604,12 @@ def _compiled(cfg, batched, batch_supervisor, loop: ClosedLoop, reducer=None, la
             fold = reducer if lanes is None or reducer is None else _LanesReducer(reducer, lanes)
             return _run(cfg + (barrier, batched), x0, supervisor, wind, loop, dt, t0, fold)
 
-        if batched and layout is not None:
-            # layout = ("last", runs per chunk): each chunk flown batch-last (_batch_last)
-            run = _chunked(_batch_last(run, batch_supervisor, reducer is not None), batch_supervisor, layout[1])
+        if batched and last_chunk is not None:
+            # chunks of last_chunk runs, each flown batch-last (_batch_last)
+            run = _chunked(_batch_last(run, batch_supervisor, reducer is not None), batch_supervisor, last_chunk)
         elif batched:
             run = _chunked_vmap(run, batch_supervisor)
-        if layout is None:
+        if last_chunk is None:
             fn = OptionsIfKnown(run, _XLA_OPTIONS)
         else:
             fn = OptionsIfKnown(run, dict(_XLA_OPTIONS, **_BATCH_LAST_XLA_OPTIONS), _XLA_OPTIONS)
@@ -752,7 +756,7 @@ def simulate_batch(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: 
         Batched: arrays (B, N, ...).
     """
     how = BatchLast(batch_supervisor=batch_supervisor, use_barrier=use_barrier, t0=t0)
-    return _fly_batch(loop, supervisor, wind, x0, duration, how, _layout(loop, how))
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, _last_chunk(loop, how))
 
 
 #: Runs per chunk of :func:`simulate_batch` and :func:`simulate_batch_last` by default.
@@ -816,9 +820,9 @@ def broadcasts(plant) -> bool:
     return isinstance(plant, QuadrotorParams) or getattr(plant, "batch_last", False) is True
 
 
-def _layout(loop, how):
-    """``("last", chunk)`` for a plant that broadcasts (:func:`broadcasts`), else None (vmapped)."""
-    return ("last", how.chunk) if broadcasts(loop.plant) else None
+def _last_chunk(loop, how):
+    """``how.chunk`` for a plant that broadcasts (:func:`broadcasts`): chunks flown batch-last; else None (vmapped)."""
+    return how.chunk if broadcasts(loop.plant) else None
 
 
 def _batch_last_plant(who, loop):
@@ -828,11 +832,11 @@ def _batch_last_plant(who, loop):
                             "simulate_batch, which vmaps such a plant")
 
 
-def _fly_batch(loop, supervisor, wind, x0, duration, how: BatchLast, layout, reducer=None):
-    """Fly a batch vmapped (``layout`` None) or batch-last (``("last", C)``); records or the reducer's outputs."""
+def _fly_batch(loop, supervisor, wind, x0, duration, how: BatchLast, last_chunk, reducer=None):
+    """Fly a batch vmapped (``last_chunk`` None) or batch-last in chunks of ``last_chunk`` runs; records or the reducer's outputs."""
     x0 = _batch_x0("simulate_batch" + ("_reduced" if reducer is not None else ""), loop, x0, wind)
     cfg = _config(loop, duration, how.t0)
-    fn = _compiled(cfg, True, how.batch_supervisor, loop, reducer, layout=layout)
+    fn = _compiled(cfg, True, how.batch_supervisor, loop, reducer, last_chunk)
     out = fn(x0, supervisor, wind, jnp.asarray(loop.timing.dt, jnp.float64),
              jnp.asarray(how.t0, jnp.float64), jnp.asarray(bool(how.use_barrier)))
     out = jax.device_get(out)
@@ -868,7 +872,7 @@ def simulate_batch_last(loop: ClosedLoop, supervisor, wind: WindModel, x0, durat
         Batched: arrays (B, N, ...).
     """
     _batch_last_plant("simulate_batch_last", loop)
-    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), ("last", how.chunk))
+    return _fly_batch(loop, supervisor, wind, x0, duration, _checked(how), how.chunk)
 
 
 def simulate_batch_last_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, duration: float,
@@ -896,7 +900,7 @@ def simulate_batch_last_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x
     _batch_last_plant("simulate_batch_last_reduced", loop)
     if how.batch_supervisor:
         raise ScenarioError("simulate_batch_last_reduced: the supervisor is shared (batch_supervisor=False)")
-    return _fly_batch(loop, supervisor, wind, x0, duration, how, ("last", how.chunk), reducer)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, how.chunk, reducer)
 
 
 def _checked(how):
@@ -963,7 +967,7 @@ def simulate_batch_reduced(loop: ClosedLoop, supervisor, wind: WindModel, x0, du
         ``reducer.finish`` per run, each with a leading batch axis B.
     """
     how = BatchLast(use_barrier=use_barrier, t0=t0)
-    return _fly_batch(loop, supervisor, wind, x0, duration, how, _layout(loop, how), reducer)
+    return _fly_batch(loop, supervisor, wind, x0, duration, how, _last_chunk(loop, how), reducer)
 
 
 def stack(trees):

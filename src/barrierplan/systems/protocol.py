@@ -46,7 +46,7 @@ from typing import Any, Protocol, runtime_checkable
 from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 
-__all__ = ["Kinematics", "System", "SystemBase", "check_system"]
+__all__ = ["Kinematics", "System", "SystemBase", "check_system", "per_axis"]
 
 
 @pytree_dataclass
@@ -91,6 +91,34 @@ class Kinematics:
     axis_acceleration: object
     axis_acceleration_u: object
     axis_acceleration_d: object
+
+
+def per_axis(c, like):
+    """Return the constant vector ``c`` shaped to scale ``like`` (k, ...) entry by entry: the batch-last layout's one rule.
+
+    For a single state's vector (``like`` of shape (k,)) this is ``c`` itself; in the
+    batch-last layout (k, B), B runs with each component a row, it is the column (k, 1), so a
+    per-component constant (the inertia, gravity's axis, the barrier's weights, the QP's
+    metric) scales each component's row of runs.
+
+    Parameters
+    ----------
+    c : array_like, shape (k,)
+        The constant (any units).
+    like : array, shape (k, ...)
+        The array it multiplies.
+
+    Returns
+    -------
+    array, shape (k,) + (1,) * (like.ndim - 1)
+        ``c``, reshaped.
+
+    Examples
+    --------
+    >>> per_axis([1.0, 2.0, 3.0], jnp.ones((3, 5))).shape
+    (3, 1)
+    """
+    return jnp.reshape(jnp.asarray(c), (-1,) + (1,) * (jnp.ndim(like) - 1))
 
 
 @runtime_checkable
@@ -343,7 +371,7 @@ class SystemBase:
     hover input that is not zero). A subclass whose functions also broadcast over a trailing
     batch axis (state (n, B), each component a row of runs) may set ``batch_last = True``:
     batches then fly batch-last, which is faster; by default they are vmapped
-    (:func:`barrierplan.simulation.simulate.broadcasts`).
+    (:func:`barrierplan.simulation.simulate.broadcasts`); :func:`per_axis` shapes its constants.
     """
 
     input_labels: tuple[str, ...] = ()

@@ -23,6 +23,7 @@ from __future__ import annotations
 from barrierplan._jax import jnp
 from barrierplan._pytree import pytree_dataclass
 from barrierplan._validate import finite_array, is_concrete, positive
+from barrierplan.systems.protocol import per_axis
 from barrierplan.systems.trig import sin_cos
 
 STATE_DIM = 12
@@ -85,28 +86,6 @@ class QuadrotorParams:
             The paper's vehicle.
         """
         return cls(mass=5.0, inertia=(0.01, 0.01, 0.01), gravity=9.81)
-
-
-def per_axis(c, like):
-    """Return the constant 3-vector ``c`` shaped to broadcast against ``like`` (3, ...) entrywise.
-
-    For a single state (``like`` of shape (3,)) this is ``c`` itself; for the batch-last
-    layout (3, B) it is the column (3, 1), so a per-axis constant (the inertia, gravity's
-    axis, the barrier's weights) scales each component's row of runs.
-
-    Parameters
-    ----------
-    c : array_like, shape (3,)
-        The constant (any units).
-    like : array, shape (3, ...)
-        The array it multiplies.
-
-    Returns
-    -------
-    array, shape (3,) + (1,) * (like.ndim - 1)
-        ``c``, reshaped.
-    """
-    return jnp.reshape(jnp.asarray(c), (-1,) + (1,) * (jnp.ndim(like) - 1))
 
 
 def _trig(euler):
